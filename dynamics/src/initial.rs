@@ -1,0 +1,256 @@
+//! The initial state (MODEL.md §5): the static equilibrium pose, or undeformed tyres,
+//! with B moving horizontally along the heading at the set speed, roll and pitch rates
+//! zero, and every dependent rate from the constraints.
+//!
+//! The equilibrium is the minimum of the potential energy U = Σ m g Z_C + Σ ½ c
+//! max(0, r0 − Z)² over the heave, roll and pitch coordinates (tractor Z, α, β; each
+//! trailer α, β) with the plan position and headings held, found by Newton's method
+//! with exact gradient and Hessian from hyper-dual numbers.
+
+use crate::forces::{ForceSwitches, GRAVITY};
+use crate::hitch::HitchMotion;
+use crate::krylov;
+use crate::scalar::Scalar;
+use crate::state::Layout;
+use crate::unit::{MotionInput, Unit, UnitModel};
+use crate::DynamicsError;
+use nalgebra::{DMatrix, DVector, Vector3};
+use num_dual::HyperDual64;
+use serde::{Deserialize, Serialize};
+
+/// Where and how the train starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// Plan position of the tractor's CM [m].
+    pub x: f64,
+    pub y: f64,
+    /// Heading γ of every unit [rad].
+    pub heading: f64,
+    /// Speed of B along the heading [m/s].
+    pub speed: f64,
+    /// Static equilibrium (true) or undeformed tyres (false, the paper's start-up).
+    pub equilibrium: bool,
+}
+
+/// Undeformed pose: every unit level with its tyres just touching, trailers in line.
+pub fn undeformed_coords(units: &[UnitModel], start: &Start) -> Vec<Vec<f64>> {
+    units
+        .iter()
+        .map(|u| match u {
+            UnitModel::Tractor(t) => {
+                let w = &t.chassis.wheels[0];
+                let height = w.radius - w.centre.z;
+                vec![start.x, start.y, height, 0.0, 0.0, start.heading]
+            }
+            UnitModel::Trailer(_) => vec![0.0, 0.0, start.heading],
+        })
+        .collect()
+}
+
+/// The complete initial state of every unit for a start (MODEL.md §5).
+pub fn start_states(
+    units: &[UnitModel],
+    start: &Start,
+    forces: &ForceSwitches,
+) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    let mut q = undeformed_coords(units, start);
+    if start.equilibrium {
+        q = static_equilibrium(units, q, forces)?;
+    }
+    Ok(initial_states(units, q, start, forces))
+}
+
+/// Which coordinates of each unit the equilibrium solves for.
+fn free_coords(unit: &UnitModel) -> &'static [usize] {
+    match unit {
+        UnitModel::Tractor(_) => &[2, 3, 4],
+        UnitModel::Trailer(_) => &[0, 1],
+    }
+}
+
+/// Potential energy of the train at coordinates q (generic for exact derivatives).
+pub fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
+    let mut total = T::zero();
+    let mut front: Option<HitchMotion<T>> = None;
+    for (unit, q) in units.iter().zip(q) {
+        let u = vec![T::zero(); unit.speeds()];
+        let m = unit.motion(&MotionInput {
+            t: T::zero(),
+            q,
+            u: &u,
+            front: front.map(|f| HitchMotion {
+                position: f.position,
+                velocity: Vector3::zeros(),
+            }),
+        });
+        let chassis = unit.chassis();
+        total += T::c(chassis.mass * g) * m.cm.z;
+        for (w, wm) in chassis.wheels.iter().zip(&m.wheels) {
+            total += w.spring_energy(wm.centre.z);
+        }
+        front = m.rear_hitch;
+    }
+    total
+}
+
+/// Static equilibrium from a starting guess of the coordinates. Returns the
+/// coordinates at which the gradient of U along the free coordinates vanishes.
+pub fn static_equilibrium(
+    units: &[UnitModel],
+    guess: Vec<Vec<f64>>,
+    forces: &ForceSwitches,
+) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    let g = forces.g();
+    let free: Vec<(usize, usize)> = units
+        .iter()
+        .enumerate()
+        .flat_map(|(i, u)| free_coords(u).iter().map(move |&j| (i, j)))
+        .collect();
+    let n = free.len();
+    let mut q = guess;
+    let eval = |q: &[Vec<f64>], a: Option<usize>, b: Option<usize>| {
+        let qd: Vec<Vec<HyperDual64>> = q
+            .iter()
+            .enumerate()
+            .map(|(i, qi)| {
+                qi.iter()
+                    .enumerate()
+                    .map(|(j, &x)| {
+                        let e1 = f64::from(a.is_some_and(|a| free[a] == (i, j)));
+                        let e2 = f64::from(b.is_some_and(|b| free[b] == (i, j)));
+                        HyperDual64::new(x, e1, e2, 0.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        potential(units, &qd, g)
+    };
+    let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * GRAVITY;
+    let mut lambda = 0.0;
+    for _ in 0..200 {
+        let mut grad = DVector::zeros(n);
+        let mut hess = DMatrix::zeros(n, n);
+        for a in 0..n {
+            for b in a..n {
+                let v = eval(&q, Some(a), Some(b));
+                hess[(a, b)] = v.eps1eps2;
+                hess[(b, a)] = v.eps1eps2;
+                if a == b {
+                    grad[a] = v.eps1;
+                }
+            }
+        }
+        let u0 = eval(&q, None, None).re;
+        // Levenberg–Marquardt safeguard where the Hessian is not positive definite
+        // (tyres just touching at the start have no stiffness yet).
+        let scale = hess.diagonal().amax().max(weight);
+        let mut accepted = false;
+        for _ in 0..60 {
+            let mut h = hess.clone();
+            for i in 0..n {
+                h[(i, i)] += lambda * scale;
+            }
+            let Some(chol) = h.cholesky() else {
+                lambda = (lambda * 10.0).max(1e-9);
+                continue;
+            };
+            let step = chol.solve(&(-&grad));
+            let mut trial = q.clone();
+            for (k, &(i, j)) in free.iter().enumerate() {
+                trial[i][j] += step[k];
+            }
+            let u1 = eval(&trial, None, None).re;
+            if u1 <= u0 + 1e-12 * u0.abs().max(1.0) {
+                let done = step.amax() < 1e-14;
+                q = trial;
+                lambda *= 0.1;
+                if lambda < 1e-12 {
+                    lambda = 0.0;
+                }
+                accepted = true;
+                if done {
+                    return check(units, q);
+                }
+                break;
+            }
+            lambda = (lambda * 10.0).max(1e-9);
+        }
+        if !accepted {
+            // No descent left at rounding level: converged if the gradient is tiny.
+            if grad.amax() < 1e-9 * weight {
+                return check(units, q);
+            }
+            return Err(DynamicsError::Equilibrium(format!(
+                "Newton stalled with residual {:.3e} N",
+                grad.amax()
+            )));
+        }
+    }
+    Err(DynamicsError::Equilibrium(
+        "Newton did not converge in 200 iterations".into(),
+    ))
+}
+
+fn check(units: &[UnitModel], q: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    for (unit, qi) in units.iter().zip(&q) {
+        if !krylov::is_regular(&unit.angles(qi)) || qi.iter().any(|x| !x.is_finite()) {
+            return Err(DynamicsError::Equilibrium(
+                "the equilibrium pose is degenerate (the train tips over)".into(),
+            ));
+        }
+    }
+    Ok(q)
+}
+
+/// Full initial states from coordinates: speeds from the start speed and the
+/// constraints, governor integral balancing the initial resistance, zero work.
+pub fn initial_states(
+    units: &[UnitModel],
+    coords: Vec<Vec<f64>>,
+    start: &Start,
+    forces: &ForceSwitches,
+) -> Vec<Vec<f64>> {
+    let mut states = Vec::with_capacity(units.len());
+    for (unit, q) in units.iter().zip(coords) {
+        let l = Layout::of(unit);
+        let mut y = vec![0.0; l.len()];
+        if let UnitModel::Tractor(_) = unit {
+            // B moves horizontally: v_B = R (v_Bx e_x + v_Bz e_z) with zero vertical part.
+            let r = krylov::rotation(&unit.angles(&q));
+            let slope = r[(2, 0)] / r[(2, 2)];
+            let v_bx = start.speed / (1.0 + slope * slope).sqrt();
+            y[l.u().start] = v_bx;
+            y[l.u().start + 1] = -v_bx * slope;
+        }
+        y[l.q()].copy_from_slice(&q);
+        states.push(y);
+    }
+    // Governor integral: the drive balances rolling resistance and draft at the start.
+    if let (Some(drive), Some(gi)) = (units[0].drive(), Layout::of(&units[0]).governor()) {
+        let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * forces.g();
+        let f_mean = units
+            .iter()
+            .map(|u| {
+                let c = u.chassis();
+                let m: f64 = c.wheels.iter().map(|w| w.rolling_resistance).sum::<f64>()
+                    / c.wheels.len() as f64;
+                m * c.mass / units.iter().map(|u| u.chassis().mass).sum::<f64>()
+            })
+            .sum::<f64>();
+        let mut resist = 0.0;
+        if forces.rolling_resistance {
+            resist += f_mean * weight * (start.speed / crate::wheel::SIGN_SMOOTHING_SPEED).tanh();
+        }
+        if forces.draft {
+            resist += units
+                .iter()
+                .filter_map(|u| u.draft())
+                .map(|d| d.force(start.speed))
+                .sum::<f64>();
+        }
+        let demand = resist - drive.kp * (drive.set_speed - start.speed);
+        states[0][gi] = demand / drive.ki;
+    }
+    states
+}

@@ -1,0 +1,284 @@
+//! Explicit Runge–Kutta integration of each unit's state: fixed-step RK4 and adaptive
+//! Dormand–Prince 5(4) with error control (Hairer, Nørsett & Wanner, *Solving ODEs I*,
+//! §II.4–II.5, Table 5.2).
+//!
+//! Each unit integrates its own state with [`UnitIntegrator`]; the stages are coupled
+//! only through the chain evaluation in between. The step-size decision needs one
+//! global error norm, combined from each unit's [`ErrorSum`] in chain order, so a
+//! distributed run decides exactly as the single-process run does.
+
+use crate::state::Layout;
+use serde::{Deserialize, Serialize};
+
+/// Integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Classical fourth-order Runge–Kutta, fixed step.
+    Rk4,
+    /// Dormand–Prince 5(4), adaptive step with FSAL.
+    Dopri5,
+}
+
+/// A Butcher tableau.
+#[derive(Debug)]
+pub struct Tableau {
+    pub c: &'static [f64],
+    /// Lower-triangular a[s][j], j < s.
+    pub a: &'static [&'static [f64]],
+    pub b: &'static [f64],
+    /// Error weights b − b̂ of the embedded method, if any.
+    pub e: Option<&'static [f64]>,
+    /// Whether the last stage is evaluated at the new state (first same as last).
+    pub fsal: bool,
+    /// Order of the solution, and of the error estimate's exponent.
+    pub order: u32,
+}
+
+impl Tableau {
+    pub fn stages(&self) -> usize {
+        self.c.len()
+    }
+}
+
+/// Classical RK4.
+pub static RK4: Tableau = Tableau {
+    c: &[0.0, 0.5, 0.5, 1.0],
+    a: &[&[], &[0.5], &[0.0, 0.5], &[0.0, 0.0, 1.0]],
+    b: &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
+    e: None,
+    fsal: false,
+    order: 4,
+};
+
+/// Dormand–Prince 5(4).
+pub static DOPRI5: Tableau = Tableau {
+    c: &[0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0],
+    a: &[
+        &[],
+        &[1.0 / 5.0],
+        &[3.0 / 40.0, 9.0 / 40.0],
+        &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
+        &[
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+        ],
+        &[
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+        ],
+        &[
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
+    ],
+    b: &[
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+        0.0,
+    ],
+    e: Some(&[
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ]),
+    fsal: true,
+    order: 5,
+};
+
+impl Method {
+    pub fn tableau(self) -> &'static Tableau {
+        match self {
+            Method::Rk4 => &RK4,
+            Method::Dopri5 => &DOPRI5,
+        }
+    }
+}
+
+/// One unit's state and stage storage.
+#[derive(Clone, Debug)]
+pub struct UnitIntegrator {
+    y: Vec<f64>,
+    ys: Vec<f64>,
+    k: Vec<Vec<f64>>,
+    /// Whether k[0] holds the rate at the current state (FSAL, or an output evaluation).
+    k0_valid: bool,
+}
+
+/// A unit's contribution to the global error norm: Σ (err_i / sc_i)² over n components.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ErrorSum {
+    pub sum_sq: f64,
+    pub n: usize,
+}
+
+impl ErrorSum {
+    /// Combine contributions (in chain order) into the RMS norm of Hairer's (4.11).
+    pub fn norm(parts: impl IntoIterator<Item = ErrorSum>) -> f64 {
+        let (s, n) = parts
+            .into_iter()
+            .fold((0.0, 0), |(s, n), p| (s + p.sum_sq, n + p.n));
+        (s / n.max(1) as f64).sqrt()
+    }
+}
+
+impl UnitIntegrator {
+    pub fn new(y: Vec<f64>, stages: usize) -> Self {
+        let n = y.len();
+        Self {
+            ys: y.clone(),
+            y,
+            k: vec![vec![0.0; n]; stages],
+            k0_valid: false,
+        }
+    }
+
+    /// The committed state.
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Whether stage 0's rate at the committed state is already known.
+    pub fn has_rate(&self) -> bool {
+        self.k0_valid
+    }
+
+    /// The state at which stage `s` is evaluated: y + h Σ_j a_sj k_j.
+    pub fn stage_state(&mut self, tab: &Tableau, s: usize, h: f64) -> &[f64] {
+        if s == 0 {
+            return &self.y;
+        }
+        self.ys.copy_from_slice(&self.y);
+        for (j, &a) in tab.a[s].iter().enumerate() {
+            if a != 0.0 {
+                for (y, k) in self.ys.iter_mut().zip(&self.k[j]) {
+                    *y += h * a * k;
+                }
+            }
+        }
+        &self.ys
+    }
+
+    /// Storage for stage `s`'s rate.
+    pub fn stage_rate(&mut self, s: usize) -> &mut [f64] {
+        if s == 0 {
+            self.k0_valid = true;
+        }
+        &mut self.k[s]
+    }
+
+    /// Error estimate of the step just computed (embedded methods only).
+    pub fn error(&self, tab: &Tableau, h: f64, tol: &Tolerance, layout: &Layout) -> ErrorSum {
+        let Some(e) = tab.e else {
+            return ErrorSum::default();
+        };
+        let mut out = ErrorSum::default();
+        for i in 0..self.y.len() {
+            if !layout.controls_error(i) {
+                continue;
+            }
+            let mut ynew = self.y[i];
+            let mut err = 0.0;
+            for (j, k) in self.k.iter().enumerate() {
+                ynew += h * tab.b[j] * k[i];
+                err += h * e[j] * k[i];
+            }
+            let sc = tol.atol + tol.rtol * self.y[i].abs().max(ynew.abs());
+            out.sum_sq += (err / sc).powi(2);
+            out.n += 1;
+        }
+        out
+    }
+
+    /// Commit the step: y ← y + h Σ b_j k_j.
+    pub fn advance(&mut self, tab: &Tableau, h: f64) {
+        let last = tab.stages() - 1;
+        if tab.fsal {
+            // The last stage was evaluated at the new state.
+            let ys = self.stage_state_owned(tab, last, h);
+            self.y = ys;
+            self.k.swap(0, last);
+            self.k0_valid = true;
+        } else {
+            for (j, &b) in tab.b.iter().enumerate() {
+                for (y, k) in self.y.iter_mut().zip(&self.k[j]) {
+                    *y += h * b * k;
+                }
+            }
+            self.k0_valid = false;
+        }
+    }
+
+    /// Discard the step (rejected): k[0] still holds the rate at the state.
+    pub fn reject(&mut self) {}
+
+    fn stage_state_owned(&mut self, tab: &Tableau, s: usize, h: f64) -> Vec<f64> {
+        self.stage_state(tab, s, h).to_vec()
+    }
+}
+
+/// Error tolerances of the adaptive method.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerance {
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: 1e-8,
+        }
+    }
+}
+
+/// Step-size controller (Hairer I, (4.12) and (4.13)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Controller {
+    pub h_min: f64,
+    pub h_max: f64,
+}
+
+/// What the controller decided about a step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    pub accept: bool,
+    /// Step for the next attempt.
+    pub h_next: f64,
+}
+
+impl Controller {
+    pub fn decide(&self, tab: &Tableau, err: f64, h: f64) -> Decision {
+        let exponent = 1.0 / tab.order as f64;
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-exponent)).clamp(0.2, 5.0)
+        };
+        let accept = err <= 1.0 || h <= self.h_min;
+        let factor = if accept { factor } else { factor.min(1.0) };
+        Decision {
+            accept,
+            h_next: (h * factor).clamp(self.h_min, self.h_max),
+        }
+    }
+}

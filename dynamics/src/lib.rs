@@ -1,0 +1,54 @@
+//! # dynamics
+//!
+//! Spatial dynamics of an agricultural train (tractor → hopper → seeder → …) on
+//! elastic tyres with nonholonomic rolling constraints, as defined in `MODEL.md`.
+//! Pure computation: no I/O, no networking.
+//!
+//! - [`unit`]: each unit's kinematics, stated once and generic over the scalar;
+//! - [`channels`], [`link`]: Kane's equations of one unit, organised as the three
+//!   passes of the chain elimination (hitch force F0 and apparent mass K backward);
+//! - [`train`]: the whole train in one process, the reference solution;
+//! - [`integrator`], [`schedule`]: RK4 and Dormand–Prince 5(4);
+//! - [`initial`]: static equilibrium and the initial state.
+
+pub mod analysis;
+pub mod channels;
+pub mod forces;
+pub mod hitch;
+pub mod initial;
+pub mod integrator;
+pub mod krylov;
+pub mod link;
+pub mod machine;
+pub mod sample;
+pub mod scalar;
+pub mod schedule;
+pub mod state;
+pub mod steering;
+pub mod train;
+pub mod unit;
+pub mod wheel;
+
+pub use forces::{ForceSwitches, Powers};
+pub use hitch::{HitchLoad, HitchMotion};
+pub use integrator::{Method, Tolerance};
+pub use link::Link;
+pub use sample::{UnitSample, WheelSample};
+pub use schedule::{Planner, Schedule};
+pub use train::Train;
+pub use unit::{Unit, UnitModel};
+
+/// What can go wrong while computing the motion.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    #[error("state is not finite at t = {t} s (the integration diverged; try a smaller step)")]
+    NonFinite { t: f64 },
+    #[error("Krylov angles are singular at t = {t} s (α = {alpha} rad, ±90° is not allowed)")]
+    Singular { t: f64, alpha: f64 },
+    #[error("the mass matrix is not positive definite at t = {t} s")]
+    MassMatrix { t: f64 },
+    #[error("invalid train: {0}")]
+    Chain(String),
+    #[error("static equilibrium: {0}")]
+    Equilibrium(String),
+}

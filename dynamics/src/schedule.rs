@@ -1,0 +1,180 @@
+//! When to step and when to write output: shared by the single-process run and the
+//! distributed coordinator, so both take the same steps.
+
+use crate::integrator::{Controller, Decision, Method, Tolerance};
+use serde::{Deserialize, Serialize};
+
+/// Duration, step and output interval of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Schedule {
+    pub method: Method,
+    /// End time [s].
+    pub duration: f64,
+    /// Fixed step (RK4) or initial step (Dormand–Prince) [s].
+    pub step: f64,
+    /// Interval between output rows [s].
+    pub output_interval: f64,
+    /// Error tolerances (Dormand–Prince).
+    pub tolerance: Tolerance,
+    /// Largest step the adaptive method may take [s].
+    pub max_step: f64,
+}
+
+impl Schedule {
+    /// What is wrong with this schedule, if anything: (key, reason).
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let positive = [
+            ("duration", self.duration),
+            ("step", self.step),
+            ("output_interval", self.output_interval),
+            ("max_step", self.max_step),
+            ("rtol", self.tolerance.rtol),
+            ("atol", self.tolerance.atol),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((k, format!("{v} must be a positive number")));
+            }
+        }
+        if self.method == Method::Rk4 {
+            for (k, v) in [
+                ("duration", self.duration),
+                ("output_interval", self.output_interval),
+            ] {
+                let n = v / self.step;
+                if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
+                    return Err((
+                        k,
+                        format!("{v} s is not a whole number of steps of {} s", self.step),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn controller(&self) -> Controller {
+        Controller {
+            h_min: 1e-9,
+            h_max: self.max_step,
+        }
+    }
+}
+
+/// Walks a schedule: the next step to attempt, and what an attempt's outcome means.
+#[derive(Clone, Debug)]
+pub struct Planner {
+    schedule: Schedule,
+    controller: Controller,
+    t: f64,
+    steps: u64,
+    total_steps: u64,
+    stride: u64,
+    h: f64,
+    outputs: u64,
+    attempt: f64,
+}
+
+/// Where the run stands after an attempted step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Committed time [s].
+    pub t: f64,
+    /// Whether an output row is due at this time.
+    pub output: bool,
+}
+
+impl Planner {
+    pub fn new(schedule: Schedule) -> Self {
+        let total_steps = (schedule.duration / schedule.step).round() as u64;
+        let stride = ((schedule.output_interval / schedule.step).round() as u64).max(1);
+        Self {
+            controller: schedule.controller(),
+            schedule,
+            t: 0.0,
+            steps: 0,
+            total_steps,
+            stride,
+            h: schedule.step,
+            outputs: 0,
+            attempt: 0.0,
+        }
+    }
+
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    pub fn tolerance(&self) -> &Tolerance {
+        &self.schedule.tolerance
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Accepted steps so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The size of the next step to attempt, or `None` when the run is complete.
+    pub fn next(&mut self) -> Option<f64> {
+        let s = &self.schedule;
+        self.attempt = match s.method {
+            Method::Rk4 => {
+                if self.steps >= self.total_steps {
+                    return None;
+                }
+                s.step
+            }
+            Method::Dopri5 => {
+                let t_out = self.next_output_time();
+                if self.t >= s.duration * (1.0 - 1e-12) {
+                    return None;
+                }
+                self.h.min(t_out - self.t)
+            }
+        };
+        Some(self.attempt)
+    }
+
+    fn next_output_time(&self) -> f64 {
+        ((self.outputs + 1) as f64 * self.schedule.output_interval).min(self.schedule.duration)
+    }
+
+    /// Record the outcome of the attempted step.
+    pub fn record(&mut self, decision: Decision) -> Progress {
+        match self.schedule.method {
+            Method::Rk4 => {
+                self.steps += 1;
+                self.t = self.steps as f64 * self.schedule.step;
+                Progress {
+                    t: self.t,
+                    output: self.steps % self.stride == 0 || self.steps == self.total_steps,
+                }
+            }
+            Method::Dopri5 => {
+                if !decision.accept {
+                    self.h = decision.h_next;
+                    return Progress {
+                        t: self.t,
+                        output: false,
+                    };
+                }
+                self.steps += 1;
+                let t_out = self.next_output_time();
+                let landed = self.attempt >= t_out - self.t;
+                self.t = if landed { t_out } else { self.t + self.attempt };
+                self.h = decision.h_next;
+                if landed {
+                    self.outputs += 1;
+                }
+                Progress {
+                    t: self.t,
+                    output: landed,
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! The tractor (paper Fig. 1): four wheels, Ackermann front axle, steered by ψ(t).
+//!
+//! Coordinates q = (X, Y, Z, α, β, γ) of the CM and Krylov angles; independent speeds
+//! u = (v_Bx, v_Bz, ω_x, ω_y): body-frame velocity of the rear-axle midpoint B and the
+//! body roll and pitch rates (MODEL.md §3). N1 makes v_By = 0; N2 fixes ω_z.
+
+use super::{assemble, Chassis, Motion, MotionInput, Unit};
+use crate::krylov;
+use crate::scalar::Scalar;
+use crate::steering::{Steer, Steering};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// PI speed governor on the forward speed v_Bx, clamped to P_max / v and a torque
+/// limit (MODEL.md §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Drive {
+    /// Set speed [m/s].
+    pub set_speed: f64,
+    /// Proportional gain [N·s/m].
+    pub kp: f64,
+    /// Integral gain [N/m].
+    pub ki: f64,
+    /// Engine power at the wheels P_max [W].
+    pub max_power: f64,
+    /// Total torque limit on the driven wheels [N·m].
+    pub max_torque: f64,
+}
+
+/// Speed below which the power limit P_max / v is taken at this speed [m/s].
+pub const POWER_LIMIT_MIN_SPEED: f64 = 0.5;
+
+impl Drive {
+    /// The traction force commanded by the governor and whether it is saturated:
+    /// F = clamp(Kp (v_set − v) + Ki ξ, ±min(P_max / v, T_max / r)).
+    pub fn force(&self, speed: f64, integral: f64, radius: f64) -> (f64, bool) {
+        let demand = self.kp * (self.set_speed - speed) + self.ki * integral;
+        let limit =
+            (self.max_power / speed.abs().max(POWER_LIMIT_MIN_SPEED)).min(self.max_torque / radius);
+        (demand.clamp(-limit, limit), demand.abs() > limit)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let checks = [
+            ("drive.set_speed", self.set_speed, self.set_speed >= 0.0),
+            ("drive.kp", self.kp, self.kp >= 0.0),
+            ("drive.ki", self.ki, self.ki > 0.0),
+            ("drive.max_power", self.max_power, self.max_power > 0.0),
+            ("drive.max_torque", self.max_torque, self.max_torque > 0.0),
+        ];
+        for (k, v, ok) in checks {
+            if !v.is_finite() || !ok {
+                return Err(format!("{k} = {v} is not physical"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A tractor with a steered front axle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tractor {
+    pub chassis: Chassis,
+    /// Rear-axle midpoint B (midpoint of the rear wheel centres), body coordinates.
+    pub rear_axle: Vector3<f64>,
+    /// Front-axle midpoint A (midpoint of the front wheel centres), body coordinates.
+    pub front_axle: Vector3<f64>,
+    /// Drawbar hitch point D, body coordinates.
+    pub rear_hitch: Option<Vector3<f64>>,
+    /// Steering input ψ(t).
+    pub steering: Steering,
+    pub drive: Drive,
+}
+
+impl Tractor {
+    /// Ackermann ratio μ = b / (2 l) from the front track and the wheelbase.
+    pub fn ackermann_ratio(&self) -> f64 {
+        let ys: Vec<f64> = self
+            .chassis
+            .wheels
+            .iter()
+            .filter(|w| w.steer != Steer::None)
+            .map(|w| w.centre.y)
+            .collect();
+        let track = ys.iter().cloned().fold(f64::MIN, f64::max)
+            - ys.iter().cloned().fold(f64::MAX, f64::min);
+        if ys.len() < 2 {
+            return 0.0;
+        }
+        track / (2.0 * self.wheelbase())
+    }
+
+    /// Wheelbase l, along body x.
+    pub fn wheelbase(&self) -> f64 {
+        self.front_axle.x - self.rear_axle.x
+    }
+
+    pub(super) fn validate(&self) -> Result<(), String> {
+        self.chassis.validate()?;
+        self.drive.validate()?;
+        self.steering
+            .validate()
+            .map_err(|e| format!("steering: {e}"))?;
+        if !(self.wheelbase() > 0.0) {
+            return Err(format!(
+                "the front axle must be ahead of the rear axle (wheelbase {} m)",
+                self.wheelbase()
+            ));
+        }
+        if !self.chassis.wheels.iter().any(|w| w.driven) {
+            return Err("a tractor needs at least one driven wheel".into());
+        }
+        Ok(())
+    }
+}
+
+impl Unit for Tractor {
+    fn coords(&self) -> usize {
+        6
+    }
+    fn speeds(&self) -> usize {
+        4
+    }
+    fn chassis(&self) -> &Chassis {
+        &self.chassis
+    }
+    fn rear_hitch(&self) -> Option<Vector3<f64>> {
+        self.rear_hitch
+    }
+    fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
+        Vector3::new(q[3], q[4], q[5])
+    }
+
+    fn motion<T: Scalar>(&self, inp: &MotionInput<T>) -> Motion<T> {
+        let (q, u) = (inp.q, inp.u);
+        let angles = self.angles(q);
+        let rotation = krylov::rotation(&angles);
+        let psi = self.steering.angle(inp.t);
+        let psi_dot = self.steering.rate(inp.t);
+        let (s, c) = psi.sin_cos();
+        // N2: v_A · R(−sin ψ, cos ψ, 0) = 0 with v_A = v_B + ω × (A − B), solved for ω_z.
+        let d = (self.front_axle - self.rear_axle).map(T::c);
+        let (v_bx, v_bz, w_x, w_y) = (u[0], u[1], u[2], u[3]);
+        let w_z = (s * v_bx + d.z * (c * w_x + s * w_y)) / (d.x * c + d.y * s);
+        let omega_body = Vector3::new(w_x, w_y, w_z);
+        // N1: v_B has no body-y component.
+        let v_b = Vector3::new(v_bx, T::zero(), v_bz);
+        let v_cm_body = v_b - omega_body.cross(&self.rear_axle.map(T::c));
+        let v_cm = rotation * v_cm_body;
+        let rates = krylov::angle_rates(&angles, &omega_body);
+        let qdot = vec![v_cm.x, v_cm.y, v_cm.z, rates.x, rates.y, rates.z];
+        let mu = self.ackermann_ratio();
+        let wheels = &self.chassis.wheels;
+        assemble(
+            &self.chassis,
+            rotation,
+            Vector3::new(q[0], q[1], q[2]),
+            v_cm,
+            omega_body,
+            |i| wheels[i].steer.angle_rate(psi, psi_dot, mu),
+            self.rear_hitch.as_ref(),
+            None,
+            qdot,
+        )
+    }
+}

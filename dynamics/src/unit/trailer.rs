@@ -1,0 +1,115 @@
+//! A single-axle trailer (hopper, paper Fig. 2; seeder, Fig. 3) on a spherical hitch.
+//!
+//! Coordinates q = (α, β, γ); its CM follows from the hitch: C = r_D − R r_H (holonomic).
+//! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
+//! (no lateral velocity of the axle midpoint) fixes ω_z.
+
+use super::{assemble, Chassis, Motion, MotionInput, Unit};
+use crate::krylov;
+use crate::scalar::Scalar;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Implement draft D = w (A_d + B_d s²), s in km/h, against the heading at the tool
+/// line (MODEL.md §4, the shape of ASABE D497).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Draft {
+    /// Working width w [m].
+    pub width: f64,
+    /// A_d [N/m].
+    pub a: f64,
+    /// B_d [N/m/(km/h)²].
+    pub b: f64,
+    /// Point of the tool line where the draft acts, body coordinates.
+    pub tool: Vector3<f64>,
+}
+
+impl Draft {
+    /// Draft force at speed v along the heading [N], sign smoothed near standstill.
+    pub fn force(&self, v: f64) -> f64 {
+        let s = v * 3.6;
+        self.width * (self.a + self.b * s * s) * (v / crate::wheel::SIGN_SMOOTHING_SPEED).tanh()
+    }
+}
+
+/// A trailer with one axle line of unsteered wheels.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trailer {
+    pub chassis: Chassis,
+    /// Front hitch point, body coordinates.
+    pub front_hitch: Vector3<f64>,
+    /// Axle midpoint, body coordinates.
+    pub axle: Vector3<f64>,
+    /// Rear hitch point for the next unit, body coordinates.
+    pub rear_hitch: Option<Vector3<f64>>,
+    pub draft: Option<Draft>,
+}
+
+impl Trailer {
+    pub(super) fn validate(&self) -> Result<(), String> {
+        self.chassis.validate()?;
+        if (self.front_hitch.x - self.axle.x).abs() < 1e-3 {
+            return Err(format!(
+                "the axle sits at the hitch (hitch-to-axle distance {} m along body x); N3 then fixes no yaw rate",
+                self.front_hitch.x - self.axle.x
+            ));
+        }
+        if let Some(d) = &self.draft {
+            for (k, v) in [("draft.width", d.width), ("draft.a", d.a), ("draft.b", d.b)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!("{k} = {v} is not physical"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Unit for Trailer {
+    fn coords(&self) -> usize {
+        3
+    }
+    fn speeds(&self) -> usize {
+        2
+    }
+    fn chassis(&self) -> &Chassis {
+        &self.chassis
+    }
+    fn rear_hitch(&self) -> Option<Vector3<f64>> {
+        self.rear_hitch
+    }
+    fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
+        Vector3::new(q[0], q[1], q[2])
+    }
+
+    fn motion<T: Scalar>(&self, inp: &MotionInput<T>) -> Motion<T> {
+        let front = inp
+            .front
+            .as_ref()
+            .expect("a trailer's kinematics needs its front hitch motion");
+        let angles = self.angles(inp.q);
+        let rotation = krylov::rotation(&angles);
+        let hitch = self.front_hitch.map(T::c);
+        // N3: (Rᵀ v_D + ω × e)·e_y = 0, e = axle − hitch, solved for ω_z.
+        let e = (self.axle - self.front_hitch).map(T::c);
+        let v_d_body = rotation.transpose() * front.velocity;
+        let (w_x, w_y) = (inp.u[0], inp.u[1]);
+        let w_z = (w_x * e.z - v_d_body.y) / e.x;
+        let omega_body = Vector3::new(w_x, w_y, w_z);
+        // Spherical hitch: C = r_D − R r_H, so v_C = v_D − R (ω × r_H).
+        let cm = front.position - rotation * hitch;
+        let v_cm = front.velocity - rotation * omega_body.cross(&hitch);
+        let rates = krylov::angle_rates(&angles, &omega_body);
+        assemble(
+            &self.chassis,
+            rotation,
+            cm,
+            v_cm,
+            omega_body,
+            |_| (T::zero(), T::zero()),
+            self.rear_hitch.as_ref(),
+            self.draft.as_ref().map(|d| &d.tool),
+            vec![rates.x, rates.y, rates.z],
+        )
+    }
+}

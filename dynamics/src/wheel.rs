@@ -1,0 +1,133 @@
+//! A wheel on an elastic, dissipative tyre (MODEL.md §2–§4).
+//!
+//! The wheel's mass is part of its chassis; the wheel adds only its rotational inertia.
+//! Its spin is not a degree of freedom: the rolling constraint (eq. 15) fixes the
+//! spin rate about the axle to (v_centre · h) / Z_centre.
+
+use crate::scalar::Scalar;
+use crate::steering::Steer;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of one wheel, in the body frame of its chassis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Wheel {
+    /// Label used in outputs, e.g. "11" (front-left) or "31".
+    pub name: String,
+    /// Wheel centre, body coordinates relative to the chassis CM [m].
+    pub centre: Vector3<f64>,
+    /// Free (unloaded) radius r0 [m].
+    pub radius: f64,
+    /// Vertical tyre stiffness c [N/m].
+    pub stiffness: f64,
+    /// Vertical tyre damping k [N·s/m].
+    pub damping: f64,
+    /// Rolling-resistance coefficient f [-].
+    pub rolling_resistance: f64,
+    /// Axial moment of inertia I_w about the axle [kg·m²].
+    pub axial_inertia: f64,
+    /// Transverse moment of inertia I_t [kg·m²] (MODEL.md default I_w/2).
+    pub transverse_inertia: f64,
+    /// Steer angle law of this wheel.
+    pub steer: Steer,
+    /// Whether the drive torque acts on this wheel.
+    pub driven: bool,
+}
+
+/// Speed below which the sign of rolling resistance and draft is smoothed [m/s]
+/// (MODEL.md §4: tanh(v / 0.05 m/s)).
+pub const SIGN_SMOOTHING_SPEED: f64 = 0.05;
+
+impl Wheel {
+    /// Heading h and axle direction a in body coordinates for steer angle δ:
+    /// body x and y rotated about body z by δ.
+    pub fn frame<T: Scalar>(delta: T) -> (Vector3<T>, Vector3<T>) {
+        let (s, c) = delta.sin_cos();
+        let z = T::zero();
+        (Vector3::new(c, s, z), Vector3::new(-s, c, z))
+    }
+
+    /// Tyre deflection r0 − Z where the tyre touches the ground, else zero.
+    pub fn deflection<T: Scalar>(&self, height: T) -> T {
+        let d = T::c(self.radius) - height;
+        if d > T::zero() {
+            d
+        } else {
+            T::zero()
+        }
+    }
+
+    /// Elastic tyre energy ½ c max(0, r0 − Z)² [J].
+    pub fn spring_energy<T: Scalar>(&self, height: T) -> T {
+        let d = self.deflection(height);
+        T::c(0.5 * self.stiffness) * d * d
+    }
+
+    /// Vertical tyre force and its elastic part [N]:
+    /// N = max(0, c (r0 − Z) − k Ż), N_el = c max(0, r0 − Z). Zero once the wheel lifts off.
+    pub fn tyre_force(&self, height: f64, climb: f64, damped: bool) -> (f64, f64) {
+        let d = self.radius - height;
+        if d <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let elastic = self.stiffness * d;
+        let k = if damped { self.damping } else { 0.0 };
+        ((elastic - k * climb).max(0.0), elastic)
+    }
+
+    /// Rolling resistance at the wheel centre [N]: f N against the motion along h, the
+    /// sign smoothed near standstill.
+    pub fn resistance(
+        &self,
+        load: f64,
+        heading: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let v = velocity.dot(heading);
+        -heading * (self.rolling_resistance * load * (v / SIGN_SMOOTHING_SPEED).tanh())
+    }
+
+    /// Inertia tensor of the spinning wheel in world axes, about its centre:
+    /// I_t (1 − a aᵀ) + I_w a aᵀ, independent of the spin angle (axisymmetric wheel).
+    pub fn inertia_world<T: Scalar>(&self, axle: &Vector3<T>) -> Matrix3<T> {
+        let it = T::c(self.transverse_inertia);
+        let iw = T::c(self.axial_inertia);
+        Matrix3::identity() * it + axle * axle.transpose() * (iw - it)
+    }
+
+    /// What is wrong with these parameters, if anything.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks: [(&str, f64, bool); 6] = [
+            ("radius", self.radius, self.radius > 0.0),
+            ("stiffness", self.stiffness, self.stiffness > 0.0),
+            ("damping", self.damping, self.damping >= 0.0),
+            (
+                "rolling_resistance",
+                self.rolling_resistance,
+                self.rolling_resistance >= 0.0,
+            ),
+            (
+                "axial_inertia",
+                self.axial_inertia,
+                self.axial_inertia >= 0.0,
+            ),
+            (
+                "transverse_inertia",
+                self.transverse_inertia,
+                self.transverse_inertia >= 0.0,
+            ),
+        ];
+        for (key, value, ok) in checks {
+            if !value.is_finite() || !ok {
+                return Err(format!(
+                    "wheel {}: {key} = {value} is not physical",
+                    self.name
+                ));
+            }
+        }
+        if !self.centre.iter().all(|x| x.is_finite()) {
+            return Err(format!("wheel {}: centre is not finite", self.name));
+        }
+        Ok(())
+    }
+}
