@@ -1,1 +1,83 @@
+//! # coordinator
+//!
+//! Reads a scenario, runs the train (in this process, or distributed over zenoh in
+//! lockstep) and writes the outputs of the run.
 
+pub mod drive;
+pub mod inprocess;
+pub mod output;
+pub mod scenario;
+
+use anyhow::Context;
+use output::{CsvSink, Sink, Summary};
+use scenario::Scenario;
+use std::path::{Path, PathBuf};
+
+/// Options of `coordinator run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub scenario: PathBuf,
+    pub out: Option<PathBuf>,
+    pub in_process: bool,
+    pub quiet: bool,
+}
+
+/// Outcome of a run: where the files are, and how it went.
+#[derive(Debug)]
+pub struct RunOutcome {
+    pub dir: PathBuf,
+    pub report: drive::Report,
+}
+
+/// Run a scenario and write its outputs.
+pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
+    let scenario = Scenario::load(&opts.scenario)?;
+    let dir = output::run_dir(&scenario, opts.out.as_deref());
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
+    let mut engine = inprocess::InProcess::new(&scenario)?;
+    run_with(&scenario, &dir, &mut engine, opts.quiet)
+}
+
+/// Run an engine for a scenario, writing the standard files into `dir`.
+pub fn run_with(
+    scenario: &Scenario,
+    dir: &Path,
+    engine: &mut dyn drive::Engine,
+    quiet: bool,
+) -> anyhow::Result<RunOutcome> {
+    let mut csv = CsvSink::create(&dir.join("timeseries.csv"), scenario)?;
+    let mut summary = Summary::new(&dir.join("summary.json"), scenario);
+    let began = std::time::Instant::now();
+    let result = {
+        let mut sinks: Vec<&mut dyn Sink> = vec![&mut csv, &mut summary];
+        drive::drive(engine, scenario.schedule, &mut sinks, |_, _| {})
+    };
+    let wall = began.elapsed().as_secs_f64();
+    summary.stats = serde_json::json!({
+        "scenario": scenario.name,
+        "integrator": scenario.schedule.method,
+        "step": scenario.schedule.step,
+        "wall_seconds": wall,
+        "real_time_factor": scenario.schedule.duration / wall,
+        "completed": result.is_ok(),
+    });
+    summary.save()?;
+    let report = result?;
+    if !quiet {
+        println!(
+            "{}: {} steps, {} rows, t = {} s in {:.2} s ({:.0}× real time) → {}",
+            scenario.name,
+            report.steps,
+            report.rows,
+            report.last_time,
+            wall,
+            scenario.schedule.duration / wall,
+            dir.display()
+        );
+    }
+    Ok(RunOutcome {
+        dir: dir.to_path_buf(),
+        report,
+    })
+}

@@ -42,7 +42,7 @@ pub fn for_each<T: Scalar>(
         f(
             wheel_spin(w),
             &wm.omega,
-            &(wheel.inertia_world(&wm.axle) * wm.omega),
+            &wheel.momentum(&wm.axle, &wm.omega),
         );
     }
     if let Some(tool) = &m.tool {

@@ -119,7 +119,7 @@ impl Planner {
     }
 
     /// The size of the next step to attempt, or `None` when the run is complete.
-    pub fn next(&mut self) -> Option<f64> {
+    pub fn next_step(&mut self) -> Option<f64> {
         let s = &self.schedule;
         self.attempt = match s.method {
             Method::Rk4 => {
@@ -151,7 +151,8 @@ impl Planner {
                 self.t = self.steps as f64 * self.schedule.step;
                 Progress {
                     t: self.t,
-                    output: self.steps % self.stride == 0 || self.steps == self.total_steps,
+                    output: self.steps.is_multiple_of(self.stride)
+                        || self.steps == self.total_steps,
                 }
             }
             Method::Dopri5 => {

@@ -6,7 +6,7 @@
 
 use crate::scalar::Scalar;
 use crate::steering::Steer;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of one wheel, in the body frame of its chassis.
@@ -87,12 +87,12 @@ impl Wheel {
         -heading * (self.rolling_resistance * load * (v / SIGN_SMOOTHING_SPEED).tanh())
     }
 
-    /// Inertia tensor of the spinning wheel in world axes, about its centre:
-    /// I_t (1 − a aᵀ) + I_w a aᵀ, independent of the spin angle (axisymmetric wheel).
-    pub fn inertia_world<T: Scalar>(&self, axle: &Vector3<T>) -> Matrix3<T> {
+    /// Angular momentum of the spinning wheel about its centre, world axes:
+    /// [I_t (1 − a aᵀ) + I_w a aᵀ] ω, independent of the spin angle (axisymmetric wheel).
+    pub fn momentum<T: Scalar>(&self, axle: &Vector3<T>, omega: &Vector3<T>) -> Vector3<T> {
         let it = T::c(self.transverse_inertia);
         let iw = T::c(self.axial_inertia);
-        Matrix3::identity() * it + axle * axle.transpose() * (iw - it)
+        omega * it + axle * ((iw - it) * axle.dot(omega))
     }
 
     /// What is wrong with these parameters, if anything.

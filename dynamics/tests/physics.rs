@@ -361,7 +361,7 @@ fn rk4_converges_with_order_four() {
                     },
                     max_step: 0.05,
                 });
-                while let Some(h) = planner.next() {
+                while let Some(h) = planner.next_step() {
                     let r = tr
                         .step(h, planner.tolerance(), planner.controller())
                         .unwrap();

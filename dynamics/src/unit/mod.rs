@@ -149,6 +149,13 @@ impl UnitModel {
 
     /// What is wrong with this unit's parameters, if anything.
     pub fn validate(&self) -> Result<(), String> {
+        let directions = self.speeds() + if self.is_leader() { 0 } else { 3 } + 1;
+        if directions > crate::link::DIRECTIONS {
+            return Err(format!(
+                "a unit with {} speeds needs {directions} dual directions, more than link::DIRECTIONS",
+                self.speeds()
+            ));
+        }
         match self {
             UnitModel::Tractor(t) => t.validate(),
             UnitModel::Trailer(t) => t.validate(),
@@ -186,19 +193,31 @@ impl Unit for UnitModel {
     }
 }
 
+/// The chassis part of a unit's motion, from which [`assemble`] completes the rest.
+pub(crate) struct ChassisMotion<T> {
+    pub rotation: Matrix3<T>,
+    pub cm: Vector3<T>,
+    pub v_cm: Vector3<T>,
+    pub omega_body: Vector3<T>,
+    pub qdot: Vec<T>,
+}
+
 /// Completes a unit's motion from its chassis motion: wheels, rear hitch, tool point.
-/// `steer[i]` is wheel i's steer angle and rate.
+/// `steer(i)` is wheel i's steer angle and rate.
 pub(crate) fn assemble<T: Scalar>(
     chassis: &Chassis,
-    rotation: Matrix3<T>,
-    cm: Vector3<T>,
-    v_cm: Vector3<T>,
-    omega_body: Vector3<T>,
+    body: ChassisMotion<T>,
     steer: impl Fn(usize) -> (T, T),
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
-    qdot: Vec<T>,
 ) -> Motion<T> {
+    let ChassisMotion {
+        rotation,
+        cm,
+        v_cm,
+        omega_body,
+        qdot,
+    } = body;
     let omega = rotation * omega_body;
     let up = rotation * Vector3::z();
     let point = |body: &Vector3<f64>| {

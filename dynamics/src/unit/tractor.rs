@@ -4,7 +4,7 @@
 //! u = (v_Bx, v_Bz, ω_x, ω_y): body-frame velocity of the rear-axle midpoint B and the
 //! body roll and pitch rates (MODEL.md §3). N1 makes v_By = 0; N2 fixes ω_z.
 
-use super::{assemble, Chassis, Motion, MotionInput, Unit};
+use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
 use crate::krylov;
 use crate::scalar::Scalar;
 use crate::steering::{Steer, Steering};
@@ -101,7 +101,7 @@ impl Tractor {
         self.steering
             .validate()
             .map_err(|e| format!("steering: {e}"))?;
-        if !(self.wheelbase() > 0.0) {
+        if self.wheelbase().is_nan() || self.wheelbase() <= 0.0 {
             return Err(format!(
                 "the front axle must be ahead of the rear axle (wheelbase {} m)",
                 self.wheelbase()
@@ -153,14 +153,16 @@ impl Unit for Tractor {
         let wheels = &self.chassis.wheels;
         assemble(
             &self.chassis,
-            rotation,
-            Vector3::new(q[0], q[1], q[2]),
-            v_cm,
-            omega_body,
+            ChassisMotion {
+                rotation,
+                cm: Vector3::new(q[0], q[1], q[2]),
+                v_cm,
+                omega_body,
+                qdot,
+            },
             |i| wheels[i].steer.angle_rate(psi, psi_dot, mu),
             self.rear_hitch.as_ref(),
             None,
-            qdot,
         )
     }
 }

@@ -4,7 +4,7 @@
 //! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
 //! (no lateral velocity of the axle midpoint) fixes ω_z.
 
-use super::{assemble, Chassis, Motion, MotionInput, Unit};
+use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
 use crate::krylov;
 use crate::scalar::Scalar;
 use nalgebra::Vector3;
@@ -102,14 +102,16 @@ impl Unit for Trailer {
         let rates = krylov::angle_rates(&angles, &omega_body);
         assemble(
             &self.chassis,
-            rotation,
-            cm,
-            v_cm,
-            omega_body,
+            ChassisMotion {
+                rotation,
+                cm,
+                v_cm,
+                omega_body,
+                qdot: vec![rates.x, rates.y, rates.z],
+            },
             |_| (T::zero(), T::zero()),
             self.rear_hitch.as_ref(),
             self.draft.as_ref().map(|d| &d.tool),
-            vec![rates.x, rates.y, rates.z],
         )
     }
 }

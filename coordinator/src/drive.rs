@@ -1,0 +1,93 @@
+//! The run loop shared by every mode: walk the schedule, step the engine, hand each
+//! output instant to the sinks. An engine is the in-process train or the distributed
+//! lockstep; the loop neither knows nor cares which.
+
+use crate::output::Sink;
+use dynamics::integrator::Decision;
+use dynamics::{Planner, Schedule, UnitSample};
+
+/// What advances the train: one attempted step at a time.
+pub trait Engine {
+    /// Attempt a step of size h from the committed state; returns the controller's
+    /// decision (always accept for fixed-step methods).
+    fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision>;
+    /// Fix the committed time after an accepted step (exact multiples of the step).
+    fn set_time(&mut self, t: f64) -> anyhow::Result<()>;
+    /// Every unit's observables at the committed state.
+    fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>>;
+}
+
+/// How a run went.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub steps: u64,
+    pub rows: u64,
+    pub last_time: f64,
+    pub wall: std::time::Duration,
+}
+
+/// A run that stopped early: the error, and what was completed and is on disk.
+#[derive(Debug, thiserror::Error)]
+#[error("{error:#} (last completed step {steps} at t = {last_time} s; {rows} rows on disk)")]
+pub struct Failed {
+    pub error: anyhow::Error,
+    pub steps: u64,
+    pub rows: u64,
+    pub last_time: f64,
+}
+
+/// Run the schedule. Sinks are finished whatever happens, so files stay well-formed.
+pub fn drive(
+    engine: &mut dyn Engine,
+    schedule: Schedule,
+    sinks: &mut [&mut dyn Sink],
+    mut progress: impl FnMut(f64, u64),
+) -> Result<Report, Failed> {
+    let began = std::time::Instant::now();
+    let mut planner = Planner::new(schedule);
+    let mut rows = 0u64;
+    let mut emit = |engine: &mut dyn Engine, sinks: &mut [&mut dyn Sink]| -> anyhow::Result<()> {
+        let samples = engine.samples()?;
+        for s in sinks.iter_mut() {
+            s.write(&samples)?;
+        }
+        rows += 1;
+        Ok(())
+    };
+    let result = (|| -> anyhow::Result<()> {
+        emit(engine, sinks)?;
+        while let Some(h) = planner.next_step() {
+            let decision = engine.step(h, &planner)?;
+            let p = planner.record(decision);
+            if decision.accept {
+                engine.set_time(p.t)?;
+                progress(p.t, planner.steps());
+            }
+            if p.output {
+                emit(engine, sinks)?;
+            }
+        }
+        Ok(())
+    })();
+    let mut finish_error = None;
+    for s in sinks.iter_mut() {
+        if let Err(e) = s.finish() {
+            finish_error.get_or_insert(e);
+        }
+    }
+    let failed = |error| Failed {
+        error,
+        steps: planner.steps(),
+        rows,
+        last_time: planner.time(),
+    };
+    match (result, finish_error) {
+        (Err(e), _) | (Ok(()), Some(e)) => Err(failed(e)),
+        (Ok(()), None) => Ok(Report {
+            steps: planner.steps(),
+            rows,
+            last_time: planner.time(),
+            wall: began.elapsed(),
+        }),
+    }
+}

@@ -1,0 +1,47 @@
+//! The single-process reference run: the whole train in this process.
+
+use crate::drive::Engine;
+use crate::scenario::Scenario;
+use dynamics::integrator::Decision;
+use dynamics::{Planner, Train, UnitSample};
+
+/// The train integrated here.
+pub struct InProcess {
+    train: Train,
+}
+
+impl InProcess {
+    pub fn new(scenario: &Scenario) -> anyhow::Result<Self> {
+        let units = scenario.models();
+        let states = dynamics::initial::start_states(&units, &scenario.start, &scenario.forces)?;
+        let train = Train::new(
+            units,
+            scenario.forces,
+            states,
+            scenario.schedule.method,
+            0.0,
+        )?;
+        Ok(Self { train })
+    }
+}
+
+impl Engine for InProcess {
+    fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
+        let r = self
+            .train
+            .step(h, planner.tolerance(), planner.controller())?;
+        Ok(Decision {
+            accept: r.accepted,
+            h_next: r.h_next,
+        })
+    }
+
+    fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
+        self.train.set_time(t);
+        Ok(())
+    }
+
+    fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
+        Ok(self.train.samples()?)
+    }
+}

@@ -1,0 +1,93 @@
+//! Accuracy against speed for the 60 s harmonic scenario: CM position error at 60 s of
+//! RK4 at several steps against Dormand–Prince at rtol = atol = 1e-10, and wall time.
+//! `cargo run --release -p dynamics --example accuracy` (numbers for BENCHMARKS.md).
+
+use dynamics::initial::{start_states, Start};
+use dynamics::integrator::{Decision, Tolerance};
+use dynamics::machine::presets;
+use dynamics::steering::Steering;
+use dynamics::{ForceSwitches, Method, Planner, Schedule, Train};
+use std::time::Instant;
+
+fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64, u64) {
+    let steering = Steering::Harmonic {
+        amplitude: 0.1,
+        omega: 0.5,
+        phase: 0.0,
+        offset: 0.0,
+    };
+    let units = presets::paper_train(steering, 3.0, 0);
+    let start = Start {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+        speed: 3.0,
+        equilibrium: false,
+    };
+    let forces = ForceSwitches::default();
+    let y = start_states(&units, &start, &forces).unwrap();
+    let mut train = Train::new(units, forces, y, method, 0.0).unwrap();
+    let mut planner = Planner::new(Schedule {
+        method,
+        duration: 60.0,
+        step,
+        output_interval: 60.0,
+        tolerance: Tolerance {
+            rtol: tol,
+            atol: tol,
+        },
+        max_step: 0.05,
+    });
+    let began = Instant::now();
+    while let Some(h) = planner.next_step() {
+        let r = train
+            .step(h, planner.tolerance(), planner.controller())
+            .unwrap();
+        let p = planner.record(Decision {
+            accept: r.accepted,
+            h_next: r.h_next,
+        });
+        if r.accepted {
+            train.set_time(p.t);
+        }
+    }
+    let wall = began.elapsed().as_secs_f64();
+    let pos = train
+        .samples()
+        .unwrap()
+        .iter()
+        .map(|s| s.position)
+        .collect();
+    (pos, wall, planner.steps())
+}
+
+fn main() {
+    let (reference, wall, steps) = run(Method::Dopri5, 1e-3, 1e-10);
+    println!("reference: dopri5 rtol = atol = 1e-10, {steps} steps, {wall:.2} s");
+    println!("| method | step | steps | wall [s] | real-time factor | max CM position error at 60 s [m] |");
+    println!("|---|---|---|---|---|---|");
+    for h in [0.02, 0.01, 0.005, 0.002] {
+        let (pos, wall, steps) = run(Method::Rk4, h, 1e-6);
+        let err = pos
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "| rk4 | {h} s | {steps} | {wall:.3} | {:.0}× | {err:.2e} |",
+            60.0 / wall
+        );
+    }
+    for tol in [1e-6, 1e-8] {
+        let (pos, wall, steps) = run(Method::Dopri5, 1e-3, tol);
+        let err = pos
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "| dopri5 tol {tol:e} | adaptive | {steps} | {wall:.3} | {:.0}× | {err:.2e} |",
+            60.0 / wall
+        );
+    }
+}
