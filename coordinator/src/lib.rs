@@ -5,8 +5,13 @@
 
 pub mod drive;
 pub mod inprocess;
+pub mod launch;
+pub mod lockstep;
 pub mod output;
+pub mod plots;
+pub mod progress;
 pub mod scenario;
+pub mod viewer;
 
 use anyhow::Context;
 use output::{CsvSink, Sink, Summary};
@@ -20,6 +25,8 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     pub in_process: bool,
     pub quiet: bool,
+    /// How to run distributed (ignored with `in_process`).
+    pub distributed: lockstep::Options,
 }
 
 /// Outcome of a run: where the files are, and how it went.
@@ -35,8 +42,26 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     let dir = output::run_dir(&scenario, opts.out.as_deref());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
-    let mut engine = inprocess::InProcess::new(&scenario)?;
-    run_with(&scenario, &dir, &mut engine, opts.quiet)
+    if opts.in_process {
+        let mut engine = inprocess::InProcess::new(&scenario)?;
+        return run_with(&scenario, &dir, &mut engine, opts.quiet);
+    }
+    let session = node::net::open(&opts.distributed.net)?;
+    if !opts.distributed.spawn && !opts.quiet {
+        println!(
+            "waiting up to {:.0} s for nodes; start them with --connect {}",
+            opts.distributed.node_timeout.as_secs_f64(),
+            node::net::locators(&session).join(" --connect ")
+        );
+    }
+    let mut engine = lockstep::Lockstep::start(&scenario, &opts.distributed, Some(session))?;
+    let outcome = run_with(&scenario, &dir, &mut engine, opts.quiet);
+    engine.stop(if outcome.is_ok() {
+        "run complete"
+    } else {
+        "run failed"
+    });
+    outcome
 }
 
 /// Run an engine for a scenario, writing the standard files into `dir`.

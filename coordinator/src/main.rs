@@ -30,6 +30,24 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Zenoh endpoint to listen on (default tcp/127.0.0.1:0 when starting the nodes here).
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// Zenoh endpoint to connect to (a router, or another peer).
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// Do not start the nodes: wait for nodes started elsewhere with --connect.
+        #[arg(long)]
+        no_spawn: bool,
+        /// A zenoh config file (JSON5) for routers, TLS and authentication.
+        #[arg(long, value_name = "FILE")]
+        zenoh_config: Option<PathBuf>,
+        /// How long to wait for every node to appear [s] (default 30, or 300 with --no-spawn).
+        #[arg(long, value_name = "SECONDS")]
+        node_timeout: Option<f64>,
+        /// How long to wait for every node's answer to one step [s].
+        #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+        step_timeout: f64,
     },
 }
 
@@ -41,12 +59,49 @@ fn main() -> ExitCode {
             out,
             in_process,
             quiet,
+            listen,
+            connect,
+            no_spawn,
+            zenoh_config,
+            node_timeout,
+            step_timeout,
         } => {
+            let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
+            for (name, v) in [
+                ("--node-timeout", node_timeout),
+                ("--step-timeout", step_timeout),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    eprintln!("error: {name} must be a positive number of seconds");
+                    return ExitCode::from(2);
+                }
+            }
+            let listen =
+                if listen.is_empty() && zenoh_config.is_none() && (!no_spawn || connect.is_empty())
+                {
+                    vec![if no_spawn {
+                        "tcp/0.0.0.0:7447".to_string()
+                    } else {
+                        "tcp/127.0.0.1:0".to_string()
+                    }]
+                } else {
+                    listen
+                };
             let opts = coordinator::RunOptions {
                 scenario,
                 out,
                 in_process,
                 quiet,
+                distributed: coordinator::lockstep::Options {
+                    net: node::net::NetOptions {
+                        listen,
+                        connect,
+                        config_file: zenoh_config,
+                    },
+                    spawn: !no_spawn,
+                    node_timeout: std::time::Duration::from_secs_f64(node_timeout),
+                    step_timeout: std::time::Duration::from_secs_f64(step_timeout),
+                },
             };
             match coordinator::run(&opts) {
                 Ok(_) => ExitCode::SUCCESS,

@@ -28,7 +28,7 @@ struct File {
     description: Option<String>,
     run: RunSection,
     start: StartSection,
-    steering: Steering,
+    steering: SteeringSection,
     #[serde(default)]
     forces: ForceSwitches,
     #[serde(default)]
@@ -65,6 +65,45 @@ struct StartSection {
 
 fn yes() -> bool {
     true
+}
+
+/// The steering law as written: `law = "constant" | "harmonic" | "table"`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "law", rename_all = "kebab-case", deny_unknown_fields)]
+enum SteeringSection {
+    /// ψ = angle [rad].
+    Constant { angle: f64 },
+    /// ψ = offset + amplitude · sin(omega · t + phase) [rad, rad/s].
+    Harmonic {
+        amplitude: f64,
+        omega: f64,
+        #[serde(default)]
+        phase: f64,
+        #[serde(default)]
+        offset: f64,
+    },
+    /// Piecewise-linear through `points = [[t, ψ], …]` [s, rad].
+    Table { points: Vec<[f64; 2]> },
+}
+
+impl From<SteeringSection> for Steering {
+    fn from(s: SteeringSection) -> Steering {
+        match s {
+            SteeringSection::Constant { angle } => Steering::Constant { angle },
+            SteeringSection::Harmonic {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => Steering::Harmonic {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            },
+            SteeringSection::Table { points } => Steering::Table { points },
+        }
+    }
 }
 
 /// Output options.
@@ -129,7 +168,8 @@ impl Scenario {
                 .unwrap_or_default();
             err(&key, format!("{}{line}", e.message().trim()))
         })?;
-        file.steering.validate().map_err(|r| err("steering", r))?;
+        let steering: Steering = file.steering.clone().into();
+        steering.validate().map_err(|r| err("steering", r))?;
         let run = &file.run;
         let schedule = Schedule {
             method: run.integrator,
@@ -175,7 +215,7 @@ impl Scenario {
             speed: s.speed,
             equilibrium: s.equilibrium,
         };
-        let units = resolve_units(&file, set_speed).map_err(|(k, r)| err(&k, r))?;
+        let units = resolve_units(&file, &steering, set_speed).map_err(|(k, r)| err(&k, r))?;
         let steady_from = file.output.steady_from.unwrap_or(0.5 * run.duration);
         if !(steady_from.is_finite() && (0.0..run.duration).contains(&steady_from)) {
             return Err(err(
@@ -252,7 +292,11 @@ fn has_key(t: &toml::Table, key: &str) -> bool {
     }
 }
 
-fn resolve_units(file: &File, set_speed: f64) -> Result<Vec<UnitEntry>, (String, String)> {
+fn resolve_units(
+    file: &File,
+    steering: &Steering,
+    set_speed: f64,
+) -> Result<Vec<UnitEntry>, (String, String)> {
     if file.unit.is_empty() {
         return Err(("unit".into(), "a train needs at least a tractor".into()));
     }
@@ -335,11 +379,7 @@ fn resolve_units(file: &File, set_speed: f64) -> Result<Vec<UnitEntry>, (String,
             (0, "tractor") => {
                 let spec: TractorSpec = toml::Value::Table(params).try_into().map_err(de)?;
                 let h = spec.hitch_height;
-                (
-                    spec.build(file.steering.clone(), set_speed),
-                    "tractor",
-                    Some(h),
-                )
+                (spec.build(steering.clone(), set_speed), "tractor", Some(h))
             }
             (0, k) => {
                 return Err((

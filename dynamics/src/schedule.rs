@@ -105,6 +105,10 @@ impl Planner {
         &self.controller
     }
 
+    pub fn method(&self) -> Method {
+        self.schedule.method
+    }
+
     pub fn tolerance(&self) -> &Tolerance {
         &self.schedule.tolerance
     }

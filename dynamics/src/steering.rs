@@ -4,9 +4,10 @@
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
-/// A steering law ψ(t) in radians, t in seconds.
+/// A steering law ψ(t) in radians, t in seconds. (Scenario files spell it with a `law`
+/// key; the wire uses serde's default external tagging, which bincode can read.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "law", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(rename_all = "kebab-case")]
 pub enum Steering {
     /// ψ = angle.
     Constant { angle: f64 },
@@ -14,9 +15,7 @@ pub enum Steering {
     Harmonic {
         amplitude: f64,
         omega: f64,
-        #[serde(default)]
         phase: f64,
-        #[serde(default)]
         offset: f64,
     },
     /// Piecewise-linear through (t, ψ) points, held constant outside the table.

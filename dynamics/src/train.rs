@@ -1,11 +1,11 @@
 //! The whole train in one process: the reference run (MODEL.md §6, "the
 //! single-process solution"). It runs each integrator stage as the three passes of
-//! [`Link`] along the chain, exactly as the distributed nodes do over the wire.
+//! [`Member`] along the chain, exactly as the distributed nodes do over the wire.
 
 use crate::forces::ForceSwitches;
 use crate::hitch::{HitchLoad, HitchMotion};
-use crate::integrator::{Controller, ErrorSum, Method, Tolerance, UnitIntegrator};
-use crate::link::Link;
+use crate::integrator::{Controller, ErrorSum, Method, Tolerance};
+use crate::member::Member;
 use crate::sample::UnitSample;
 use crate::unit::{Unit, UnitModel};
 use crate::DynamicsError;
@@ -14,12 +14,8 @@ use nalgebra::Vector3;
 /// A train: units in order from the tractor back, each with its state.
 #[derive(Clone, Debug)]
 pub struct Train {
-    links: Vec<Link>,
-    integrators: Vec<UnitIntegrator>,
+    members: Vec<Member>,
     method: Method,
-    t: f64,
-    /// Whether the links' last evaluation was at the committed state.
-    at_committed: bool,
 }
 
 /// What happened in one attempted step.
@@ -28,6 +24,24 @@ pub struct StepReport {
     pub accepted: bool,
     pub error: f64,
     pub h_next: f64,
+}
+
+/// Check that units form a train: one tractor, then trailers, each hitched to a rear hitch.
+pub fn check_chain(units: &[UnitModel]) -> Result<(), DynamicsError> {
+    if units.is_empty() || !units[0].is_leader() || units[1..].iter().any(|u| u.is_leader()) {
+        return Err(DynamicsError::Chain(
+            "a train is one tractor followed by trailers".into(),
+        ));
+    }
+    for i in 1..units.len() {
+        if units[i - 1].rear_hitch().is_none() {
+            return Err(DynamicsError::Chain(format!(
+                "unit {} has no rear hitch for unit {i}",
+                i - 1
+            )));
+        }
+    }
+    Ok(())
 }
 
 impl Train {
@@ -39,46 +53,21 @@ impl Train {
         method: Method,
         t0: f64,
     ) -> Result<Self, DynamicsError> {
-        if units.is_empty() || !units[0].is_leader() || units[1..].iter().any(|u| u.is_leader()) {
-            return Err(DynamicsError::Chain(
-                "a train is one tractor followed by trailers".into(),
-            ));
-        }
-        for (i, u) in units.iter().enumerate().skip(1) {
-            if units[i - 1].rear_hitch().is_none() {
-                return Err(DynamicsError::Chain(format!(
-                    "unit {} has no rear hitch for unit {}",
-                    i - 1,
-                    i
-                )));
-            }
-            let _ = u;
-        }
-        let stages = method.tableau().stages();
-        let links: Vec<Link> = units.into_iter().map(|u| Link::new(u, forces)).collect();
-        let integrators = links
-            .iter()
+        check_chain(&units)?;
+        let members = units
+            .into_iter()
             .zip(states)
-            .map(|(l, y)| {
-                assert_eq!(y.len(), l.layout().len(), "state length of a unit");
-                UnitIntegrator::new(y, stages)
-            })
-            .collect();
-        Ok(Self {
-            links,
-            integrators,
-            method,
-            t: t0,
-            at_committed: false,
-        })
+            .map(|(u, y)| Member::new(u, forces, y, method, t0))
+            .collect::<Result<_, _>>()?;
+        Ok(Self { members, method })
     }
 
     pub fn time(&self) -> f64 {
-        self.t
+        self.members[0].time()
     }
 
-    pub fn links(&self) -> &[Link] {
-        &self.links
+    pub fn members(&self) -> &[Member] {
+        &self.members
     }
 
     pub fn method(&self) -> Method {
@@ -87,32 +76,30 @@ impl Train {
 
     /// Committed state of unit i.
     pub fn state(&self, i: usize) -> &[f64] {
-        self.integrators[i].state()
+        self.members[i].state()
     }
 
     /// Evaluate stage s of a step of size h from the committed state: the three passes.
     fn stage(&mut self, s: usize, h: f64) -> Result<(), DynamicsError> {
-        let tab = self.method.tableau();
-        let t = self.t + tab.c[s] * h;
         let mut front: Option<HitchMotion> = None;
-        for (link, integ) in self.links.iter_mut().zip(&mut self.integrators) {
-            front = link.forward(t, integ.stage_state(tab, s, h), front.as_ref())?;
+        for m in &mut self.members {
+            m.begin_stage(s, h);
+            front = m.forward(front.as_ref())?;
         }
         let mut rear: Option<HitchLoad> = None;
-        for link in self.links.iter_mut().rev() {
-            rear = link.backward(rear.as_ref())?;
+        for m in self.members.iter_mut().rev() {
+            rear = m.backward(rear.as_ref())?;
         }
         let mut a: Option<Vector3<f64>> = None;
-        for (link, integ) in self.links.iter_mut().zip(&mut self.integrators) {
-            a = Some(link.solve(a.as_ref(), integ.stage_rate(s)));
+        for m in &mut self.members {
+            a = Some(m.solve(a.as_ref()));
         }
-        self.at_committed = s == 0;
         Ok(())
     }
 
-    /// Make sure every link holds an evaluation at the committed state.
+    /// Make sure every member holds an evaluation at the committed state.
     pub fn evaluate(&mut self) -> Result<(), DynamicsError> {
-        if !self.at_committed {
+        if self.members[0].needs_evaluation() {
             self.stage(0, 0.0)?;
         }
         Ok(())
@@ -121,12 +108,7 @@ impl Train {
     /// Observables of every unit at the committed state.
     pub fn samples(&mut self) -> Result<Vec<UnitSample>, DynamicsError> {
         self.evaluate()?;
-        Ok(self
-            .links
-            .iter()
-            .zip(&self.integrators)
-            .map(|(l, i)| l.observe(i.state()))
-            .collect())
+        Ok(self.members.iter().map(Member::observe).collect())
     }
 
     /// Attempt one step of size h. Fixed-step methods always accept.
@@ -137,36 +119,18 @@ impl Train {
         control: &Controller,
     ) -> Result<StepReport, DynamicsError> {
         let tab = self.method.tableau();
-        for s in 0..tab.stages() {
-            if s == 0 && self.integrators[0].has_rate() {
-                continue;
-            }
+        for s in self.members[0].step_stages() {
             self.stage(s, h)?;
         }
         let (accepted, error, h_next) = if tab.e.is_some() {
-            let err = ErrorSum::norm(
-                self.integrators
-                    .iter()
-                    .zip(&self.links)
-                    .map(|(i, l)| i.error(tab, h, tol, l.layout())),
-            );
+            let err = ErrorSum::norm(self.members.iter().map(|m| m.error(tol)));
             let d = control.decide(tab, err, h);
             (d.accept, err, d.h_next)
         } else {
             (true, 0.0, h)
         };
-        if accepted {
-            for integ in &mut self.integrators {
-                integ.advance(tab, h);
-            }
-            self.t += h;
-            // With FSAL the last stage was evaluated at the new state.
-            self.at_committed = tab.fsal;
-        } else {
-            // Rejected: links now hold stage evaluations, not the committed state.
-            for integ in &mut self.integrators {
-                integ.reject();
-            }
+        for m in &mut self.members {
+            m.commit(accepted);
         }
         Ok(StepReport {
             accepted,
@@ -177,6 +141,8 @@ impl Train {
 
     /// Set the committed time exactly (avoids drift of t = Σ h in fixed-step runs).
     pub fn set_time(&mut self, t: f64) {
-        self.t = t;
+        for m in &mut self.members {
+            m.set_time(t);
+        }
     }
 }

@@ -1,1 +1,5 @@
-fn main() {}
+//! `hopper-node`: runs a hopper unit of the train (see `node`).
+
+fn main() -> std::process::ExitCode {
+    node::cli::main(node::Role::Hopper)
+}

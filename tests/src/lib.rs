@@ -49,3 +49,48 @@ pub fn shortened(name: &str, duration: f64, dir: &Path) -> PathBuf {
     std::fs::write(&path, out).unwrap();
     path
 }
+
+/// Build the real binaries once per test process (cargo test builds only test harnesses
+/// of other packages' binaries) and return the folder holding them.
+pub fn binaries() -> PathBuf {
+    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+            let status = std::process::Command::new(cargo)
+                .current_dir(root())
+                // Binaries and tests of the whole workspace: the same profile and
+                // feature set as `cargo test --workspace`, so only the binaries
+                // themselves are linked here.
+                .args(["build", "--workspace", "--bins", "--tests"])
+                .status()
+                .expect("running cargo build");
+            assert!(status.success(), "building the binaries failed");
+            let exe = std::env::current_exe().unwrap();
+            exe.parent().unwrap().parent().unwrap().to_path_buf()
+        })
+        .clone()
+}
+
+/// Text of a file.
+pub fn text(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Largest difference between two CSVs of equal shape, relative to each column's range.
+pub fn max_relative_difference(a: &Path, b: &Path) -> f64 {
+    let ((ha, ra), (hb, rb)) = (read_csv(a), read_csv(b));
+    assert_eq!(ha, hb, "headers differ");
+    assert_eq!(ra.len(), rb.len(), "row counts differ");
+    let mut worst: f64 = 0.0;
+    for c in 0..ha.len() {
+        let col: Vec<f64> = ra.iter().map(|r| r[c]).collect();
+        let range = col.iter().cloned().fold(f64::MIN, f64::max)
+            - col.iter().cloned().fold(f64::MAX, f64::min);
+        for (x, y) in ra.iter().zip(&rb) {
+            let d = (x[c] - y[c]).abs();
+            worst = worst.max(if range > 0.0 { d / range } else { d });
+        }
+    }
+    worst
+}

@@ -12,6 +12,7 @@ fn in_process_run_writes_complete_outputs() {
         out: Some(dir.join("run")),
         in_process: true,
         quiet: true,
+        distributed: Default::default(),
     })
     .unwrap();
     let s = Scenario::load(&path).unwrap();
@@ -61,6 +62,7 @@ fn bad_scenario_is_rejected_before_anything_runs() {
         out: Some(dir.join("run")),
         in_process: true,
         quiet: true,
+        distributed: Default::default(),
     })
     .unwrap_err()
     .to_string();

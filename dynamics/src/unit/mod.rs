@@ -119,7 +119,6 @@ pub trait Unit {
 
 /// One unit of any kind. An articulated tractor will be another variant.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum UnitModel {
     Tractor(Tractor),
     Trailer(Trailer),

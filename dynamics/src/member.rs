@@ -1,0 +1,147 @@
+//! One unit as a member of a train being integrated: its [`Link`] (the physics of one
+//! evaluation) and its [`UnitIntegrator`] (state and stages), with the bookkeeping of
+//! which stage is being evaluated. The in-process [`crate::Train`] and a distributed
+//! node both drive members through the same calls in the same order, which is why their
+//! numbers agree to the bit.
+
+use crate::hitch::{HitchLoad, HitchMotion};
+use crate::integrator::{ErrorSum, Method, Tableau, Tolerance, UnitIntegrator};
+use crate::link::Link;
+use crate::sample::UnitSample;
+use crate::unit::UnitModel;
+use crate::{DynamicsError, ForceSwitches};
+use nalgebra::Vector3;
+
+/// A unit, its state, and where it stands in the current step.
+#[derive(Clone, Debug)]
+pub struct Member {
+    link: Link,
+    integ: UnitIntegrator,
+    method: Method,
+    /// Committed time [s].
+    t: f64,
+    /// Stage being evaluated and the step size.
+    stage: usize,
+    h: f64,
+    /// Whether the link's last evaluation was at the committed state.
+    at_committed: bool,
+}
+
+impl Member {
+    pub fn new(
+        unit: UnitModel,
+        forces: ForceSwitches,
+        state: Vec<f64>,
+        method: Method,
+        t0: f64,
+    ) -> Result<Self, DynamicsError> {
+        unit.validate().map_err(DynamicsError::Chain)?;
+        let link = Link::new(unit, forces);
+        if state.len() != link.layout().len() {
+            return Err(DynamicsError::Chain(format!(
+                "state of {} values for a unit whose state has {}",
+                state.len(),
+                link.layout().len()
+            )));
+        }
+        Ok(Self {
+            integ: UnitIntegrator::new(state, method.tableau().stages()),
+            link,
+            method,
+            t: t0,
+            stage: 0,
+            h: 0.0,
+            at_committed: false,
+        })
+    }
+
+    pub fn link(&self) -> &Link {
+        &self.link
+    }
+
+    pub fn tableau(&self) -> &'static Tableau {
+        self.method.tableau()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    pub fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
+    /// The committed state.
+    pub fn state(&self) -> &[f64] {
+        self.integ.state()
+    }
+
+    /// The stages a step must evaluate: stage 0 is skipped when its rate at the
+    /// committed state is already known (FSAL, or an output evaluation).
+    pub fn step_stages(&self) -> std::ops::Range<usize> {
+        let first = usize::from(self.integ.has_rate());
+        first..self.tableau().stages()
+    }
+
+    /// Whether observing needs an evaluation at the committed state first.
+    pub fn needs_evaluation(&self) -> bool {
+        !self.at_committed
+    }
+
+    /// Select stage s of a step of size h (h = 0 with s = 0 evaluates the committed state).
+    pub fn begin_stage(&mut self, s: usize, h: f64) {
+        self.stage = s;
+        self.h = h;
+    }
+
+    /// Pass 1 of the selected stage.
+    pub fn forward(
+        &mut self,
+        front: Option<&HitchMotion>,
+    ) -> Result<Option<HitchMotion>, DynamicsError> {
+        let tab = self.method.tableau();
+        let t = self.t + tab.c[self.stage] * self.h;
+        let y = self.integ.stage_state(tab, self.stage, self.h);
+        self.link.forward(t, y, front)
+    }
+
+    /// Pass 2 of the selected stage.
+    pub fn backward(
+        &mut self,
+        rear: Option<&HitchLoad>,
+    ) -> Result<Option<HitchLoad>, DynamicsError> {
+        self.link.backward(rear)
+    }
+
+    /// Pass 3 of the selected stage: stores the stage's rate.
+    pub fn solve(&mut self, a_front: Option<&Vector3<f64>>) -> Vector3<f64> {
+        let a = self.link.solve(a_front, self.integ.stage_rate(self.stage));
+        self.at_committed = self.stage == 0;
+        a
+    }
+
+    /// This unit's part of the error norm of the step just computed.
+    pub fn error(&self, tol: &Tolerance) -> ErrorSum {
+        self.integ
+            .error(self.tableau(), self.h, tol, self.link.layout())
+    }
+
+    /// Accept (advance by h) or reject the step just computed.
+    pub fn commit(&mut self, accept: bool) {
+        let tab = self.tableau();
+        if accept {
+            self.integ.advance(tab, self.h);
+            self.t += self.h;
+            // With FSAL the last stage was evaluated at the new state.
+            self.at_committed = tab.fsal;
+        } else {
+            self.integ.reject();
+        }
+    }
+
+    /// Observables at the committed state (after an evaluation there).
+    pub fn observe(&self) -> UnitSample {
+        debug_assert!(self.at_committed);
+        self.link.observe(self.integ.state())
+    }
+}

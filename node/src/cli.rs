@@ -1,0 +1,78 @@
+//! The command line shared by the node binaries.
+
+use crate::net::{self, NetOptions};
+use clap::Parser;
+use proto::Role;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser, Debug)]
+#[command(
+    version,
+    about = "An agritrain unit node: integrates one unit of the train in lockstep with the others"
+)]
+struct Args {
+    /// Zenoh endpoint of the coordinator (or a router) to connect to, e.g. tcp/10.0.0.5:7447.
+    #[arg(
+        long,
+        value_name = "ENDPOINT",
+        required_unless_present = "zenoh_config"
+    )]
+    connect: Vec<String>,
+    /// Endpoint this node listens on, so that its neighbours link to it directly.
+    #[arg(long, value_name = "ENDPOINT", default_value = "tcp/127.0.0.1:0")]
+    listen: Vec<String>,
+    /// A zenoh config file (JSON5): routers, TLS, authentication.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
+    /// Node id (hex) announced in the lobby; random by default.
+    #[arg(long, value_name = "HEX", value_parser = parse_hex)]
+    id: Option<u64>,
+    /// How long to wait for a coordinator to configure this node [s].
+    #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
+    wait: f64,
+}
+
+fn parse_hex(s: &str) -> Result<u64, String> {
+    u64::from_str_radix(s, 16).map_err(|e| format!("{s:?} is not a hex node id: {e}"))
+}
+
+/// A random node id from the clock and the process id.
+pub fn random_id() -> u64 {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let mut x = nanos ^ (u64::from(std::process::id()) << 32) ^ 0x9e37_79b9_7f4a_7c15;
+    // splitmix64 finaliser
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// `main` of a node binary.
+pub fn main(role: Role) -> ExitCode {
+    let args = Args::parse();
+    if !(args.wait.is_finite() && args.wait > 0.0) {
+        eprintln!("error: --wait must be a positive number of seconds");
+        return ExitCode::from(2);
+    }
+    let opts = NetOptions {
+        listen: args.listen,
+        connect: args.connect,
+        config_file: args.zenoh_config,
+    };
+    let id = args.id.unwrap_or_else(random_id);
+    let result = net::open(&opts).and_then(|session| {
+        let r = crate::runtime::serve(&session, role, id, Duration::from_secs_f64(args.wait));
+        let _ = zenoh::Wait::wait(session.close());
+        r
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}-node {id:016x}: {e:#}", role.as_str());
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! Zenoh sessions as agritrain uses them: peers on explicit endpoints, no multicast
+//! scouting, gossip so that peers link directly, a short lease so a frozen peer is
+//! noticed, and publishers tuned for latency.
+
+use anyhow::Context;
+use std::path::PathBuf;
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::{Config, Session, Wait};
+
+/// Where a session listens and connects, and an optional zenoh config file.
+#[derive(Clone, Debug, Default)]
+pub struct NetOptions {
+    pub listen: Vec<String>,
+    pub connect: Vec<String>,
+    /// A zenoh config file (JSON5) for routers, TLS, authentication; the options above
+    /// are applied on top of it.
+    pub config_file: Option<PathBuf>,
+}
+
+/// Transport lease [ms]: a peer silent this long is taken for dead.
+pub const LEASE_MS: u64 = 3000;
+/// How long opening a session waits for its connect endpoints [ms].
+pub const CONNECT_TIMEOUT_MS: u64 = 10_000;
+
+fn list(v: &[String]) -> String {
+    let quoted: Vec<String> = v.iter().map(|s| format!("{s:?}")).collect();
+    format!("[{}]", quoted.join(","))
+}
+
+/// The zenoh configuration for these options.
+pub fn config(opts: &NetOptions) -> anyhow::Result<Config> {
+    let set = |c: &mut Config, k: &str, v: &str| {
+        c.insert_json5(k, v)
+            .map_err(|e| anyhow::anyhow!("zenoh config {k} = {v}: {e}"))
+    };
+    let mut c = match &opts.config_file {
+        Some(f) => Config::from_file(f)
+            .map_err(|e| anyhow::anyhow!("{}: not a usable zenoh config: {e}", f.display()))?,
+        None => {
+            let mut c = Config::default();
+            set(&mut c, "mode", r#""peer""#)?;
+            set(&mut c, "scouting/multicast/enabled", "false")?;
+            set(&mut c, "scouting/delay", "0")?;
+            set(&mut c, "transport/link/tx/lease", &LEASE_MS.to_string())?;
+            c
+        }
+    };
+    if !opts.listen.is_empty() {
+        set(&mut c, "listen/endpoints", &list(&opts.listen))?;
+    }
+    if !opts.connect.is_empty() {
+        set(&mut c, "connect/endpoints", &list(&opts.connect))?;
+        set(&mut c, "connect/exit_on_failure", "true")?;
+        set(
+            &mut c,
+            "connect/timeout_ms",
+            &CONNECT_TIMEOUT_MS.to_string(),
+        )?;
+    }
+    Ok(c)
+}
+
+/// Open a session.
+pub fn open(opts: &NetOptions) -> anyhow::Result<Session> {
+    let c = config(opts)?;
+    zenoh::open(c)
+        .wait()
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .with_context(|| {
+            format!(
+                "opening a zenoh session (listen {:?}, connect {:?})",
+                opts.listen, opts.connect
+            )
+        })
+}
+
+/// The endpoints this session actually listens on (ports resolved).
+pub fn locators(session: &Session) -> Vec<String> {
+    session
+        .info()
+        .locators()
+        .wait()
+        .iter()
+        .map(|l| l.to_string())
+        .collect()
+}
+
+/// A publisher for lockstep traffic: never dropped under congestion, not batched.
+pub fn publisher(
+    session: &Session,
+    key: String,
+) -> anyhow::Result<zenoh::pubsub::Publisher<'static>> {
+    session
+        .declare_publisher(key.clone())
+        .congestion_control(CongestionControl::Block)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(|e| anyhow::anyhow!("declaring publisher {key}: {e}"))
+}
+
+/// Wait until a publisher has at least one matching subscriber.
+pub fn wait_matching(
+    publisher: &zenoh::pubsub::Publisher<'static>,
+    deadline: std::time::Instant,
+) -> anyhow::Result<bool> {
+    let listener = publisher
+        .matching_listener()
+        .wait()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if publisher
+        .matching_status()
+        .wait()
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .matching()
+    {
+        return Ok(true);
+    }
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if left.is_zero() {
+            return Ok(false);
+        }
+        match listener
+            .recv_timeout(left)
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+        {
+            Some(s) if s.matching() => return Ok(true),
+            Some(_) => {}
+            None => return Ok(false),
+        }
+    }
+}

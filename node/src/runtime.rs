@@ -1,0 +1,466 @@
+//! The node's state machine (docs/protocol.md): **lobby** (announce, wait for a
+//! configuration) → **configure** (declare keys, match the neighbours, report Ready) →
+//! **run** (Step, Observe, Commit from the coordinator; the three passes with the
+//! neighbours in every stage) → **stop**. Any error sends `Failed` and ends the node.
+
+use crate::inbox::{Event, Inbox};
+use crate::net;
+use dynamics::integrator::ErrorSum;
+use dynamics::{HitchLoad, HitchMotion, Member};
+use nalgebra::Vector3;
+use proto::{
+    keys, Body, Configure, Envelope, Keys, Role, RunId, Sender, FINAL_STAGE, OBSERVE_FINAL,
+    OBSERVE_STAGE,
+};
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+use zenoh::{Session, Wait};
+
+/// Serve one unit on an open session: wait up to `wait` to be configured, then run
+/// until the coordinator stops the run. Returns when the run ends.
+pub fn serve(session: &Session, role: Role, id: u64, wait: Duration) -> anyhow::Result<()> {
+    let mut inbox = Inbox::new(&format!("{}-node {id:016x}", role.as_str()));
+    inbox.subscribe(session, &keys::configure(role, id))?;
+    let lobby = session
+        .liveliness()
+        .declare_token(keys::lobby_token(role, id))
+        .wait()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let deadline = Instant::now() + wait;
+    let (run, cfg) = loop {
+        match inbox.next(deadline) {
+            None => anyhow::bail!(
+                "no coordinator configured this {}-node within {:.0} s",
+                role.as_str(),
+                wait.as_secs_f64()
+            ),
+            Some(Event::Message { key, bytes }) => {
+                if let Some(env) = inbox.accept(&key, &bytes, None) {
+                    match env.body {
+                        Body::Configure(cfg) if cfg.node == id => break (env.run, *cfg),
+                        other => inbox.drops().drop_message(
+                            format!("unexpected {} in the lobby", other.kind()),
+                            &key,
+                        ),
+                    }
+                }
+            }
+            Some(Event::Liveliness { .. }) => {}
+        }
+    };
+    let mut node = Node::configure(session, inbox, run, cfg)?;
+    drop(lobby);
+    let result = node.run();
+    if let Err(e) = &result {
+        node.send_up(
+            0,
+            Body::Failed {
+                reason: format!("{e:#}"),
+            },
+        );
+    }
+    result
+}
+
+/// Who a hitch message comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum From {
+    Ahead,
+    Behind,
+    Coordinator,
+}
+
+/// A configured node.
+struct Node {
+    inbox: Inbox,
+    run: RunId,
+    keys: Keys,
+    index: u32,
+    units: u32,
+    member: Member,
+    tolerance_adaptive: bool,
+    /// Error tolerances of adaptive methods.
+    tol: dynamics::Tolerance,
+    deadlines: proto::Deadlines,
+    up: zenoh::pubsub::Publisher<'static>,
+    to_behind: Option<zenoh::pubsub::Publisher<'static>>,
+    to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
+    _token: zenoh::liveliness::LivelinessToken,
+    /// Valid messages that arrived before they were awaited.
+    pending: VecDeque<(From, Envelope)>,
+    /// Steps completed.
+    step: u64,
+}
+
+impl Node {
+    fn configure(
+        session: &Session,
+        mut inbox: Inbox,
+        run: RunId,
+        cfg: Configure,
+    ) -> anyhow::Result<Node> {
+        let keys = Keys::new(run);
+        let (index, units) = (cfg.index, cfg.units);
+        let member = Member::new(cfg.unit, cfg.forces, cfg.state, cfg.method, cfg.t0)?;
+        inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
+        inbox.subscribe(session, &keys.control())?;
+        if index > 0 {
+            inbox.subscribe(session, &keys.forward(index))?;
+        }
+        if index + 1 < units {
+            inbox.subscribe(session, &keys.backward(index + 1))?;
+        }
+        inbox.watch(session, &keys.coordinator_alive())?;
+        let up = net::publisher(session, keys.up(index))?;
+        let to_behind = (index + 1 < units)
+            .then(|| net::publisher(session, keys.forward(index + 1)))
+            .transpose()?;
+        let to_ahead = (index > 0)
+            .then(|| net::publisher(session, keys.backward(index)))
+            .transpose()?;
+        let token = session
+            .liveliness()
+            .declare_token(keys.alive(index))
+            .wait()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        // Declarations propagate asynchronously: wait until the coordinator and both
+        // neighbours subscribe to what this node publishes before reporting Ready.
+        let deadline = Instant::now() + Duration::from_millis(cfg.deadlines.command_ms);
+        for (what, p) in [
+            ("the coordinator", Some(&up)),
+            ("the unit behind", to_behind.as_ref()),
+            ("the unit ahead", to_ahead.as_ref()),
+        ] {
+            if let Some(p) = p {
+                anyhow::ensure!(
+                    net::wait_matching(p, deadline)?,
+                    "{} never subscribed to {}",
+                    what,
+                    p.key_expr()
+                );
+            }
+        }
+        let node = Node {
+            inbox,
+            run,
+            keys,
+            index,
+            units,
+            tolerance_adaptive: member.tableau().e.is_some(),
+            tol: cfg.tolerance,
+            member,
+            deadlines: cfg.deadlines,
+            up,
+            to_behind,
+            to_ahead,
+            _token: token,
+            pending: VecDeque::new(),
+            step: 0,
+        };
+        node.send_up(0, Body::Ready);
+        Ok(node)
+    }
+
+    fn envelope(&self, step: u64, stage: u8, body: Body) -> Vec<u8> {
+        proto::encode(&Envelope::new(
+            self.run,
+            Sender::Unit(self.index),
+            step,
+            stage,
+            body,
+        ))
+    }
+
+    fn send_up(&self, step: u64, body: Body) {
+        let _ = self.up.put(self.envelope(step, 0, body)).wait();
+    }
+
+    fn send(
+        &self,
+        to: &zenoh::pubsub::Publisher<'static>,
+        step: u64,
+        stage: u8,
+        body: Body,
+    ) -> anyhow::Result<()> {
+        to.put(self.envelope(step, stage, body))
+            .wait()
+            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", to.key_expr()))
+    }
+
+    /// Where an envelope on `key` comes from, if it is a sender we listen to there.
+    fn source(&self, key: &str, env: &Envelope) -> Option<From> {
+        if key == self.keys.control() && env.sender == Sender::Coordinator {
+            Some(From::Coordinator)
+        } else if key == self.keys.forward(self.index)
+            && env.sender == Sender::Unit(self.index.wrapping_sub(1))
+        {
+            Some(From::Ahead)
+        } else if key == self.keys.backward(self.index + 1)
+            && env.sender == Sender::Unit(self.index + 1)
+        {
+            Some(From::Behind)
+        } else {
+            None
+        }
+    }
+
+    /// Wait for the next message from `from` for (step, stage); a Stop from the
+    /// coordinator or its disappearance ends the wait with an error.
+    fn wait(
+        &mut self,
+        from: From,
+        step: u64,
+        stage: Option<u8>,
+        limit_ms: u64,
+    ) -> anyhow::Result<Envelope> {
+        let matches = |f: From, e: &Envelope| {
+            f == from && e.step == step && stage.is_none_or(|s| e.stage == s)
+        };
+        if let Some(i) = self.pending.iter().position(|(f, e)| matches(*f, e)) {
+            return Ok(self.pending.remove(i).expect("index in range").1);
+        }
+        let deadline = Instant::now() + Duration::from_millis(limit_ms);
+        loop {
+            match self.inbox.next(deadline) {
+                None => anyhow::bail!(
+                    "no {} message from {:?} for step {step} stage {stage:?} within {} ms",
+                    if from == From::Coordinator {
+                        "command"
+                    } else {
+                        "hitch"
+                    },
+                    from,
+                    limit_ms
+                ),
+                Some(Event::Liveliness { alive: false, .. }) => {
+                    anyhow::bail!("the coordinator went away")
+                }
+                Some(Event::Liveliness { .. }) => {}
+                Some(Event::Message { key, bytes }) => {
+                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                        continue;
+                    };
+                    let Some(f) = self.source(&key, &env) else {
+                        self.inbox.drops().drop_message(
+                            format!(
+                                "{} from an unexpected sender {:?}",
+                                env.body.kind(),
+                                env.sender
+                            ),
+                            &key,
+                        );
+                        continue;
+                    };
+                    if f == From::Coordinator {
+                        if let Body::Stop { reason } = &env.body {
+                            anyhow::bail!("stopped by the coordinator: {reason}");
+                        }
+                    }
+                    if matches(f, &env) {
+                        return Ok(env);
+                    }
+                    if env.step < step {
+                        self.inbox
+                            .drops()
+                            .drop_message(format!("stale {}", env.body.kind()), &key);
+                    } else if self.pending.len() < 64 {
+                        self.pending.push_back((f, env));
+                    } else {
+                        self.inbox
+                            .drops()
+                            .drop_message("too many early messages".into(), &key);
+                    }
+                }
+            }
+        }
+    }
+
+    fn run(&mut self) -> anyhow::Result<()> {
+        loop {
+            let next = self.step + 1;
+            // The next command is for the next step (Step) or the current one (Observe, Stop).
+            let env = self.wait_command()?;
+            match env.body {
+                Body::Step { t, h } if env.step == next => {
+                    self.member.set_time(t);
+                    let stages = self.member.step_stages();
+                    self.exchange(next, stages, h, false)?;
+                    let error = if self.tolerance_adaptive {
+                        self.member.error(&self.tol)
+                    } else {
+                        self.member.commit(true);
+                        ErrorSum::default()
+                    };
+                    if self.tolerance_adaptive {
+                        self.send_up(
+                            next,
+                            Body::Done {
+                                error,
+                                state: self.member.state().to_vec(),
+                            },
+                        );
+                        let verdict =
+                            self.wait(From::Coordinator, next, None, self.deadlines.command_ms)?;
+                        match verdict.body {
+                            Body::Commit { accept } => self.member.commit(accept),
+                            other => anyhow::bail!(
+                                "expected commit for step {next}, got {}",
+                                other.kind()
+                            ),
+                        }
+                    } else {
+                        self.send_up(
+                            next,
+                            Body::Done {
+                                error,
+                                state: self.member.state().to_vec(),
+                            },
+                        );
+                    }
+                    self.step = next;
+                }
+                Body::Observe { t } if env.step == self.step => {
+                    self.member.set_time(t);
+                    if self.member.needs_evaluation() {
+                        self.exchange(self.step, 0..1, 0.0, true)?;
+                    }
+                    self.send_up(self.step, Body::Sample(Box::new(self.member.observe())));
+                }
+                Body::Stop { .. } => return Ok(()),
+                other => anyhow::bail!(
+                    "unexpected {} for step {} at step {}",
+                    other.kind(),
+                    env.step,
+                    self.step
+                ),
+            }
+        }
+    }
+
+    fn wait_command(&mut self) -> anyhow::Result<Envelope> {
+        if let Some(i) = self
+            .pending
+            .iter()
+            .position(|(f, _)| *f == From::Coordinator)
+        {
+            return Ok(self.pending.remove(i).expect("index in range").1);
+        }
+        let deadline = Instant::now() + Duration::from_millis(self.deadlines.command_ms);
+        loop {
+            match self.inbox.next(deadline) {
+                None => anyhow::bail!(
+                    "no command from the coordinator within {} ms",
+                    self.deadlines.command_ms
+                ),
+                Some(Event::Liveliness { alive: false, .. }) => {
+                    anyhow::bail!("the coordinator went away")
+                }
+                Some(Event::Liveliness { .. }) => {}
+                Some(Event::Message { key, bytes }) => {
+                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                        continue;
+                    };
+                    match self.source(&key, &env) {
+                        Some(From::Coordinator) => return Ok(env),
+                        // Hitch messages of the next command can overtake the command itself.
+                        Some(f) if env.step >= self.step && self.pending.len() < 64 => {
+                            self.pending.push_back((f, env))
+                        }
+                        _ => self
+                            .inbox
+                            .drops()
+                            .drop_message(format!("stale or unexpected {}", env.body.kind()), &key),
+                    }
+                }
+            }
+        }
+    }
+
+    /// The three passes of each stage with the neighbours (MODEL.md §6), pass 3 of a
+    /// stage travelling with pass 1 of the next, then a final forward pass. `observe`
+    /// tags the passes of an evaluation at the committed state.
+    fn exchange(
+        &mut self,
+        step: u64,
+        stages: std::ops::Range<usize>,
+        h: f64,
+        observe: bool,
+    ) -> anyhow::Result<()> {
+        let leader = self.index == 0;
+        let (base, last) = if observe {
+            (OBSERVE_STAGE, OBSERVE_FINAL)
+        } else {
+            (0, FINAL_STAGE)
+        };
+        let limit = self.deadlines.neighbour_ms;
+        // Rear-hitch acceleration of the previous stage, to travel with the next message.
+        let mut accel: Option<Vector3<f64>> = None;
+        for s in stages {
+            let stage = base + s as u8;
+            let front: Option<HitchMotion> = if leader {
+                None
+            } else {
+                let env = self.wait(From::Ahead, step, Some(stage), limit)?;
+                let Body::Forward { accel: a, motion } = env.body else {
+                    anyhow::bail!("expected a forward pass from the unit ahead");
+                };
+                if let Some(a) = a {
+                    accel = Some(self.member.solve(Some(&Vector3::from(a))));
+                }
+                Some(motion.ok_or_else(|| anyhow::anyhow!("forward pass without hitch motion"))?)
+            };
+            self.member.begin_stage(s, h);
+            let rear = self.member.forward(front.as_ref())?;
+            if let Some(p) = &self.to_behind {
+                let motion = rear.ok_or_else(|| anyhow::anyhow!("unit has no rear hitch"))?;
+                self.send(
+                    p,
+                    step,
+                    stage,
+                    Body::Forward {
+                        accel: accel.take().map(Into::into),
+                        motion: Some(motion),
+                    },
+                )?;
+            }
+            let load: Option<HitchLoad> = if self.index + 1 < self.units {
+                let env = self.wait(From::Behind, step, Some(stage), limit)?;
+                let Body::Backward { load } = env.body else {
+                    anyhow::bail!("expected a backward pass from the unit behind");
+                };
+                Some(load)
+            } else {
+                None
+            };
+            let front_load = self.member.backward(load.as_ref())?;
+            if let Some(p) = &self.to_ahead {
+                let load =
+                    front_load.ok_or_else(|| anyhow::anyhow!("trailer without front load"))?;
+                self.send(p, step, stage, Body::Backward { load })?;
+            }
+            if leader {
+                accel = Some(self.member.solve(None));
+            }
+        }
+        // Final forward pass: the last stage's accelerations.
+        if !leader {
+            let env = self.wait(From::Ahead, step, Some(last), limit)?;
+            let Body::Forward { accel: Some(a), .. } = env.body else {
+                anyhow::bail!("expected the final forward pass from the unit ahead");
+            };
+            accel = Some(self.member.solve(Some(&Vector3::from(a))));
+        }
+        if let Some(p) = &self.to_behind {
+            self.send(
+                p,
+                step,
+                last,
+                Body::Forward {
+                    accel: accel.map(Into::into),
+                    motion: None,
+                },
+            )?;
+        }
+        Ok(())
+    }
+}

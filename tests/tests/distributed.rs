@@ -1,0 +1,457 @@
+//! The distributed run over zenoh against the single-process reference, and its faults.
+
+use agritrain_tests::*;
+use coordinator::lockstep::{Lockstep, Options};
+use coordinator::scenario::Scenario;
+use node::net::{self, NetOptions};
+use proto::Role;
+use std::path::{Path, PathBuf};
+use std::thread::JoinHandle;
+use std::time::Duration;
+use zenoh::Wait;
+
+/// A coordinator session listening on a fresh loopback port, and its endpoint.
+fn coordinator_session() -> (zenoh::Session, String) {
+    let s = net::open(&NetOptions {
+        listen: vec!["tcp/127.0.0.1:0".into()],
+        ..Default::default()
+    })
+    .unwrap();
+    let ep = net::locators(&s)[0].clone();
+    (s, ep)
+}
+
+/// Node threads, each with its own session, serving the given roles.
+fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
+    roles
+        .iter()
+        .map(|&role| {
+            let ep = endpoint.to_string();
+            std::thread::spawn(move || {
+                let s = net::open(&NetOptions {
+                    listen: vec!["tcp/127.0.0.1:0".into()],
+                    connect: vec![ep],
+                    config_file: None,
+                })?;
+                let r =
+                    node::runtime::serve(&s, role, node::cli::random_id(), Duration::from_secs(30));
+                let _ = s.close().wait();
+                r
+            })
+        })
+        .collect()
+}
+
+fn roles(s: &Scenario) -> Vec<Role> {
+    s.units
+        .iter()
+        .map(|u| Role::parse(&u.role).unwrap())
+        .collect()
+}
+
+fn options() -> Options {
+    Options {
+        spawn: false,
+        node_timeout: Duration::from_secs(20),
+        step_timeout: Duration::from_secs(10),
+        ..Options::default()
+    }
+}
+
+/// Run a scenario distributed with in-process nodes; returns the output folder.
+fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
+    let s = Scenario::load(path).unwrap();
+    let (session, ep) = coordinator_session();
+    let nodes = start_nodes(&ep, &roles(&s));
+    let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    engine.stop("test done");
+    for n in nodes {
+        n.join().unwrap().unwrap();
+    }
+    out
+}
+
+fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
+    let s = Scenario::load(path).unwrap();
+    let mut engine = coordinator::inprocess::InProcess::new(&s).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    out
+}
+
+/// Bitwise-equal CSVs (the floats are printed losslessly).
+fn assert_same(a: &Path, b: &Path) {
+    let (ta, tb) = (
+        text(&a.join("timeseries.csv")),
+        text(&b.join("timeseries.csv")),
+    );
+    if ta != tb {
+        panic!(
+            "time series differ: max difference {:e} of the column range",
+            max_relative_difference(&a.join("timeseries.csv"), &b.join("timeseries.csv"))
+        );
+    }
+    assert!(ta.lines().count() > 10);
+}
+
+#[test]
+fn distributed_equals_single_process_for_the_three_scenarios() {
+    let dir = scratch("three");
+    for (name, duration) in [
+        ("straight", 2.0),
+        ("constant-steer", 3.0),
+        ("harmonic-steer", 4.0),
+    ] {
+        let path = shortened(name, duration, &dir);
+        let a = run_in_process(&path, dir.join(format!("{name}-ref")));
+        let b = run_distributed(&path, dir.join(format!("{name}-dist")));
+        assert_same(&a, &b);
+    }
+}
+
+#[test]
+fn adaptive_distributed_equals_single_process() {
+    let dir = scratch("adaptive");
+    let path = shortened("harmonic-steer", 2.0, &dir);
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "integrator = \"rk4\"",
+        "integrator = \"dopri5\"\nrtol = 1e-7\natol = 1e-9",
+    );
+    std::fs::write(&path, text).unwrap();
+    let a = run_in_process(&path, dir.join("ref"));
+    let b = run_distributed(&path, dir.join("dist"));
+    assert_same(&a, &b);
+}
+
+/// A five-unit train: tractor, hopper and three seeders (the first two with rear hitches).
+fn five_units(dir: &Path) -> PathBuf {
+    let mut text = std::fs::read_to_string(shortened("harmonic-steer", 2.0, dir)).unwrap();
+    let more = "\n[[unit]]\nname = \"seeder2\"\npreset = \"jd-1840\"\nrear_hitch_behind_axle = 1.0\nrear_hitch_height = 0.6\n\n[[unit]]\nname = \"seeder3\"\npreset = \"jd-1840\"\n";
+    text = text.replace(
+        "tool_height = 0.0 }\n",
+        "tool_height = 0.0 }\nrear_hitch_behind_axle = 1.0\nrear_hitch_height = 0.6\n",
+    );
+    text.push_str(more);
+    let path = dir.join("five.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn five_unit_train_runs_distributed() {
+    let dir = scratch("five");
+    let path = five_units(&dir);
+    assert_eq!(Scenario::load(&path).unwrap().units.len(), 5);
+    let a = run_in_process(&path, dir.join("ref"));
+    let b = run_distributed(&path, dir.join("dist"));
+    assert_same(&a, &b);
+}
+
+#[test]
+fn two_distributed_runs_are_bitwise_identical() {
+    let dir = scratch("twice");
+    let path = shortened("harmonic-steer", 2.0, &dir);
+    let a = run_distributed(&path, dir.join("a"));
+    let b = run_distributed(&path, dir.join("b"));
+    assert_same(&a, &b);
+}
+
+#[test]
+fn a_node_that_never_starts_is_named() {
+    let dir = scratch("missing");
+    let s = Scenario::load(&shortened("straight", 1.0, &dir)).unwrap();
+    let (session, ep) = coordinator_session();
+    // Only the tractor and the hopper are started.
+    let nodes = start_nodes(&ep, &[Role::Tractor, Role::Hopper]);
+    let began = std::time::Instant::now();
+    let err = Lockstep::start(
+        &s,
+        &Options {
+            node_timeout: Duration::from_secs(2),
+            ..options()
+        },
+        Some(session),
+    )
+    .err()
+    .expect("the run cannot start")
+    .to_string();
+    assert!(
+        err.contains("unit 2 (seeder, a seeder-node)") && err.contains("within 2 s"),
+        "{err}"
+    );
+    assert!(began.elapsed() < Duration::from_secs(10));
+    drop(nodes); // they give up by themselves once nobody configures them
+}
+
+#[test]
+fn garbage_and_foreign_messages_change_nothing() {
+    let dir = scratch("garbage");
+    let path = shortened("harmonic-steer", 2.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let s = Scenario::load(&path).unwrap();
+    let (session, ep) = coordinator_session();
+    let nodes = start_nodes(&ep, &roles(&s));
+    let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
+    let keys = proto::Keys::new(engine.run_id());
+    // A peer that publishes garbage, messages of another version, and a foreign run's
+    // well-formed messages on every key of this run while it goes.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let ep2 = ep.clone();
+    let jammer = std::thread::spawn(move || {
+        let s = net::open(&NetOptions {
+            listen: vec!["tcp/127.0.0.1:0".into()],
+            connect: vec![ep2],
+            config_file: None,
+        })
+        .unwrap();
+        let foreign = proto::RunId(engine_run_other());
+        let mut targets = vec![keys.control()];
+        for i in 0..3 {
+            targets.extend([keys.up(i), keys.forward(i), keys.backward(i)]);
+        }
+        let mut sent = 0u64;
+        while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+            for k in &targets {
+                let env = proto::Envelope::new(
+                    foreign,
+                    proto::Sender::Coordinator,
+                    1,
+                    0,
+                    proto::Body::Step { t: 0.0, h: 1.0 },
+                );
+                let mut other_version = proto::encode(&env);
+                other_version[2] = 99;
+                for bytes in [
+                    b"\x00garbage\xff".to_vec(),
+                    proto::encode(&env),
+                    other_version,
+                ] {
+                    s.put(k.clone(), bytes).wait().unwrap();
+                    sent += 1;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let _ = s.close().wait();
+        sent
+    });
+    std::thread::sleep(Duration::from_millis(200));
+    let out = dir.join("dist");
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let drops = engine.drops();
+    engine.stop("test done");
+    let sent = jammer.join().unwrap();
+    for n in nodes {
+        n.join().unwrap().unwrap();
+    }
+    assert!(sent > 100, "jammer sent {sent}");
+    let dropped: u64 = drops.values().sum();
+    assert!(
+        dropped > 0,
+        "the coordinator saw none of the garbage: {drops:?}"
+    );
+    assert_same(&reference, &out);
+}
+
+fn engine_run_other() -> u64 {
+    0xdead_beef_dead_beef
+}
+
+// ---- real processes -----------------------------------------------------------------
+
+fn coordinator_cmd(scenario: &Path, out: &Path) -> std::process::Command {
+    let bin = binaries();
+    let mut c = std::process::Command::new(bin.join("coordinator"));
+    c.arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet");
+    c.env("AGRITRAIN_BIN_DIR", &bin);
+    c
+}
+
+#[test]
+fn real_binaries_run_and_match_the_reference() {
+    let dir = scratch("binaries");
+    let path = shortened("harmonic-steer", 3.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let out = dir.join("dist");
+    let status = coordinator_cmd(&path, &out).status().unwrap();
+    assert!(status.success(), "coordinator exited with {status}");
+    assert_same(&reference, &out);
+    // And the in-process flag of the same binary.
+    let status = coordinator_cmd(&path, &dir.join("inproc"))
+        .arg("--in-process")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_same(&reference, &dir.join("inproc"));
+}
+
+/// Children of a process, by their command line.
+fn children_of(pid: u32) -> Vec<(u32, String)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(p) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else {
+            continue;
+        };
+        let after = stat.rsplit_once(')').map(|x| x.1).unwrap_or("");
+        let ppid: u32 = after
+            .split_whitespace()
+            .nth(1)
+            .and_then(|x| x.parse().ok())
+            .unwrap_or(0);
+        if ppid == pid {
+            let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline"))
+                .unwrap_or_default()
+                .replace('\0', " ");
+            out.push((p, cmd));
+        }
+    }
+    out
+}
+
+/// Start a long distributed run, wait until some rows are on disk, then do `fault` to the
+/// hopper's node process. Returns (exit status, stderr, CSV path).
+fn fault_run(
+    name: &str,
+    step_timeout: &str,
+    fault: impl FnOnce(u32),
+) -> (std::process::ExitStatus, String, PathBuf) {
+    let dir = scratch(name);
+    let path = shortened("harmonic-steer", 60.0, &dir);
+    let out = dir.join("run");
+    let mut child = coordinator_cmd(&path, &out)
+        .args(["--step-timeout", step_timeout])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("timeseries.csv");
+    let began = std::time::Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(&csv)
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if rows > 20 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "the run ended early ({status}): {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        assert!(
+            began.elapsed() < Duration::from_secs(120),
+            "the run did not get going"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let hopper = children_of(child.id())
+        .into_iter()
+        .find(|(_, c)| c.contains("hopper-node"))
+        .expect("hopper-node running");
+    fault(hopper.0);
+    let out = child.wait_with_output().unwrap();
+    let _ = std::process::Command::new("kill")
+        .args(["-9", &hopper.0.to_string()])
+        .stderr(std::process::Stdio::null())
+        .status();
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        csv,
+    )
+}
+
+/// Every completed step is on disk: each line complete, and every output instant up to
+/// the last completed step written (the one being observed when the node failed may be
+/// missing).
+fn check_files_hold_completed_steps(stderr: &str, csv: &Path) {
+    let (header, rows) = read_csv(csv);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let number = |after: &str| -> u64 {
+        stderr
+            .split(after)
+            .nth(1)
+            .and_then(|s| s.split_whitespace().next())
+            .and_then(|s| s.trim_end_matches(';').parse().ok())
+            .unwrap_or_else(|| panic!("no '{after}' in: {stderr}"))
+    };
+    let last_step = number("last completed step ");
+    let on_disk = number("s; ");
+    assert_eq!(rows.len() as u64, on_disk, "{stderr}");
+    // Output every 5 steps (0.05 s at 0.01 s): rows at steps 0, 5, 10, …
+    assert!(
+        (last_step / 5..=last_step / 5 + 1).contains(&on_disk),
+        "{stderr}"
+    );
+    assert!(last_step > 50, "{stderr}");
+}
+
+#[test]
+fn a_killed_node_stops_the_run_with_its_name() {
+    let (status, stderr, csv) = fault_run("killed", "10", |pid| {
+        std::process::Command::new("kill")
+            .args(["-9", &pid.to_string()])
+            .status()
+            .unwrap();
+    });
+    assert!(!status.success());
+    assert!(
+        stderr.contains("hopper") && stderr.contains("last completed step"),
+        "{stderr}"
+    );
+    check_files_hold_completed_steps(&stderr, &csv);
+}
+
+#[test]
+fn a_frozen_node_is_caught_by_the_deadline() {
+    let (status, stderr, csv) = fault_run("frozen", "1", |pid| {
+        std::process::Command::new("kill")
+            .args(["-STOP", &pid.to_string()])
+            .status()
+            .unwrap();
+    });
+    assert!(!status.success());
+    assert!(
+        stderr.contains("hopper") && stderr.contains("last completed step"),
+        "{stderr}"
+    );
+    check_files_hold_completed_steps(&stderr, &csv);
+}
+
+#[test]
+fn binaries_answer_help_and_reject_bad_arguments() {
+    let bin = binaries();
+    for b in ["coordinator", "tractor-node", "hopper-node", "seeder-node"] {
+        let out = std::process::Command::new(bin.join(b))
+            .arg("--help")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{b} --help");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{b}"
+        );
+        let out = std::process::Command::new(bin.join(b))
+            .arg("--bogus")
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{b} --bogus");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("Usage"),
+            "{b}"
+        );
+    }
+}
