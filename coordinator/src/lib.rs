@@ -27,6 +27,30 @@ pub struct RunOptions {
     pub quiet: bool,
     /// How to run distributed (ignored with `in_process`).
     pub distributed: lockstep::Options,
+    /// Where the rerun recording goes (`recording.rrd` in the run folder by default).
+    pub rerun: viewer::RerunTarget,
+}
+
+/// What a run writes besides `timeseries.csv` and `summary.json`.
+#[derive(Debug, Clone, Default)]
+pub struct Extras {
+    /// The rerun recording and live viewer.
+    pub rerun: viewer::RerunTarget,
+    /// The figures as PNG (fig6-wheel-speeds.png, fig7-cm-velocities.png, hitch-forces.png).
+    pub plots: bool,
+    /// No progress bar and no closing line.
+    pub quiet: bool,
+}
+
+impl Extras {
+    /// Only the CSV and the summary, silently (tests).
+    pub fn none() -> Self {
+        Extras {
+            rerun: viewer::RerunTarget::Off,
+            plots: false,
+            quiet: true,
+        }
+    }
 }
 
 /// Outcome of a run: where the files are, and how it went.
@@ -42,9 +66,14 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     let dir = output::run_dir(&scenario, opts.out.as_deref());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
+    let extras = Extras {
+        rerun: opts.rerun.clone(),
+        plots: true,
+        quiet: opts.quiet,
+    };
     if opts.in_process {
         let mut engine = inprocess::InProcess::new(&scenario)?;
-        return run_with(&scenario, &dir, &mut engine, opts.quiet);
+        return run_with(&scenario, &dir, &mut engine, &extras);
     }
     let session = node::net::open(&opts.distributed.net)?;
     if !opts.distributed.spawn && !opts.quiet {
@@ -55,7 +84,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         );
     }
     let mut engine = lockstep::Lockstep::start(&scenario, &opts.distributed, Some(session))?;
-    let outcome = run_with(&scenario, &dir, &mut engine, opts.quiet);
+    let outcome = run_with(&scenario, &dir, &mut engine, &extras);
     engine.stop(if outcome.is_ok() {
         "run complete"
     } else {
@@ -64,20 +93,33 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     outcome
 }
 
-/// Run an engine for a scenario, writing the standard files into `dir`.
+/// Run an engine for a scenario, writing the files of a run into `dir`.
 pub fn run_with(
     scenario: &Scenario,
     dir: &Path,
     engine: &mut dyn drive::Engine,
-    quiet: bool,
+    extras: &Extras,
 ) -> anyhow::Result<RunOutcome> {
+    let quiet = extras.quiet;
     let mut csv = CsvSink::create(&dir.join("timeseries.csv"), scenario)?;
     let mut summary = Summary::new(&dir.join("summary.json"), scenario);
+    let mut plots = extras.plots.then(|| plots::PlotSink::new(scenario, dir));
+    let mut rerun = viewer::RerunSink::new(&extras.rerun, scenario, dir)?;
+    let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
     let began = std::time::Instant::now();
     let result = {
         let mut sinks: Vec<&mut dyn Sink> = vec![&mut csv, &mut summary];
-        drive::drive(engine, scenario.schedule, &mut sinks, |_, _| {})
+        if let Some(p) = plots.as_mut() {
+            sinks.push(p);
+        }
+        if let Some(r) = rerun.as_mut() {
+            sinks.push(r);
+        }
+        drive::drive(engine, scenario.schedule, &mut sinks, |t, steps| {
+            progress.update(t, steps)
+        })
     };
+    progress.finish();
     let wall = began.elapsed().as_secs_f64();
     summary.stats = serde_json::json!({
         "scenario": scenario.name,

@@ -48,6 +48,10 @@ enum Command {
         /// How long to wait for every node's answer to one step [s].
         #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
         step_timeout: f64,
+        /// Rerun: `spawn` (start the viewer), `connect [URL]`, `save FILE.rrd`, `off`.
+        /// By default the run saves recording.rrd in its output folder.
+        #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
+        rerun: Vec<String>,
     },
 }
 
@@ -65,7 +69,21 @@ fn main() -> ExitCode {
             zenoh_config,
             node_timeout,
             step_timeout,
+            rerun,
         } => {
+            let rerun = match rerun.split_first() {
+                None => coordinator::viewer::RerunTarget::default(),
+                Some((mode, arg)) => match coordinator::viewer::RerunTarget::parse(
+                    mode,
+                    arg.first().map(String::as_str),
+                ) {
+                    Ok(t) => t,
+                    Err(e) => {
+                        eprintln!("error: {e:#}");
+                        return ExitCode::from(2);
+                    }
+                },
+            };
             let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
             for (name, v) in [
                 ("--node-timeout", node_timeout),
@@ -102,6 +120,7 @@ fn main() -> ExitCode {
                     node_timeout: std::time::Duration::from_secs_f64(node_timeout),
                     step_timeout: std::time::Duration::from_secs_f64(step_timeout),
                 },
+                rerun,
             };
             match coordinator::run(&opts) {
                 Ok(_) => ExitCode::SUCCESS,

@@ -114,7 +114,8 @@ fn main() {
     let began = Instant::now();
     let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap();
     let setup = began.elapsed();
-    let outcome = coordinator::run_with(&s, &dir, &mut engine, true).unwrap();
+    let outcome =
+        coordinator::run_with(&s, &dir, &mut engine, &coordinator::Extras::none()).unwrap();
     engine.stop("bench done");
     for n in nodes {
         n.join().unwrap();

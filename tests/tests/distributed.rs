@@ -65,7 +65,7 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
     let nodes = start_nodes(&ep, &roles(&s));
     let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
     engine.stop("test done");
     for n in nodes {
         n.join().unwrap().unwrap();
@@ -77,7 +77,7 @@ fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
     let mut engine = coordinator::inprocess::InProcess::new(&s).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
     out
 }
 
@@ -241,7 +241,7 @@ fn garbage_and_foreign_messages_change_nothing() {
     std::thread::sleep(Duration::from_millis(200));
     let out = dir.join("dist");
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, true).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let drops = engine.drops();
     engine.stop("test done");

@@ -13,6 +13,7 @@ fn in_process_run_writes_complete_outputs() {
         in_process: true,
         quiet: true,
         distributed: Default::default(),
+        rerun: coordinator::viewer::RerunTarget::Off,
     })
     .unwrap();
     let s = Scenario::load(&path).unwrap();
@@ -63,6 +64,7 @@ fn bad_scenario_is_rejected_before_anything_runs() {
         in_process: true,
         quiet: true,
         distributed: Default::default(),
+        rerun: coordinator::viewer::RerunTarget::Off,
     })
     .unwrap_err()
     .to_string();
