@@ -848,6 +848,8 @@ type Row = (u64, Vec<UnitSample>);
 const LIVE_QUEUE: usize = 16_384;
 /// How long the end of a run waits for the viewer to take the last rows.
 const LIVE_FLUSH: Duration = Duration::from_secs(2);
+/// How long the end of a run waits for the viewer's stream to close, once flushed.
+const LIVE_CLOSE: Duration = Duration::from_secs(1);
 
 /// The viewer's recorder: fed without waiting, abandoned if it stalls.
 struct Live {
@@ -920,6 +922,13 @@ impl RerunSink {
                     self.path.display()
                 ),
                 _ => {
+                    // Flushed: give its stream a moment to close the connection cleanly.
+                    let began = std::time::Instant::now();
+                    while live.handle.as_ref().is_some_and(|h| !h.is_finished())
+                        && began.elapsed() < LIVE_CLOSE
+                    {
+                        std::thread::sleep(Duration::from_millis(10));
+                    }
                     if let Some(h) = live.handle.take().filter(|h| h.is_finished()) {
                         let _ = h.join();
                     }

@@ -204,8 +204,51 @@ impl Node {
         }
     }
 
+    /// The next valid message of this run from a sender we listen to, or `None` at the
+    /// deadline. Anything else is dropped and counted; the coordinator's disappearance
+    /// is an error.
+    fn next_valid(&mut self, deadline: Instant) -> anyhow::Result<Option<(From, Envelope)>> {
+        loop {
+            match self.inbox.next(deadline) {
+                None => return Ok(None),
+                Some(Event::Liveliness { alive: false, .. }) => {
+                    anyhow::bail!("the coordinator went away")
+                }
+                Some(Event::Liveliness { .. }) => {}
+                Some(Event::Message { key, bytes }) => {
+                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                        continue;
+                    };
+                    match self.source(&key, &env) {
+                        Some(f) => return Ok(Some((f, env))),
+                        None => {
+                            let reason = format!(
+                                "{} from an unexpected sender {:?}",
+                                env.body.kind(),
+                                env.sender
+                            );
+                            self.inbox.drops().drop_message(reason, &key);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Keep a message that arrived before it is awaited (bounded), or drop a stale one.
+    fn keep_for_later(&mut self, from: From, env: Envelope, current: u64) {
+        if env.step >= current && self.pending.len() < 64 {
+            self.pending.push_back((from, env));
+        } else {
+            self.inbox.drops().drop_message(
+                format!("stale or unexpected {}", env.body.kind()),
+                "a run key",
+            );
+        }
+    }
+
     /// Wait for the next message from `from` for (step, stage); a Stop from the
-    /// coordinator or its disappearance ends the wait with an error.
+    /// coordinator ends the wait with an error.
     fn wait(
         &mut self,
         from: From,
@@ -221,57 +264,18 @@ impl Node {
         }
         let deadline = Instant::now() + Duration::from_millis(limit_ms);
         loop {
-            match self.inbox.next(deadline) {
-                None => anyhow::bail!(
-                    "no {} message from {:?} for step {step} stage {stage:?} within {} ms",
-                    if from == From::Coordinator {
-                        "command"
-                    } else {
-                        "hitch"
-                    },
-                    from,
-                    limit_ms
-                ),
-                Some(Event::Liveliness { alive: false, .. }) => {
-                    anyhow::bail!("the coordinator went away")
-                }
-                Some(Event::Liveliness { .. }) => {}
-                Some(Event::Message { key, bytes }) => {
-                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
-                        continue;
-                    };
-                    let Some(f) = self.source(&key, &env) else {
-                        self.inbox.drops().drop_message(
-                            format!(
-                                "{} from an unexpected sender {:?}",
-                                env.body.kind(),
-                                env.sender
-                            ),
-                            &key,
-                        );
-                        continue;
-                    };
-                    if f == From::Coordinator {
-                        if let Body::Stop { reason } = &env.body {
-                            anyhow::bail!("stopped by the coordinator: {reason}");
-                        }
-                    }
-                    if matches(f, &env) {
-                        return Ok(env);
-                    }
-                    if env.step < step {
-                        self.inbox
-                            .drops()
-                            .drop_message(format!("stale {}", env.body.kind()), &key);
-                    } else if self.pending.len() < 64 {
-                        self.pending.push_back((f, env));
-                    } else {
-                        self.inbox
-                            .drops()
-                            .drop_message("too many early messages".into(), &key);
-                    }
-                }
+            let Some((f, env)) = self.next_valid(deadline)? else {
+                anyhow::bail!(
+                    "no message from {from:?} for step {step} stage {stage:?} within {limit_ms} ms"
+                );
+            };
+            if let (From::Coordinator, Body::Stop { reason }) = (f, &env.body) {
+                anyhow::bail!("stopped by the coordinator: {reason}");
             }
+            if matches(f, &env) {
+                return Ok(env);
+            }
+            self.keep_for_later(f, env, step);
         }
     }
 
@@ -337,6 +341,8 @@ impl Node {
         }
     }
 
+    /// The coordinator's next command. Hitch messages of that command can overtake it;
+    /// they are kept for the exchange.
     fn wait_command(&mut self) -> anyhow::Result<Envelope> {
         if let Some(i) = self
             .pending
@@ -347,32 +353,16 @@ impl Node {
         }
         let deadline = Instant::now() + Duration::from_millis(self.deadlines.command_ms);
         loop {
-            match self.inbox.next(deadline) {
-                None => anyhow::bail!(
+            let Some((f, env)) = self.next_valid(deadline)? else {
+                anyhow::bail!(
                     "no command from the coordinator within {} ms",
                     self.deadlines.command_ms
-                ),
-                Some(Event::Liveliness { alive: false, .. }) => {
-                    anyhow::bail!("the coordinator went away")
-                }
-                Some(Event::Liveliness { .. }) => {}
-                Some(Event::Message { key, bytes }) => {
-                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
-                        continue;
-                    };
-                    match self.source(&key, &env) {
-                        Some(From::Coordinator) => return Ok(env),
-                        // Hitch messages of the next command can overtake the command itself.
-                        Some(f) if env.step >= self.step && self.pending.len() < 64 => {
-                            self.pending.push_back((f, env))
-                        }
-                        _ => self
-                            .inbox
-                            .drops()
-                            .drop_message(format!("stale or unexpected {}", env.body.kind()), &key),
-                    }
-                }
+                );
+            };
+            if f == From::Coordinator {
+                return Ok(env);
             }
+            self.keep_for_later(f, env, self.step);
         }
     }
 
