@@ -66,27 +66,26 @@ fn main() {
     println!("reference: dopri5 rtol = atol = 1e-10, {steps} steps, {wall:.2} s");
     println!("| method | step | steps | wall [s] | real-time factor | max CM position error at 60 s [m] |");
     println!("|---|---|---|---|---|---|");
-    for h in [0.02, 0.01, 0.005, 0.002] {
-        let (pos, wall, steps) = run(Method::Rk4, h, 1e-6);
+    let cases = [0.02, 0.01, 0.005, 0.002]
+        .map(|h| (Method::Rk4, h, 1e-6, format!("| rk4 | {h} s")))
+        .into_iter()
+        .chain([1e-6, 1e-8].map(|tol| {
+            (
+                Method::Dopri5,
+                1e-3,
+                tol,
+                format!("| dopri5 tol {tol:e} | adaptive"),
+            )
+        }));
+    for (method, step, tol, label) in cases {
+        let (pos, wall, steps) = run(method, step, tol);
         let err = pos
             .iter()
             .zip(&reference)
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         println!(
-            "| rk4 | {h} s | {steps} | {wall:.3} | {:.0}× | {err:.2e} |",
-            60.0 / wall
-        );
-    }
-    for tol in [1e-6, 1e-8] {
-        let (pos, wall, steps) = run(Method::Dopri5, 1e-3, tol);
-        let err = pos
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
-        println!(
-            "| dopri5 tol {tol:e} | adaptive | {steps} | {wall:.3} | {:.0}× | {err:.2e} |",
+            "{label} | {steps} | {wall:.3} | {:.0}× | {err:.2e} |",
             60.0 / wall
         );
     }

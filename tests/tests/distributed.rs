@@ -399,11 +399,12 @@ fn check_files_hold_completed_steps(stderr: &str, csv: &Path) {
     assert!(last_step > 50, "{stderr}");
 }
 
-#[test]
-fn a_killed_node_stops_the_run_with_its_name() {
-    let (status, stderr, csv) = fault_run("killed", "10", |pid| {
+/// Send `signal` to the hopper's node mid-run: the run must stop, naming the node and
+/// the last completed step, with every completed output on disk.
+fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str) {
+    let (status, stderr, csv) = fault_run(name, step_timeout, |pid| {
         std::process::Command::new("kill")
-            .args(["-9", &pid.to_string()])
+            .args([signal, &pid.to_string()])
             .status()
             .unwrap();
     });
@@ -416,19 +417,13 @@ fn a_killed_node_stops_the_run_with_its_name() {
 }
 
 #[test]
+fn a_killed_node_stops_the_run_with_its_name() {
+    fault_stops_the_run("killed", "10", "-9");
+}
+
+#[test]
 fn a_frozen_node_is_caught_by_the_deadline() {
-    let (status, stderr, csv) = fault_run("frozen", "1", |pid| {
-        std::process::Command::new("kill")
-            .args(["-STOP", &pid.to_string()])
-            .status()
-            .unwrap();
-    });
-    assert!(!status.success());
-    assert!(
-        stderr.contains("hopper") && stderr.contains("last completed step"),
-        "{stderr}"
-    );
-    check_files_hold_completed_steps(&stderr, &csv);
+    fault_stops_the_run("frozen", "1", "-STOP");
 }
 
 #[test]
