@@ -3,7 +3,7 @@
 //! lockstep; the loop neither knows nor cares which.
 
 use crate::output::Sink;
-use dynamics::integrator::Decision;
+use dynamics::Decision;
 use dynamics::{Planner, Schedule, UnitSample};
 
 /// What advances the train: one attempted step at a time.

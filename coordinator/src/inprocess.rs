@@ -2,7 +2,7 @@
 
 use crate::drive::Engine;
 use crate::scenario::Scenario;
-use dynamics::integrator::Decision;
+use dynamics::Decision;
 use dynamics::{Planner, Train, UnitSample};
 
 /// The train integrated here.
@@ -13,7 +13,7 @@ pub struct InProcess {
 impl InProcess {
     pub fn new(scenario: &Scenario) -> anyhow::Result<Self> {
         let units = scenario.models();
-        let states = dynamics::initial::start_states(&units, &scenario.start, &scenario.forces)?;
+        let states = dynamics::start_states(&units, &scenario.start, &scenario.forces)?;
         let train = Train::new(
             units,
             scenario.forces,

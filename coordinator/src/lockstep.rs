@@ -7,7 +7,7 @@ use crate::drive::Engine;
 use crate::launch::{self, Children};
 use crate::scenario::Scenario;
 use anyhow::Context;
-use dynamics::integrator::{Decision, ErrorSum};
+use dynamics::{Decision, ErrorSum};
 use dynamics::{Planner, UnitSample};
 use node::inbox::{Event, Inbox};
 use node::net::{self, NetOptions};
@@ -198,7 +198,7 @@ impl Lockstep {
 
         // Configure every node with its unit and initial state.
         let models = scenario.models();
-        let states = dynamics::initial::start_states(&models, &scenario.start, &scenario.forces)?;
+        let states = dynamics::start_states(&models, &scenario.start, &scenario.forces)?;
         let deadlines = Deadlines {
             neighbour_ms: opts.step_timeout.as_millis() as u64,
             command_ms: (opts.step_timeout.as_millis() as u64).max(30_000) * 2,

@@ -3,7 +3,7 @@
 //! paper's values, MODEL.md §7).
 
 use crate::scenario::Scenario;
-use dynamics::analysis::{peak_to_peak, period};
+use dynamics::{peak_to_peak, period};
 use dynamics::{Powers, UnitSample};
 use serde_json::json;
 use std::fs::File;

@@ -2,11 +2,11 @@
 //! outputs. Every value is checked on reading; an error names the file, the key and
 //! the reason.
 
-use dynamics::initial::Start;
-use dynamics::integrator::{Method, Tolerance};
-use dynamics::machine::{presets, TractorSpec, TrailerSpec};
-use dynamics::steering::Steering;
+use dynamics::Start;
+use dynamics::Steering;
+use dynamics::{presets, TractorSpec, TrailerSpec};
 use dynamics::{ForceSwitches, Schedule, UnitModel};
+use dynamics::{Method, Tolerance};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -418,14 +418,9 @@ fn resolve_units(
                 ))
             }
         };
-        model.validate().map_err(|r| {
-            let key = r
-                .split(" = ")
-                .next()
-                .and_then(|k| k.split_whitespace().last())
-                .unwrap_or("-");
-            (format!("{at}.{key}"), r.clone())
-        })?;
+        model
+            .validate()
+            .map_err(|e| (format!("{at}.{}", e.key), e.reason))?;
         let role = role.unwrap_or_else(|| role_default.to_string());
         if !matches!(role.as_str(), "tractor" | "hopper" | "seeder") {
             return Err((

@@ -10,7 +10,7 @@ use crate::output::{columns, row, Sink};
 use crate::plots::PALETTE;
 use crate::scenario::{Scenario, UnitEntry};
 use anyhow::Context;
-use dynamics::steering::Steer;
+use dynamics::Steer;
 use dynamics::{krylov, Unit, UnitModel, UnitSample};
 use nalgebra::{Matrix3, Vector3};
 use rerun::RecordingStream;

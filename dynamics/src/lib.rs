@@ -30,15 +30,37 @@ pub mod train;
 pub mod unit;
 pub mod wheel;
 
+pub use analysis::{peak_to_peak, period};
 pub use forces::{ForceSwitches, Powers};
 pub use hitch::{HitchLoad, HitchMotion};
-pub use integrator::{Method, Tolerance};
+pub use initial::{start_states, Start};
+pub use integrator::{Decision, ErrorSum, Method, Tolerance};
 pub use link::Link;
+pub use machine::{presets, TractorSpec, TrailerSpec};
 pub use member::Member;
 pub use sample::{UnitSample, WheelSample};
 pub use schedule::{Planner, Schedule};
+pub use state::Layout;
+pub use steering::{Steer, Steering};
 pub use train::Train;
 pub use unit::{Unit, UnitModel};
+
+/// A parameter that fails its check: its key (dotted, as the unit names it) and why.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct ParamError {
+    pub key: String,
+    pub reason: String,
+}
+
+impl ParamError {
+    pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+}
 
 /// What can go wrong while computing the motion.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -35,7 +35,8 @@ impl Member {
         method: Method,
         t0: f64,
     ) -> Result<Self, DynamicsError> {
-        unit.validate().map_err(DynamicsError::Chain)?;
+        unit.validate()
+            .map_err(|e| DynamicsError::Chain(e.to_string()))?;
         let link = Link::new(unit, forces);
         if state.len() != link.layout().len() {
             return Err(DynamicsError::Chain(format!(

@@ -6,6 +6,7 @@
 
 use crate::scalar::Scalar;
 use crate::steering::Steer;
+use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -96,7 +97,7 @@ impl Wheel {
     }
 
     /// What is wrong with these parameters, if anything.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let checks: [(&str, f64, bool); 6] = [
             ("radius", self.radius, self.radius > 0.0),
             ("stiffness", self.stiffness, self.stiffness > 0.0),
@@ -119,14 +120,17 @@ impl Wheel {
         ];
         for (key, value, ok) in checks {
             if !value.is_finite() || !ok {
-                return Err(format!(
-                    "wheel {}: {key} = {value} is not physical",
-                    self.name
+                return Err(ParamError::new(
+                    key,
+                    format!("wheel {}: {value} is not physical", self.name),
                 ));
             }
         }
         if !self.centre.iter().all(|x| x.is_finite()) {
-            return Err(format!("wheel {}: centre is not finite", self.name));
+            return Err(ParamError::new(
+                "centre",
+                format!("wheel {}: not finite", self.name),
+            ));
         }
         Ok(())
     }

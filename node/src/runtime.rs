@@ -5,7 +5,7 @@
 
 use crate::inbox::{Event, Inbox};
 use crate::net;
-use dynamics::integrator::ErrorSum;
+use dynamics::ErrorSum;
 use dynamics::{HitchLoad, HitchMotion, Member};
 use nalgebra::Vector3;
 use proto::{

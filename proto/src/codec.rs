@@ -73,13 +73,13 @@ mod tests {
 
     /// A full configuration: the paper's seeder and tractor models travel intact.
     fn configure() -> Configure {
-        let steering = dynamics::steering::Steering::Harmonic {
+        let steering = dynamics::Steering::Harmonic {
             amplitude: 0.1,
             omega: 0.5,
             phase: 0.0,
             offset: 0.0,
         };
-        let units = dynamics::machine::presets::paper_train(steering, 3.0, 0);
+        let units = dynamics::presets::paper_train(steering, 3.0, 0);
         Configure {
             node: 7,
             index: 0,
@@ -100,10 +100,10 @@ mod tests {
 
     #[test]
     fn every_unit_model_round_trips() {
-        let steering = dynamics::steering::Steering::Table {
+        let steering = dynamics::Steering::Table {
             points: vec![[0.0, 0.0], [1.0, 0.2]],
         };
-        for unit in dynamics::machine::presets::paper_train(steering, 3.0, 1) {
+        for unit in dynamics::presets::paper_train(steering, 3.0, 1) {
             let mut c = configure();
             c.unit = unit;
             let m = Envelope::new(

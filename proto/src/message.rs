@@ -1,7 +1,7 @@
 //! Messages and their envelope. Physical quantities are SI and travel as full-precision
 //! f64 (bincode writes floats as their 8 bytes).
 
-use dynamics::integrator::{ErrorSum, Method, Tolerance};
+use dynamics::{ErrorSum, Method, Tolerance};
 use dynamics::{ForceSwitches, HitchLoad, HitchMotion, UnitModel, UnitSample};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -100,7 +100,7 @@ pub struct Configure {
     pub method: Method,
     /// Error tolerances of adaptive methods.
     pub tolerance: Tolerance,
-    /// Initial state of the unit (layout of `dynamics::state::Layout`) and time [s].
+    /// Initial state of the unit (layout of `dynamics::Layout`) and time [s].
     pub state: Vec<f64>,
     pub t0: f64,
     pub deadlines: Deadlines,

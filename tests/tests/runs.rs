@@ -74,3 +74,45 @@ fn bad_scenario_is_rejected_before_anything_runs() {
     );
     assert!(!dir.join("run").exists());
 }
+
+/// Regression guard: short runs of every shipped scenario kind (and an adaptive and a
+/// five-unit train) reproduce the committed `tests/golden/*.csv` byte for byte. Only a
+/// deliberate physics change may update them: `AGRITRAIN_BLESS=1 cargo test golden`,
+/// in a commit of its own that says why.
+#[test]
+fn golden_outputs_are_byte_identical() {
+    let golden = root().join("tests/golden");
+    let bless = std::env::var_os("AGRITRAIN_BLESS").is_some();
+    let dir = scratch("golden");
+    let mut names: Vec<String> = std::fs::read_dir(&golden)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into())
+        })
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 5, "golden scenarios: {names:?}");
+    let mut failures = Vec::new();
+    for name in &names {
+        let s = Scenario::load(&golden.join(format!("{name}.toml"))).unwrap();
+        let out = dir.join(name);
+        std::fs::create_dir_all(&out).unwrap();
+        let mut engine = coordinator::inprocess::InProcess::new(&s).unwrap();
+        coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+        let got = out.join("timeseries.csv");
+        let want = golden.join(format!("{name}.csv"));
+        if bless {
+            std::fs::copy(&got, &want).unwrap();
+            continue;
+        }
+        if text(&got) != text(&want) {
+            failures.push(format!(
+                "{name}: timeseries.csv differs from {} (max difference {:e} of a column's range)",
+                want.display(),
+                max_relative_difference(&got, &want)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

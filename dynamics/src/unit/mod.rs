@@ -14,6 +14,7 @@ use crate::hitch::HitchMotion;
 use crate::krylov;
 use crate::scalar::Scalar;
 use crate::wheel::Wheel;
+use crate::ParamError;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -30,19 +31,25 @@ pub struct Chassis {
 
 impl Chassis {
     /// What is wrong with these parameters, if anything.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         if !(self.mass.is_finite() && self.mass > 0.0) {
-            return Err(format!("mass = {} must be a positive number", self.mass));
+            return Err(ParamError::new(
+                "mass",
+                format!("{} must be a positive number", self.mass),
+            ));
         }
         let j = &self.inertia;
         if !j.iter().all(|x| x.is_finite()) || (j - j.transpose()).norm() > 1e-9 * j.norm() {
-            return Err("inertia must be a finite symmetric tensor".into());
+            return Err(ParamError::new(
+                "inertia",
+                "must be a finite symmetric tensor",
+            ));
         }
         if j.cholesky().is_none() {
-            return Err("inertia must be positive definite".into());
+            return Err(ParamError::new("inertia", "must be positive definite"));
         }
         if self.wheels.is_empty() {
-            return Err("a unit needs at least one wheel".into());
+            return Err(ParamError::new("wheels", "a unit needs at least one wheel"));
         }
         self.wheels.iter().try_for_each(Wheel::validate)
     }
@@ -147,12 +154,15 @@ impl UnitModel {
     }
 
     /// What is wrong with this unit's parameters, if anything.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let directions = self.speeds() + if self.is_leader() { 0 } else { 3 } + 1;
         if directions > crate::link::DIRECTIONS {
-            return Err(format!(
-                "a unit with {} speeds needs {directions} dual directions, more than link::DIRECTIONS",
-                self.speeds()
+            return Err(ParamError::new(
+                "kind",
+                format!(
+                    "a unit with {} speeds needs {directions} dual directions, more than link::DIRECTIONS",
+                    self.speeds()
+                ),
             ));
         }
         match self {

@@ -8,6 +8,7 @@ use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
 use crate::krylov;
 use crate::scalar::Scalar;
 use crate::steering::{Steer, Steering};
+use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -40,7 +41,7 @@ impl Drive {
         (demand.clamp(-limit, limit), demand.abs() > limit)
     }
 
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), ParamError> {
         let checks = [
             ("drive.set_speed", self.set_speed, self.set_speed >= 0.0),
             ("drive.kp", self.kp, self.kp >= 0.0),
@@ -50,7 +51,7 @@ impl Drive {
         ];
         for (k, v, ok) in checks {
             if !v.is_finite() || !ok {
-                return Err(format!("{k} = {v} is not physical"));
+                return Err(ParamError::new(k, format!("{v} is not physical")));
             }
         }
         Ok(())
@@ -95,20 +96,26 @@ impl Tractor {
         self.front_axle.x - self.rear_axle.x
     }
 
-    pub(super) fn validate(&self) -> Result<(), String> {
+    pub(super) fn validate(&self) -> Result<(), ParamError> {
         self.chassis.validate()?;
         self.drive.validate()?;
         self.steering
             .validate()
-            .map_err(|e| format!("steering: {e}"))?;
+            .map_err(|e| ParamError::new("steering", e))?;
         if self.wheelbase().is_nan() || self.wheelbase() <= 0.0 {
-            return Err(format!(
-                "the front axle must be ahead of the rear axle (wheelbase {} m)",
-                self.wheelbase()
+            return Err(ParamError::new(
+                "wheelbase",
+                format!(
+                    "the front axle must be ahead of the rear axle (wheelbase {} m)",
+                    self.wheelbase()
+                ),
             ));
         }
         if !self.chassis.wheels.iter().any(|w| w.driven) {
-            return Err("a tractor needs at least one driven wheel".into());
+            return Err(ParamError::new(
+                "wheels",
+                "a tractor needs at least one driven wheel",
+            ));
         }
         Ok(())
     }

@@ -7,6 +7,7 @@
 use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
 use crate::krylov;
 use crate::scalar::Scalar;
+use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -46,18 +47,21 @@ pub struct Trailer {
 }
 
 impl Trailer {
-    pub(super) fn validate(&self) -> Result<(), String> {
+    pub(super) fn validate(&self) -> Result<(), ParamError> {
         self.chassis.validate()?;
         if (self.front_hitch.x - self.axle.x).abs() < 1e-3 {
-            return Err(format!(
-                "the axle sits at the hitch (hitch-to-axle distance {} m along body x); N3 then fixes no yaw rate",
-                self.front_hitch.x - self.axle.x
+            return Err(ParamError::new(
+                "hitch_to_axle",
+                format!(
+                    "the axle sits at the hitch (hitch-to-axle distance {} m along body x); N3 then fixes no yaw rate",
+                    self.front_hitch.x - self.axle.x
+                ),
             ));
         }
         if let Some(d) = &self.draft {
             for (k, v) in [("draft.width", d.width), ("draft.a", d.a), ("draft.b", d.b)] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!("{k} = {v} is not physical"));
+                    return Err(ParamError::new(k, format!("{v} is not physical")));
                 }
             }
         }
