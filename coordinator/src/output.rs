@@ -4,7 +4,7 @@
 
 use crate::scenario::Scenario;
 use dynamics::{peak_to_peak, period};
-use dynamics::{Powers, UnitSample};
+use dynamics::{Powers, Unit, UnitSample};
 use serde_json::json;
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -169,7 +169,7 @@ impl Scenario {
             err(&key, format!("{}{line}", e.message().trim()))
         })?;
         let steering: Steering = file.steering.clone().into();
-        steering.validate().map_err(|r| err("steering", r))?;
+        steering.validate().map_err(|e| err("steering", e.reason))?;
         let run = &file.run;
         let schedule = Schedule {
             method: run.integrator,
@@ -184,7 +184,7 @@ impl Scenario {
         };
         schedule
             .validate()
-            .map_err(|(k, r)| err(&format!("run.{k}"), r))?;
+            .map_err(|e| err(&format!("run.{}", e.key), e.reason))?;
         let s = &file.start;
         for (k, v) in [
             ("start.x", s.x),

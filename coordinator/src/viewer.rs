@@ -11,7 +11,7 @@ use crate::plots::PALETTE;
 use crate::scenario::{Scenario, UnitEntry};
 use anyhow::Context;
 use dynamics::Steer;
-use dynamics::{krylov, Unit, UnitModel, UnitSample};
+use dynamics::{Unit, UnitModel, UnitSample};
 use nalgebra::{Matrix3, Vector3};
 use rerun::RecordingStream;
 use std::net::{TcpStream, ToSocketAddrs};
@@ -653,7 +653,7 @@ impl Painter {
         let psi = samples[0].steer.unwrap_or(0.0);
         let scene = Arc::clone(&self.scene);
         for ((u, s), trails) in scene.units.iter().zip(samples).zip(&mut self.trails) {
-            let r = krylov::rotation(&s.angles);
+            let r = s.rotation();
             rec.log(
                 u.path.as_str(),
                 &rerun::Transform3D::from_translation_mat3x3(f32s(&s.position), mat3(&r)),

@@ -2,31 +2,12 @@
 //! RK4 at several steps against Dormand–Prince at rtol = atol = 1e-10, and wall time.
 //! `cargo run --release -p dynamics --example accuracy` (numbers for BENCHMARKS.md).
 
-use dynamics::initial::{start_states, Start};
-use dynamics::integrator::{Decision, Tolerance};
-use dynamics::machine::presets;
-use dynamics::steering::Steering;
-use dynamics::{ForceSwitches, Method, Planner, Schedule, Train};
+use dynamics::presets::harmonic_train;
+use dynamics::{Decision, Method, Planner, Schedule, Tolerance};
 use std::time::Instant;
 
 fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64, u64) {
-    let steering = Steering::Harmonic {
-        amplitude: 0.1,
-        omega: 0.5,
-        phase: 0.0,
-        offset: 0.0,
-    };
-    let units = presets::paper_train(steering, 3.0, 0);
-    let start = Start {
-        x: 0.0,
-        y: 0.0,
-        heading: 0.0,
-        speed: 3.0,
-        equilibrium: false,
-    };
-    let forces = ForceSwitches::default();
-    let y = start_states(&units, &start, &forces).unwrap();
-    let mut train = Train::new(units, forces, y, method, 0.0).unwrap();
+    let mut train = harmonic_train(0, method);
     let mut planner = Planner::new(Schedule {
         method,
         duration: 60.0,

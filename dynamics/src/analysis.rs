@@ -1,5 +1,5 @@
 //! Post-processing of time series: fluctuation and period over the steady part, as the
-//! paper reports them (MODEL.md §7).
+//! paper reports them (docs/model.md §7).
 
 /// Peak-to-peak range max − min (zero for an empty series).
 pub fn peak_to_peak(x: &[f64]) -> f64 {

@@ -1,4 +1,4 @@
-//! Krylov angles (MODEL.md §1): R = R_Y(β) · R_X(α) · R_Z(γ), body → world.
+//! Krylov angles (docs/model.md §1): R = R_Y(β) · R_X(α) · R_Z(γ), body → world.
 //!
 //! γ is the heading; α and β tilt the body about world axes. The paper's matrix (11)
 //! is Rᵀ.
@@ -21,9 +21,10 @@ pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
     ry * rx * rz
 }
 
-/// Body angular velocity from angle rates (MODEL.md §1):
+/// Body angular velocity from angle rates (docs/model.md §1):
 /// ω_x = α̇ cos γ + β̇ cos α sin γ, ω_y = −α̇ sin γ + β̇ cos α cos γ, ω_z = γ̇ − β̇ sin α.
-pub fn body_rate<T: Scalar>(a: &Angles<T>, rates: &Vector3<T>) -> Vector3<T> {
+#[cfg(test)]
+pub(crate) fn body_rate<T: Scalar>(a: &Angles<T>, rates: &Vector3<T>) -> Vector3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sg, cg) = a.z.sin_cos();
     let (da, db, dg) = (rates.x, rates.y, rates.z);

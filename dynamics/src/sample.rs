@@ -1,7 +1,8 @@
 //! What a unit reports at an output instant: the columns of `timeseries.csv`.
 
-use crate::forces::Powers;
-use nalgebra::Vector3;
+use crate::krylov;
+use crate::power::Powers;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// One wheel at an output instant.
@@ -49,6 +50,11 @@ pub struct UnitSample {
 }
 
 impl UnitSample {
+    /// The unit's rotation R, body → world, from its Krylov angles (docs/model.md §1).
+    pub fn rotation(&self) -> Matrix3<f64> {
+        krylov::rotation(&self.angles)
+    }
+
     /// Kinetic + gravitational + tyre-spring energy [J].
     pub fn energy(&self) -> f64 {
         self.kinetic + self.potential + self.spring

@@ -1,7 +1,7 @@
 //! The scalar type the kinematics is written over.
 //!
 //! Every kinematic function is generic over [`Scalar`], so the same code runs on `f64`
-//! for values and on `num_dual::Dual64` for exact partial velocities (MODEL.md §5).
+//! for values and on `num_dual::Dual64` for exact partial velocities (docs/model.md §5).
 
 use nalgebra::RealField;
 

@@ -1,24 +1,10 @@
-//! Physics checks of MODEL.md §8 and issue #2, each against something independent of
+//! Physics checks of docs/model.md §8 and issue #2, each against something independent of
 //! the engine: a hand-computed moment balance, the analytic turning radii, energy
 //! conservation, central differences, and a tight reference solution.
 
-use dynamics::analysis::{peak_to_peak, period};
-use dynamics::forces::GRAVITY;
-use dynamics::initial::{start_states, Start};
-use dynamics::integrator::{Controller, Tolerance};
-use dynamics::krylov;
-use dynamics::machine::presets;
-use dynamics::steering::Steering;
-use dynamics::unit::{Unit, UnitModel};
+use dynamics::presets::{self, HARMONIC};
 use dynamics::*;
 use nalgebra::Vector3;
-
-const HARMONIC: Steering = Steering::Harmonic {
-    amplitude: 0.1,
-    omega: 0.5,
-    phase: 0.0,
-    offset: 0.0,
-};
 
 fn start(speed: f64, equilibrium: bool) -> Start {
     Start {
@@ -58,7 +44,7 @@ fn total_energy(s: &[UnitSample]) -> f64 {
     s.iter().map(UnitSample::energy).sum()
 }
 
-fn chassis(u: &UnitModel) -> &dynamics::unit::Chassis {
+fn chassis(u: &UnitModel) -> &Chassis {
     u.chassis()
 }
 
@@ -78,9 +64,8 @@ fn check_static_rest(units: Vec<UnitModel>) {
     );
 
     // World points of each unit in its equilibrium pose.
-    let world = |i: usize, body: &Vector3<f64>| -> Vector3<f64> {
-        s[i].position + krylov::rotation(&s[i].angles) * body
-    };
+    let world =
+        |i: usize, body: &Vector3<f64>| -> Vector3<f64> { s[i].position + s[i].rotation() * body };
     let heading = Vector3::new(s[0].angles.z.cos(), s[0].angles.z.sin(), 0.0);
     let along = |a: Vector3<f64>, b: Vector3<f64>| (a - b).dot(&heading);
     let axle_load = |i: usize| s[i].wheels.iter().map(|w| w.load).sum::<f64>();
@@ -175,11 +160,11 @@ fn check_steady_turn(extra: usize) {
             UnitModel::Tractor(t) => t.rear_axle,
             UnitModel::Trailer(t) => t.axle,
         };
-        s.position + krylov::rotation(&s.angles) * body
+        s.position + s.rotation() * body
     };
     let n = samples.len();
     let picks = [n - 31, n - 16, n - 1];
-    // MODEL.md §8: R0 = l / tan ψ; R_i = sqrt(R_{i-1}² + M_{i-1}² − L_i²).
+    // docs/model.md §8: R0 = l / tan ψ; R_i = sqrt(R_{i-1}² + M_{i-1}² − L_i²).
     let UnitModel::Tractor(t) = &units[0] else {
         unreachable!()
     };
@@ -253,12 +238,21 @@ fn check_energy(extra: usize) {
         assert!(gap < 1e-6, "t = {}: balance gap {gap:e}", row[0].t);
         dissipated = row
             .iter()
-            .map(|u| u.work.resistance + u.work.damping + u.work.draft)
+            .map(|u| {
+                u.work[PowerChannel::Resistance]
+                    + u.work[PowerChannel::Damping]
+                    + u.work[PowerChannel::Draft]
+            })
             .sum();
     }
     // The balance is not trivially closed: losses are large against the gap tolerance.
     assert!(dissipated.abs() > 0.1 * k0, "dissipated {dissipated}");
-    let steer: f64 = s.last().unwrap().iter().map(|u| u.work.steering).sum();
+    let steer: f64 = s
+        .last()
+        .unwrap()
+        .iter()
+        .map(|u| u.work[PowerChannel::Steering])
+        .sum();
     assert!(steer.abs() > 0.0);
 }
 
@@ -290,7 +284,7 @@ fn constraint_residuals_stay_at_rounding() {
         let speed = s[0].velocity.norm();
         let mut prev_hitch: Option<Vector3<f64>> = None;
         for (i, (u, unit)) in s.iter().zip(&units).enumerate() {
-            let r = krylov::rotation(&u.angles);
+            let r = u.rotation();
             let w = r * u.omega_body;
             let vel = |body: &Vector3<f64>| u.velocity + w.cross(&(r * body));
             let pos = |body: &Vector3<f64>| u.position + r * body;
@@ -319,7 +313,7 @@ fn constraint_residuals_stay_at_rounding() {
             // Rolling (eq. 15): reported wheel speed = (v_centre · h) / Z_centre.
             for (wheel, ws) in unit.chassis().wheels.iter().zip(&u.wheels) {
                 let c = pos(&wheel.centre);
-                let heading = if wheel.steer == dynamics::steering::Steer::None {
+                let heading = if wheel.steer == Steer::None {
                     r * Vector3::x()
                 } else {
                     let mu = match unit {
@@ -365,7 +359,7 @@ fn rk4_converges_with_order_four() {
                     let r = tr
                         .step(h, planner.tolerance(), planner.controller())
                         .unwrap();
-                    let p = planner.record(integrator::Decision {
+                    let p = planner.record(Decision {
                         accept: r.accepted,
                         h_next: r.h_next,
                     });
@@ -397,13 +391,7 @@ fn rk4_converges_with_order_four() {
 
 #[test]
 fn harmonic_steering_response() {
-    let units = presets::paper_train(HARMONIC, 3.0, 0);
-    let mut tr = train(
-        units,
-        ForceSwitches::default(),
-        start(3.0, false),
-        Method::Rk4,
-    );
+    let mut tr = presets::harmonic_train(0, Method::Rk4);
     let samples = run(&mut tr, 0.01, 60.0, 2);
     let steady: Vec<&Vec<UnitSample>> = samples.iter().filter(|s| s[0].t >= 15.0).collect();
     let t: Vec<f64> = steady.iter().map(|s| s[0].t).collect();

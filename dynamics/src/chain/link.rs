@@ -1,5 +1,5 @@
 //! One unit's share of the train's equations of motion, organised as the three passes
-//! of MODEL.md §6 (the articulated-body recursion along the chain):
+//! of docs/model.md §6 (the articulated-body recursion along the chain):
 //!
 //! 1. [`Link::forward`]: from the front hitch motion, evaluate the unit's kinematics and
 //!    partial velocities (by dual numbers) and return the rear hitch motion;
@@ -16,21 +16,16 @@
 //! w = (u | v_D | 1): their dual parts give ∂/∂u, ∂/∂v_D and, in the last direction,
 //! the velocity-product term. Accelerations are then Π̇ = P w with w = (u̇ | a_D | 1).
 
-use crate::channels;
-use crate::forces::{ForceSwitches, Powers};
-use crate::hitch::{HitchLoad, HitchMotion};
+use crate::error::DynamicsError;
+use crate::forces::{self, Applied, Context, ForceSwitches};
 use crate::krylov;
+use crate::power::{PowerChannel, Powers};
 use crate::sample::{UnitSample, WheelSample};
-use crate::state::Layout;
-use crate::unit::{Motion, MotionInput, Unit, UnitModel};
-use crate::DynamicsError;
+use crate::unit::{
+    channels, HitchLoad, HitchMotion, Layout, Motion, MotionInput, Unit, UnitModel, DIRECTIONS,
+};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Derivative, DualSVec64};
-
-/// Dual directions of one evaluation: the unit's speeds, three for the front hitch
-/// velocity, one for the velocity-product terms. Enough for every unit here (a
-/// trailer uses 2 + 3 + 1); [`UnitModel::validate`] rejects a unit needing more.
-pub const DIRECTIONS: usize = 6;
 
 type Dual = DualSVec64<DIRECTIONS>;
 type Dirs = SVector<f64, DIRECTIONS>;
@@ -53,10 +48,9 @@ struct Evaluation {
     motion: Option<Motion<f64>>,
     /// Direction values at this state: (u | v_D | 0).
     w: Dirs,
-    /// Per channel: velocity, momentum, applied force or torque Φ, u-free velocity.
+    /// Per channel: velocity, momentum, u-free velocity.
     v: Vec<Vector3<f64>>,
     p: Vec<Vector3<f64>>,
-    phi: Vec<Vector3<f64>>,
     v_free: Vec<Vector3<f64>>,
     /// Per channel: ∂V/∂w and ∂Π/∂w (the last column of ∂Π/∂w is the velocity-product term).
     jv: Vec<Jac>,
@@ -64,12 +58,8 @@ struct Evaluation {
     /// Rear hitch: a_E = E w with w = (u̇ | a_D | 1).
     e: Jac,
     qdot: Vec<f64>,
-    /// Per wheel: tyre load N and its elastic part; drive torque.
-    loads: Vec<(f64, f64)>,
-    torques: Vec<f64>,
-    drive_force: f64,
-    governor_rate: f64,
-    powers: Powers,
+    /// Applied forces Φ per channel, tyre loads, drive and powers.
+    applied: Applied,
     /// After the backward pass: u̇ = x_f − x_c a_D (padded to DIRECTIONS) and the front load.
     x_f: Dirs,
     x_c: SMatrix<f64, DIRECTIONS, 3>,
@@ -91,17 +81,12 @@ impl Link {
             w: Dirs::zeros(),
             v: vec![z; nch],
             p: vec![z; nch],
-            phi: vec![z; nch],
             v_free: vec![z; nch],
             jv: vec![Jac::zeros(); nch],
             jp: vec![Jac::zeros(); nch],
             e: Jac::zeros(),
             qdot: vec![0.0; unit.coords()],
-            loads: vec![(0.0, 0.0); nw],
-            torques: vec![0.0; nw],
-            drive_force: 0.0,
-            governor_rate: 0.0,
-            powers: Powers::default(),
+            applied: Applied::new(nch, nw),
             x_f: Dirs::zeros(),
             x_c: SMatrix::zeros(),
             front_load: None,
@@ -238,69 +223,16 @@ impl Link {
         Ok(rear)
     }
 
-    /// Applied forces Φ per channel, tyre loads, drive, and the powers (MODEL.md §4).
+    /// Applied forces Φ per channel, tyre loads, drive, and the powers (docs/model.md §4).
     fn apply_forces(&mut self, y: &[f64], m: &Motion<f64>) {
-        let f = self.forces;
-        let chassis = self.unit.chassis();
-        let ev = &mut self.ev;
-        ev.phi.fill(Vector3::zeros());
-        ev.phi[0].z = -chassis.mass * f.g();
-        let mut powers = Powers::default();
-
-        // Drive: the governor's traction force shared over the driven wheels, as
-        // torques about their axles reacted on the chassis.
-        ev.drive_force = 0.0;
-        ev.governor_rate = 0.0;
-        ev.torques.fill(0.0);
-        if let (Some(drive), Some(g)) = (self.unit.drive(), self.layout.governor()) {
-            let driven: Vec<usize> = (0..chassis.wheels.len())
-                .filter(|&i| chassis.wheels[i].driven)
-                .collect();
-            let radius =
-                driven.iter().map(|&i| m.wheels[i].centre.z).sum::<f64>() / driven.len() as f64;
-            let speed = y[self.layout.u().start];
-            let error = drive.set_speed - speed;
-            if f.drive {
-                let (force, saturated) = drive.force(speed, y[g], radius);
-                ev.drive_force = force;
-                // Anti-windup: stop integrating while saturated in the error's direction.
-                ev.governor_rate = if saturated && error * force > 0.0 {
-                    0.0
-                } else {
-                    error
-                };
-                for &i in &driven {
-                    ev.torques[i] = force * m.wheels[i].centre.z / driven.len() as f64;
-                }
-            }
-        }
-
-        for (w, (wheel, wm)) in chassis.wheels.iter().zip(&m.wheels).enumerate() {
-            let climb = wm.velocity.z;
-            let (load, elastic) = wheel.tyre_force(wm.centre.z, climb, f.tyre_damping);
-            ev.loads[w] = (load, elastic);
-            let mut force = Vector3::new(0.0, 0.0, load);
-            powers.damping += (load - elastic) * climb;
-            if f.rolling_resistance {
-                let r = wheel.resistance(load, &wm.heading, &wm.velocity);
-                powers.resistance += r.dot(&wm.velocity);
-                force += r;
-            }
-            ev.phi[channels::wheel_centre(w)] = force;
-            let torque = wm.axle * ev.torques[w];
-            ev.phi[channels::wheel_spin(w)] = torque;
-            ev.phi[1] -= torque;
-            powers.drive += ev.torques[w] * wm.spin;
-        }
-        if let (Some(draft), Some(tool)) = (self.unit.draft(), &m.tool) {
-            if f.draft {
-                let v = tool.velocity.dot(&tool.heading);
-                let force = -tool.heading * draft.force(v);
-                powers.draft = force.dot(&tool.velocity);
-                ev.phi[self.layout.channels - 1] = force;
-            }
-        }
-        ev.powers = powers;
+        let cx = Context {
+            unit: &self.unit,
+            motion: m,
+            y,
+            layout: &self.layout,
+            switches: &self.forces,
+        };
+        forces::apply(&cx, &mut self.ev.applied);
     }
 
     /// Pass 2: fold the rear subtrain's load (none for the last unit) into this unit and
@@ -319,7 +251,7 @@ impl Link {
         let n = d_b; // directions in use before the velocity-product one
         for c in 0..ev.v.len() {
             let (jv, jp) = (&ev.jv[c], &ev.jp[c]);
-            let rb = jp.column(d_b) - ev.phi[c];
+            let rb = jp.column(d_b) - ev.applied.phi[c];
             for a in 0..n {
                 for b in 0..n {
                     g[(a, b)] +=
@@ -386,22 +318,22 @@ impl Link {
             }
         }
         w[d_b] = 1.0;
-        // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (MODEL.md §5).
-        ev.powers.steering = (0..ev.v.len())
-            .map(|c| ev.v_free[c].dot(&(ev.jp[c] * w - ev.phi[c])))
+        // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (docs/model.md §5).
+        ev.applied.powers[PowerChannel::Steering] = (0..ev.v.len())
+            .map(|c| ev.v_free[c].dot(&(ev.jp[c] * w - ev.applied.phi[c])))
             .sum();
 
         let l = &self.layout;
         dy[l.q()].copy_from_slice(&ev.qdot);
         dy[l.u()].copy_from_slice(&ev.udot.as_slice()[..nu]);
         if let Some(g) = l.governor() {
-            dy[g] = ev.governor_rate;
+            dy[g] = ev.applied.governor_rate;
         }
         let m = ev.motion.as_ref().expect("solve follows forward");
         for (d, w) in dy[l.spin()].iter_mut().zip(&m.wheels) {
             *d = w.spin;
         }
-        dy[l.work()].copy_from_slice(&ev.powers.to_array());
+        dy[l.work()].copy_from_slice(&ev.applied.powers.to_array());
         ev.e * w
     }
 
@@ -438,7 +370,7 @@ impl Link {
             wheels: m
                 .wheels
                 .iter()
-                .zip(&ev.loads)
+                .zip(&ev.applied.loads)
                 .zip(&y[l.spin()])
                 .map(|((w, &(load, _)), &angle)| WheelSample {
                     speed: w.rolling,
@@ -447,374 +379,16 @@ impl Link {
                 })
                 .collect(),
             hitch_force: ev.hitch_force,
-            steer: match &self.unit {
-                UnitModel::Tractor(t) => Some(t.steering.angle(ev.t)),
-                UnitModel::Trailer(_) => None,
-            },
-            drive_force: ev.drive_force,
+            steer: self.unit.steer_input(ev.t),
+            drive_force: ev.applied.drive_force,
             kinetic,
             potential,
             spring,
-            powers: ev.powers,
+            powers: ev.applied.powers,
             work: Powers::from_slice(&y[l.work()]),
         }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    //! Check 5 of issue #2: the partial velocities and velocity-product terms from dual
-    //! numbers agree with central differences of the f64 velocity functions.
-    use super::*;
-    use crate::machine::presets;
-    use crate::steering::Steering;
-    use nalgebra::{DMatrix, DVector};
-
-    /// The evaluation's Jacobians as dense matrices over all channels.
-    struct Flat {
-        ju: DMatrix<f64>,
-        jd: DMatrix<f64>,
-        pu: DMatrix<f64>,
-        pd: DMatrix<f64>,
-        pb: DVector<f64>,
-        eu: DMatrix<f64>,
-        ed: Matrix3<f64>,
-        eb: Vector3<f64>,
-        phi: DVector<f64>,
-        qdot: Vec<f64>,
-    }
-
-    impl Flat {
-        fn ju(&self) -> DMatrix<f64> {
-            self.ju.clone()
-        }
-        fn jd(&self) -> DMatrix<f64> {
-            self.jd.clone()
-        }
-        fn pu(&self) -> DMatrix<f64> {
-            self.pu.clone()
-        }
-        fn pd(&self) -> DMatrix<f64> {
-            self.pd.clone()
-        }
-        fn pb(&self) -> DVector<f64> {
-            self.pb.clone()
-        }
-        fn eu(&self) -> DMatrix<f64> {
-            self.eu.clone()
-        }
-        fn ed(&self) -> Matrix3<f64> {
-            self.ed
-        }
-        fn eb(&self) -> Vector3<f64> {
-            self.eb
-        }
-        fn phi(&self) -> DVector<f64> {
-            self.phi.clone()
-        }
-    }
-
-    impl Evaluation {
-        fn flat(&self, link: &Link) -> Flat {
-            let (d_front, d_b) = link.directions();
-            let nu = link.layout.speeds;
-            let n = 3 * self.v.len();
-            let mut f = Flat {
-                ju: DMatrix::zeros(n, nu),
-                jd: DMatrix::zeros(n, 3),
-                pu: DMatrix::zeros(n, nu),
-                pd: DMatrix::zeros(n, 3),
-                pb: DVector::zeros(n),
-                eu: DMatrix::zeros(3, nu),
-                ed: Matrix3::zeros(),
-                eb: self.e.column(d_b).into_owned(),
-                phi: DVector::zeros(n),
-                qdot: self.qdot.clone(),
-            };
-            for c in 0..self.v.len() {
-                for i in 0..3 {
-                    let r = 3 * c + i;
-                    for k in 0..nu {
-                        f.ju[(r, k)] = self.jv[c][(i, k)];
-                        f.pu[(r, k)] = self.jp[c][(i, k)];
-                    }
-                    if !link.unit.is_leader() {
-                        for j in 0..3 {
-                            f.jd[(r, j)] = self.jv[c][(i, d_front + j)];
-                            f.pd[(r, j)] = self.jp[c][(i, d_front + j)];
-                        }
-                    }
-                    f.pb[r] = self.jp[c][(i, d_b)];
-                    f.phi[r] = self.phi[c][i];
-                }
-            }
-            for i in 0..3 {
-                for k in 0..nu {
-                    f.eu[(i, k)] = self.e[(i, k)];
-                }
-                if !link.unit.is_leader() {
-                    for j in 0..3 {
-                        f.ed[(i, j)] = self.e[(i, d_front + j)];
-                    }
-                }
-            }
-            f
-        }
-    }
-
-    /// Channel velocities and momenta of the f64 kinematics, flattened.
-    fn channel_values(
-        unit: &UnitModel,
-        t: f64,
-        q: &[f64],
-        u: &[f64],
-        front: Option<HitchMotion>,
-    ) -> (DVector<f64>, DVector<f64>, Vector3<f64>) {
-        let m = unit.motion(&MotionInput { t, q, u, front });
-        let n = 3 * Layout::of(unit).channels;
-        let (mut v, mut p) = (DVector::zeros(n), DVector::zeros(n));
-        channels::for_each(unit.chassis(), &m, |c, vc, pc| {
-            v.fixed_rows_mut::<3>(3 * c).copy_from(vc);
-            p.fixed_rows_mut::<3>(3 * c).copy_from(pc);
-        });
-        (v, p, m.rear_hitch.map_or(Vector3::zeros(), |r| r.velocity))
-    }
-
-    fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, rel: f64) {
-        let scale = a.amax().max(1.0);
-        let diff = (a - b).amax();
-        assert!(
-            diff <= rel * scale,
-            "difference {diff:e} at scale {scale:e}"
-        );
-    }
-
-    #[test]
-    fn dual_partials_match_central_differences() {
-        let steering = Steering::Harmonic {
-            amplitude: 0.1,
-            omega: 0.5,
-            phase: 0.4,
-            offset: 0.0,
-        };
-        let units = presets::paper_train(steering, 3.0, 0);
-        let t = 1.3;
-        // A tilted, turning state with all speeds non-zero.
-        let states: Vec<Vec<f64>> = units
-            .iter()
-            .map(|u| {
-                let l = Layout::of(u);
-                let mut y = vec![0.0; l.len()];
-                let (q, s): (&[f64], &[f64]) = match u {
-                    UnitModel::Tractor(_) => (
-                        &[1.0, 2.0, 1.21, 0.02, -0.03, 0.4],
-                        &[3.0, 0.05, 0.02, -0.03],
-                    ),
-                    UnitModel::Trailer(_) => (&[-0.01, 0.02, 0.35], &[0.03, -0.02]),
-                };
-                y[l.q()].copy_from_slice(q);
-                y[l.u()].copy_from_slice(s);
-                y
-            })
-            .collect();
-        let mut front: Option<HitchMotion> = None;
-        for (unit, y) in units.iter().zip(&states) {
-            let mut link = Link::new(unit.clone(), ForceSwitches::default());
-            let rear = link.forward(t, y, front.as_ref()).unwrap();
-            let ev = link.ev.flat(&link);
-            let l = Layout::of(unit);
-            let (q, u) = (&y[l.q()], &y[l.u()]);
-            let eps = 1e-6;
-            // ∂V/∂u and ∂Π/∂u: V is affine in u, so central differences are exact up to rounding.
-            for k in 0..u.len() {
-                let (mut up, mut dn) = (u.to_vec(), u.to_vec());
-                up[k] += eps;
-                dn[k] -= eps;
-                let (vp, pp, ep) = channel_values(unit, t, q, &up, front);
-                let (vm, pm, em) = channel_values(unit, t, q, &dn, front);
-                close(
-                    &DMatrix::from_column_slice(vp.len(), 1, ((vp - vm) / (2.0 * eps)).as_slice()),
-                    &ev.ju().columns(k, 1).into(),
-                    1e-7,
-                );
-                close(
-                    &DMatrix::from_column_slice(pp.len(), 1, ((pp - pm) / (2.0 * eps)).as_slice()),
-                    &ev.pu().columns(k, 1).into(),
-                    1e-7,
-                );
-                close(
-                    &DMatrix::from_column_slice(3, 1, ((ep - em) / (2.0 * eps)).as_slice()),
-                    &ev.eu().columns(k, 1).into(),
-                    1e-7,
-                );
-            }
-            if let Some(f) = front {
-                for j in 0..3 {
-                    let (mut fp, mut fm) = (f, f);
-                    fp.velocity[j] += eps;
-                    fm.velocity[j] -= eps;
-                    let (vp, _, _) = channel_values(unit, t, q, u, Some(fp));
-                    let (vm, _, _) = channel_values(unit, t, q, u, Some(fm));
-                    close(
-                        &DMatrix::from_column_slice(
-                            vp.len(),
-                            1,
-                            ((vp - vm) / (2.0 * eps)).as_slice(),
-                        ),
-                        &ev.jd().columns(j, 1).into(),
-                        1e-7,
-                    );
-                }
-            }
-            // Velocity-product terms: d/dt of Π along (q̇, 1, v_D) with u, v_D fixed.
-            let qdot = ev.qdot.clone();
-            let shifted = |s: f64| {
-                let qs: Vec<f64> = q.iter().zip(&qdot).map(|(q, d)| q + s * d).collect();
-                let fs = front.map(|f| HitchMotion {
-                    position: f.position + f.velocity * s,
-                    velocity: f.velocity,
-                });
-                channel_values(unit, t + s, &qs, u, fs)
-            };
-            let h = 1e-5;
-            let ((_, pp, ep), (_, pm, em)) = (shifted(h), shifted(-h));
-            // Central differences of a smooth function: truncation O(h²) ≈ 1e-10 relative.
-            close(
-                &DMatrix::from_column_slice(pp.len(), 1, ((pp - pm) / (2.0 * h)).as_slice()),
-                &DMatrix::from_column_slice(ev.pb().len(), 1, ev.pb().as_slice()),
-                1e-6,
-            );
-            close(
-                &DMatrix::from_column_slice(3, 1, ((ep - em) / (2.0 * h)).as_slice()),
-                &DMatrix::from_column_slice(3, 1, ev.eb().as_slice()),
-                1e-6,
-            );
-            front = rear;
-        }
-    }
-
-    /// The apparent mass K of the rear subtrain is symmetric positive semi-definite and
-    /// F0, K reproduce the force the unit behind computes at its solved acceleration.
-    #[test]
-    fn apparent_mass_is_symmetric_positive() {
-        let units = presets::paper_train(Steering::Constant { angle: 0.1 }, 3.0, 0);
-        let y = crate::initial::start_states(
-            &units,
-            &crate::initial::Start {
-                x: 0.0,
-                y: 0.0,
-                heading: 0.0,
-                speed: 3.0,
-                equilibrium: true,
-            },
-            &ForceSwitches::default(),
-        )
-        .unwrap();
-        let mut links: Vec<Link> = units
-            .into_iter()
-            .map(|u| Link::new(u, ForceSwitches::default()))
-            .collect();
-        let mut front = None;
-        for (l, y) in links.iter_mut().zip(&y) {
-            front = l.forward(0.0, y, front.as_ref()).unwrap();
-        }
-        let mut rear = None;
-        for l in links.iter_mut().rev() {
-            rear = l.backward(rear.as_ref()).unwrap();
-            if let Some(load) = rear {
-                assert!((load.k - load.k.transpose()).amax() < 1e-9 * load.k.amax());
-                let eig = load.k.symmetric_eigenvalues();
-                assert!(eig.min() > -1e-9 * eig.max(), "K eigenvalues {eig:?}");
-                // Heavier than nothing, lighter than the whole rear subtrain's mass... per axis.
-                assert!(eig.max() > 100.0);
-            }
-        }
-    }
-
-    /// The chain recursion (§6) gives the same accelerations as assembling the whole
-    /// train's Kane equations into one dense system and solving it directly.
-    #[test]
-    fn chain_elimination_equals_monolithic_solve() {
-        let units = presets::paper_train(
-            Steering::Harmonic {
-                amplitude: 0.1,
-                omega: 0.5,
-                phase: 0.7,
-                offset: 0.0,
-            },
-            3.0,
-            1,
-        );
-        let start = crate::initial::Start {
-            x: 0.0,
-            y: 0.0,
-            heading: 0.2,
-            speed: 3.0,
-            equilibrium: false,
-        };
-        let mut y =
-            crate::initial::start_states(&units, &start, &ForceSwitches::default()).unwrap();
-        // Perturb speeds so that every term is active.
-        for (i, yi) in y.iter_mut().enumerate() {
-            let l = Layout::of(&units[i]);
-            for (k, j) in l.u().enumerate() {
-                yi[j] += 0.01 * (k as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 };
-            }
-        }
-        let mut links: Vec<Link> = units
-            .iter()
-            .cloned()
-            .map(|u| Link::new(u, ForceSwitches::default()))
-            .collect();
-        let t = 0.9;
-        let mut front = None;
-        for (l, y) in links.iter_mut().zip(&y) {
-            front = l.forward(t, y, front.as_ref()).unwrap();
-        }
-        let mut rear = None;
-        for l in links.iter_mut().rev() {
-            rear = l.backward(rear.as_ref()).unwrap();
-        }
-        let mut a = None;
-        let mut chain = Vec::new();
-        for (l, y) in links.iter_mut().zip(&y) {
-            let mut dy = vec![0.0; y.len()];
-            a = Some(l.solve(a.as_ref(), &mut dy));
-            chain.extend_from_slice(&dy[l.layout.u()]);
-        }
-        // Monolithic: global partial velocities by chaining the per-unit Jacobians.
-        let n: usize = links.iter().map(|l| l.layout.speeds).sum();
-        let mut m = DMatrix::zeros(n, n);
-        let mut f = DVector::zeros(n);
-        let mut h_prev = DMatrix::zeros(3, n);
-        let mut hb_prev = Vector3::zeros();
-        let mut offset = 0;
-        for l in &links {
-            let ev = l.ev.flat(l);
-            let nu = l.layout.speeds;
-            let rows = ev.ju().nrows();
-            let mut g = DMatrix::zeros(rows, n);
-            let mut q = DMatrix::zeros(rows, n);
-            let mut h = DMatrix::zeros(3, n);
-            g.view_mut((0, offset), (rows, nu)).copy_from(&ev.ju());
-            q.view_mut((0, offset), (rows, nu)).copy_from(&ev.pu());
-            h.view_mut((0, offset), (3, nu)).copy_from(&ev.eu());
-            let ed = DMatrix::from_column_slice(3, 3, ev.ed().as_slice());
-            g += &ev.jd() * &h_prev;
-            q += &ev.pd() * &h_prev;
-            h += &ed * &h_prev;
-            let pb = &ev.pb() + &ev.pd() * DVector::from_column_slice(hb_prev.as_slice());
-            m += g.transpose() * &q;
-            f -= g.transpose() * (pb - &ev.phi());
-            hb_prev = ev.ed() * hb_prev + ev.eb();
-            h_prev = h;
-            offset += nu;
-        }
-        let direct = m.lu().solve(&f).unwrap();
-        let scale = direct.amax();
-        for (a, b) in chain.iter().zip(direct.iter()) {
-            // Two factorisations of one system: agreement to rounding (1e-9 of the scale).
-            assert!((a - b).abs() < 1e-9 * scale, "chain {a} direct {b}");
-        }
-    }
-}
+mod tests;

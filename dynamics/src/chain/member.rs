@@ -1,15 +1,15 @@
 //! One unit as a member of a train being integrated: its [`Link`] (the physics of one
 //! evaluation) and its [`UnitIntegrator`] (state and stages), with the bookkeeping of
 //! which stage is being evaluated. The in-process [`crate::Train`] and a distributed
-//! node both drive members through the same calls in the same order, which is why their
+//! node both drive members through the same [`crate::Exchange`], which is why their
 //! numbers agree to the bit.
 
-use crate::hitch::{HitchLoad, HitchMotion};
-use crate::integrator::{ErrorSum, Method, Tableau, Tolerance, UnitIntegrator};
-use crate::link::Link;
+use super::link::Link;
+use crate::error::DynamicsError;
+use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
-use crate::unit::UnitModel;
-use crate::{DynamicsError, ForceSwitches};
+use crate::solve::{ErrorSum, Method, Tableau, Tolerance, UnitIntegrator};
+use crate::unit::{HitchLoad, HitchMotion, UnitModel};
 use nalgebra::Vector3;
 
 /// A unit, its state, and where it stands in the current step.
@@ -130,13 +130,12 @@ impl Member {
     /// Accept (advance by h) or reject the step just computed.
     pub fn commit(&mut self, accept: bool) {
         let tab = self.tableau();
+        // A rejected step leaves the state as it is: k[0] still holds its rate.
         if accept {
             self.integ.advance(tab, self.h);
             self.t += self.h;
             // With FSAL the last stage was evaluated at the new state.
             self.at_committed = tab.fsal;
-        } else {
-            self.integ.reject();
         }
     }
 

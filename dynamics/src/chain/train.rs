@@ -1,21 +1,27 @@
-//! The whole train in one process: the reference run (MODEL.md §6, "the
-//! single-process solution"). It runs each integrator stage as the three passes of
-//! [`Member`] along the chain, exactly as the distributed nodes do over the wire.
+//! The whole train in one process: the reference run (docs/model.md §6, "the
+//! single-process solution"). Its members run their passes through [`Exchange`], the
+//! choreography the distributed nodes run over the wire, with an in-memory queue in
+//! place of the messages.
 
+use super::coupling::{Exchange, Pass, PassStage, Side};
+use super::member::Member;
+use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
-use crate::hitch::{HitchLoad, HitchMotion};
-use crate::integrator::{Controller, ErrorSum, Method, Tolerance};
-use crate::member::Member;
 use crate::sample::UnitSample;
+use crate::solve::{Controller, ErrorSum, Method, Tolerance};
 use crate::unit::{Unit, UnitModel};
-use crate::DynamicsError;
-use nalgebra::Vector3;
+use std::collections::VecDeque;
+use std::ops::Range;
 
 /// A train: units in order from the tractor back, each with its state.
 #[derive(Clone, Debug)]
 pub struct Train {
     members: Vec<Member>,
     method: Method,
+    /// Working storage of one pass sequence, reused: each member's exchange and the
+    /// messages in flight (to member, from side, stage, pass).
+    exchanges: Vec<Exchange>,
+    queue: VecDeque<(usize, Side, PassStage, Pass)>,
 }
 
 /// What happened in one attempted step.
@@ -27,7 +33,7 @@ pub struct StepReport {
 }
 
 /// Check that units form a train: one tractor, then trailers, each hitched to a rear hitch.
-pub fn check_chain(units: &[UnitModel]) -> Result<(), DynamicsError> {
+pub(crate) fn check_chain(units: &[UnitModel]) -> Result<(), DynamicsError> {
     if units.is_empty() || !units[0].is_leader() || units[1..].iter().any(|u| u.is_leader()) {
         return Err(DynamicsError::Chain(
             "a train is one tractor followed by trailers".into(),
@@ -58,8 +64,13 @@ impl Train {
             .into_iter()
             .zip(states)
             .map(|(u, y)| Member::new(u, forces, y, method, t0))
-            .collect::<Result<_, _>>()?;
-        Ok(Self { members, method })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            exchanges: Vec::with_capacity(members.len()),
+            queue: VecDeque::with_capacity(2),
+            members,
+            method,
+        })
     }
 
     pub fn time(&self) -> f64 {
@@ -79,28 +90,37 @@ impl Train {
         self.members[i].state()
     }
 
-    /// Evaluate stage s of a step of size h from the committed state: the three passes.
-    fn stage(&mut self, s: usize, h: f64) -> Result<(), DynamicsError> {
-        let mut front: Option<HitchMotion> = None;
-        for m in &mut self.members {
-            m.begin_stage(s, h);
-            front = m.forward(front.as_ref())?;
+    /// Evaluate the given stages of a step of size h from the committed state: every
+    /// member's [`Exchange`], messages delivered in the order they are sent.
+    fn passes(&mut self, stages: Range<usize>, h: f64) -> Result<(), DynamicsError> {
+        let n = self.members.len();
+        self.exchanges.clear();
+        self.exchanges
+            .extend((0..n).map(|i| Exchange::new(i, n, stages.clone(), h)));
+        self.queue.clear();
+        let queue = &mut self.queue;
+        for (i, (x, m)) in self.exchanges.iter_mut().zip(&mut self.members).enumerate() {
+            x.start(m, &mut |side, stage, pass| {
+                queue.push_back(route(i, side, stage, pass))
+            })?;
         }
-        let mut rear: Option<HitchLoad> = None;
-        for m in self.members.iter_mut().rev() {
-            rear = m.backward(rear.as_ref())?;
+        while let Some((i, from, stage, pass)) = queue.pop_front() {
+            self.exchanges[i].take(
+                &mut self.members[i],
+                from,
+                stage,
+                pass,
+                &mut |side, st, p| queue.push_back(route(i, side, st, p)),
+            )?;
         }
-        let mut a: Option<Vector3<f64>> = None;
-        for m in &mut self.members {
-            a = Some(m.solve(a.as_ref()));
-        }
+        debug_assert!(self.exchanges.iter().all(|x| x.expects().is_none()));
         Ok(())
     }
 
     /// Make sure every member holds an evaluation at the committed state.
     pub fn evaluate(&mut self) -> Result<(), DynamicsError> {
         if self.members[0].needs_evaluation() {
-            self.stage(0, 0.0)?;
+            self.passes(0..1, 0.0)?;
         }
         Ok(())
     }
@@ -119,9 +139,7 @@ impl Train {
         control: &Controller,
     ) -> Result<StepReport, DynamicsError> {
         let tab = self.method.tableau();
-        for s in self.members[0].step_stages() {
-            self.stage(s, h)?;
-        }
+        self.passes(self.members[0].step_stages(), h)?;
         let (accepted, error, h_next) = if tab.e.is_some() {
             let err = ErrorSum::norm(self.members.iter().map(|m| m.error(tol)));
             let d = control.decide(tab, err, h);
@@ -144,5 +162,14 @@ impl Train {
         for m in &mut self.members {
             m.set_time(t);
         }
+    }
+}
+
+/// A message emitted by member `i` towards `side`: its receiver and the side it comes
+/// from there.
+fn route(i: usize, side: Side, stage: PassStage, pass: Pass) -> (usize, Side, PassStage, Pass) {
+    match side {
+        Side::Behind => (i + 1, Side::Ahead, stage, pass),
+        Side::Ahead => (i - 1, Side::Behind, stage, pass),
     }
 }

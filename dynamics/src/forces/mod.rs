@@ -1,9 +1,22 @@
-//! Which applied force laws act (MODEL.md §4). Each can be switched off in a scenario;
-//! a coasting train (drive off) is a valid case.
+//! The applied force laws (docs/model.md §4), one file per law behind [`ForceLaw`].
+//!
+//! Each law reads the unit's f64 motion and state and adds its forces and torques Φ to
+//! the velocity channels (see `unit/channels.rs`), its power to its [`PowerChannel`].
+//! A new law is one file here plus one line in [`LAWS`]. Each law can be switched off
+//! in a scenario; a coasting train (drive off) is a valid case.
 
+mod draft;
+mod drive;
+mod gravity;
+mod resistance;
+mod tyre;
+
+use crate::power::Powers;
+use crate::unit::{Layout, Motion, UnitModel};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// Gravitational acceleration [m/s²] along −Z (MODEL.md §1).
+/// Gravitational acceleration [m/s²] along −Z (docs/model.md §1).
 pub const GRAVITY: f64 = 9.81;
 
 /// On/off switches of the force laws. Tyre springs always act.
@@ -49,42 +62,65 @@ impl ForceSwitches {
     }
 }
 
-/// Power of each non-conservative channel [W]; integrated into work by the state.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Powers {
-    pub drive: f64,
-    pub damping: f64,
-    pub resistance: f64,
-    pub draft: f64,
-    /// Power fed in through the time-varying steering constraint.
-    pub steering: f64,
+/// What a law reads: the unit, its motion (f64) and state at this evaluation.
+pub(crate) struct Context<'a> {
+    pub unit: &'a UnitModel,
+    pub motion: &'a Motion<f64>,
+    /// The unit's state vector, parts located by `layout`.
+    pub y: &'a [f64],
+    pub layout: &'a Layout,
+    pub switches: &'a ForceSwitches,
 }
 
-impl Powers {
-    pub const COUNT: usize = 5;
-    pub const NAMES: [&'static str; 5] = ["drive", "damping", "resistance", "draft", "steering"];
+/// What the laws produce at one evaluation.
+#[derive(Clone, Debug)]
+pub(crate) struct Applied {
+    /// Force or torque Φ per velocity channel.
+    pub phi: Vec<Vector3<f64>>,
+    /// Per wheel: tyre load N and its elastic part N_el [N].
+    pub loads: Vec<(f64, f64)>,
+    /// Per wheel: drive torque about the axle [N·m].
+    pub torques: Vec<f64>,
+    /// Traction force commanded by the governor [N] and the rate of its integral ξ.
+    pub drive_force: f64,
+    pub governor_rate: f64,
+    pub powers: Powers,
+}
 
-    pub fn to_array(self) -> [f64; 5] {
-        [
-            self.drive,
-            self.damping,
-            self.resistance,
-            self.draft,
-            self.steering,
-        ]
-    }
-
-    pub fn from_slice(s: &[f64]) -> Self {
+impl Applied {
+    pub fn new(channels: usize, wheels: usize) -> Self {
         Self {
-            drive: s[0],
-            damping: s[1],
-            resistance: s[2],
-            draft: s[3],
-            steering: s[4],
+            phi: vec![Vector3::zeros(); channels],
+            loads: vec![(0.0, 0.0); wheels],
+            torques: vec![0.0; wheels],
+            drive_force: 0.0,
+            governor_rate: 0.0,
+            powers: Powers::default(),
         }
     }
+}
 
-    pub fn total(&self) -> f64 {
-        self.to_array().iter().sum()
+/// One applied force law.
+pub(crate) trait ForceLaw: Sync {
+    /// Add this law's forces, torques and power to `out`.
+    fn apply(&self, cx: &Context, out: &mut Applied);
+}
+
+/// The laws in the order they are applied. Each accumulator of [`Applied`] sees its
+/// additions in this order and, within a law, in wheel order.
+pub(crate) const LAWS: &[&dyn ForceLaw] = &[
+    &gravity::Gravity,
+    &drive::DriveTorque,
+    &tyre::TyreLoad,
+    &resistance::RollingResistance,
+    &draft::ToolDraft,
+];
+
+/// Every law at one evaluation, from zero forces and powers.
+pub(crate) fn apply(cx: &Context, out: &mut Applied) {
+    out.phi.fill(Vector3::zeros());
+    out.powers = Powers::default();
+    for law in LAWS {
+        law.apply(cx, out);
     }
 }

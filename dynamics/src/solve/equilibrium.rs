@@ -1,4 +1,4 @@
-//! The initial state (MODEL.md §5): the static equilibrium pose, or undeformed tyres,
+//! The initial state (docs/model.md §5): the static equilibrium pose, or undeformed tyres,
 //! with B moving horizontally along the heading at the set speed, roll and pitch rates
 //! zero, and every dependent rate from the constraints.
 //!
@@ -7,13 +7,11 @@
 //! trailer α, β) with the plan position and headings held, found by Newton's method
 //! with exact gradient and Hessian from hyper-dual numbers.
 
+use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
-use crate::hitch::HitchMotion;
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::state::Layout;
-use crate::unit::{MotionInput, Unit, UnitModel};
-use crate::DynamicsError;
+use crate::unit::{HitchMotion, Layout, MotionInput, Unit, UnitModel, SIGN_SMOOTHING_SPEED};
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};
@@ -34,21 +32,14 @@ pub struct Start {
 }
 
 /// Undeformed pose: every unit level with its tyres just touching, trailers in line.
-pub fn undeformed_coords(units: &[UnitModel], start: &Start) -> Vec<Vec<f64>> {
+fn undeformed_coords(units: &[UnitModel], start: &Start) -> Vec<Vec<f64>> {
     units
         .iter()
-        .map(|u| match u {
-            UnitModel::Tractor(t) => {
-                let w = &t.chassis.wheels[0];
-                let height = w.radius - w.centre.z;
-                vec![start.x, start.y, height, 0.0, 0.0, start.heading]
-            }
-            UnitModel::Trailer(_) => vec![0.0, 0.0, start.heading],
-        })
+        .map(|u| u.undeformed_coords(start.x, start.y, start.heading))
         .collect()
 }
 
-/// The complete initial state of every unit for a start (MODEL.md §5).
+/// The complete initial state of every unit for a start (docs/model.md §5).
 pub fn start_states(
     units: &[UnitModel],
     start: &Start,
@@ -61,16 +52,8 @@ pub fn start_states(
     Ok(initial_states(units, q, start, forces))
 }
 
-/// Which coordinates of each unit the equilibrium solves for.
-fn free_coords(unit: &UnitModel) -> &'static [usize] {
-    match unit {
-        UnitModel::Tractor(_) => &[2, 3, 4],
-        UnitModel::Trailer(_) => &[0, 1],
-    }
-}
-
 /// Potential energy of the train at coordinates q (generic for exact derivatives).
-pub fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
+fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
     let mut total = T::zero();
     let mut front: Option<HitchMotion<T>> = None;
     for (unit, q) in units.iter().zip(q) {
@@ -96,7 +79,7 @@ pub fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
 
 /// Static equilibrium from a starting guess of the coordinates. Returns the
 /// coordinates at which the gradient of U along the free coordinates vanishes.
-pub fn static_equilibrium(
+fn static_equilibrium(
     units: &[UnitModel],
     guess: Vec<Vec<f64>>,
     forces: &ForceSwitches,
@@ -105,7 +88,7 @@ pub fn static_equilibrium(
     let free: Vec<(usize, usize)> = units
         .iter()
         .enumerate()
-        .flat_map(|(i, u)| free_coords(u).iter().map(move |&j| (i, j)))
+        .flat_map(|(i, u)| u.free_coords().iter().map(move |&j| (i, j)))
         .collect();
     let n = free.len();
     let mut q = guess;
@@ -205,7 +188,7 @@ fn check(units: &[UnitModel], q: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, Dynamic
 
 /// Full initial states from coordinates: speeds from the start speed and the
 /// constraints, governor integral balancing the initial resistance, zero work.
-pub fn initial_states(
+fn initial_states(
     units: &[UnitModel],
     coords: Vec<Vec<f64>>,
     start: &Start,
@@ -215,14 +198,7 @@ pub fn initial_states(
     for (unit, q) in units.iter().zip(coords) {
         let l = Layout::of(unit);
         let mut y = vec![0.0; l.len()];
-        if let UnitModel::Tractor(_) = unit {
-            // B moves horizontally: v_B = R (v_Bx e_x + v_Bz e_z) with zero vertical part.
-            let r = krylov::rotation(&unit.angles(&q));
-            let slope = r[(2, 0)] / r[(2, 2)];
-            let v_bx = start.speed / (1.0 + slope * slope).sqrt();
-            y[l.u().start] = v_bx;
-            y[l.u().start + 1] = -v_bx * slope;
-        }
+        unit.start_speeds(&q, start.speed, &mut y[l.u()]);
         y[l.q()].copy_from_slice(&q);
         states.push(y);
     }
@@ -240,7 +216,7 @@ pub fn initial_states(
             .sum::<f64>();
         let mut resist = 0.0;
         if forces.rolling_resistance {
-            resist += f_mean * weight * (start.speed / crate::wheel::SIGN_SMOOTHING_SPEED).tanh();
+            resist += f_mean * weight * (start.speed / SIGN_SMOOTHING_SPEED).tanh();
         }
         if forces.draft {
             resist += units

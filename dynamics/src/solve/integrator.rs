@@ -7,7 +7,7 @@
 //! global error norm, combined from each unit's [`ErrorSum`] in chain order, so a
 //! distributed run decides exactly as the single-process run does.
 
-use crate::state::Layout;
+use crate::unit::Layout;
 use serde::{Deserialize, Serialize};
 
 /// Integration method.
@@ -225,9 +225,6 @@ impl UnitIntegrator {
             self.k0_valid = false;
         }
     }
-
-    /// Discard the step (rejected): k[0] still holds the rate at the state.
-    pub fn reject(&mut self) {}
 
     fn stage_state_owned(&mut self, tab: &Tableau, s: usize, h: f64) -> Vec<f64> {
         self.stage_state(tab, s, h).to_vec()

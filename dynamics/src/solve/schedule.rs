@@ -1,7 +1,8 @@
 //! When to step and when to write output: shared by the single-process run and the
 //! distributed coordinator, so both take the same steps.
 
-use crate::integrator::{Controller, Decision, Method, Tolerance};
+use super::integrator::{Controller, Decision, Method, Tolerance};
+use crate::error::ParamError;
 use serde::{Deserialize, Serialize};
 
 /// Duration, step and output interval of a run.
@@ -21,8 +22,8 @@ pub struct Schedule {
 }
 
 impl Schedule {
-    /// What is wrong with this schedule, if anything: (key, reason).
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// What is wrong with this schedule, if anything (keys as in a scenario's `[run]`).
+    pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             ("duration", self.duration),
             ("step", self.step),
@@ -33,7 +34,7 @@ impl Schedule {
         ];
         for (k, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err((k, format!("{v} must be a positive number")));
+                return Err(ParamError::new(k, format!("{v} must be a positive number")));
             }
         }
         if self.method == Method::Rk4 {
@@ -43,7 +44,7 @@ impl Schedule {
             ] {
                 let n = v / self.step;
                 if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
-                    return Err((
+                    return Err(ParamError::new(
                         k,
                         format!("{v} s is not a whole number of steps of {} s", self.step),
                     ));

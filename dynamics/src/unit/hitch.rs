@@ -1,4 +1,4 @@
-//! What crosses a spherical hitch between two units (MODEL.md §6).
+//! What crosses a spherical hitch between two units (docs/model.md §6).
 //!
 //! Forward: the motion of the hitch point. Backward: the force the rear subtrain
 //! exerts on the unit ahead, affine in the hitch acceleration, F_D = F0 − K a_D, with K

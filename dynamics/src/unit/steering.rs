@@ -1,6 +1,7 @@
-//! Steering input ψ(t): the equivalent single-front-wheel angle (MODEL.md §2), and the
+//! Steering input ψ(t): the equivalent single-front-wheel angle (docs/model.md §2), and the
 //! Ackermann angles of the individual front wheels.
 
+use crate::error::ParamError;
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
@@ -81,7 +82,7 @@ impl Steering {
         }
     }
 
-    /// Whether ψ is constant in time (energy is then conserved without losses, MODEL.md §5).
+    /// Whether ψ is constant in time (energy is then conserved without losses, docs/model.md §5).
     pub fn is_constant(&self) -> bool {
         match self {
             Steering::Constant { .. } => true,
@@ -92,44 +93,68 @@ impl Steering {
         }
     }
 
-    /// A description of what is wrong with the law, if anything.
-    pub fn validate(&self) -> Result<(), String> {
-        let finite = match self {
-            Steering::Constant { angle } => angle.is_finite(),
+    /// What is wrong with the law, if anything; keys under `steering.`
+    /// (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let bad =
+            |key: &str, reason: String| Err(ParamError::new(format!("steering.{key}"), reason));
+        let non_finite = "steering values must be finite numbers".to_string();
+        let limit_key = match self {
+            Steering::Constant { angle } => {
+                if !angle.is_finite() {
+                    return bad("angle", non_finite);
+                }
+                "angle"
+            }
             Steering::Harmonic {
                 amplitude,
                 omega,
                 phase,
                 offset,
-            } => [amplitude, omega, phase, offset]
-                .iter()
-                .all(|x| x.is_finite()),
+            } => {
+                let values = [
+                    ("amplitude", amplitude),
+                    ("omega", omega),
+                    ("phase", phase),
+                    ("offset", offset),
+                ];
+                if let Some((k, _)) = values.iter().find(|(_, x)| !x.is_finite()) {
+                    return bad(k, non_finite);
+                }
+                "amplitude"
+            }
             Steering::Table { points } => {
                 if points.is_empty() {
-                    return Err("a steering table needs at least one point".into());
+                    return bad("points", "a steering table needs at least one point".into());
                 }
                 if points.windows(2).any(|w| w[1][0] <= w[0][0]) {
-                    return Err("steering table times must increase strictly".into());
+                    return bad(
+                        "points",
+                        "steering table times must increase strictly".into(),
+                    );
                 }
-                points.iter().flatten().all(|x| x.is_finite())
+                if !points.iter().flatten().all(|x| x.is_finite()) {
+                    return bad("points", non_finite);
+                }
+                "points"
             }
         };
-        if !finite {
-            return Err("steering values must be finite numbers".into());
-        }
         let max = self.max_abs_angle();
         if max >= MAX_STEER {
-            return Err(format!(
-                "|ψ| reaches {:.1}°, the limit is below {:.0}°",
-                max.to_degrees(),
-                MAX_STEER.to_degrees()
-            ));
+            return bad(
+                limit_key,
+                format!(
+                    "|ψ| reaches {:.1}°, the limit is below {:.0}°",
+                    max.to_degrees(),
+                    MAX_STEER.to_degrees()
+                ),
+            );
         }
         Ok(())
     }
 }
 
-/// |ψ| must stay below 60° (MODEL.md check list; tan ψ stays moderate).
+/// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate).
 pub const MAX_STEER: f64 = std::f64::consts::FRAC_PI_3;
 
 /// Indices of the table points bracketing t (equal at either end of the table).
@@ -158,7 +183,7 @@ pub enum Steer {
 }
 
 impl Steer {
-    /// The wheel's steer angle and rate from ψ, ψ̇, with μ = b/(2l) (MODEL.md §2):
+    /// The wheel's steer angle and rate from ψ, ψ̇, with μ = b/(2l) (docs/model.md §2):
     /// tan ψ₁₁ = tan ψ / (1 − μ tan ψ), tan ψ₁₂ = tan ψ / (1 + μ tan ψ).
     pub fn angle_rate<T: Scalar>(self, psi: T, psi_dot: T, mu: f64) -> (T, T) {
         let s = match self {

@@ -2,18 +2,18 @@
 //!
 //! Coordinates q = (X, Y, Z, α, β, γ) of the CM and Krylov angles; independent speeds
 //! u = (v_Bx, v_Bz, ω_x, ω_y): body-frame velocity of the rear-axle midpoint B and the
-//! body roll and pitch rates (MODEL.md §3). N1 makes v_By = 0; N2 fixes ω_z.
+//! body roll and pitch rates (docs/model.md §3). N1 makes v_By = 0; N2 fixes ω_z.
 
-use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
+use super::steering::{Steer, Steering};
+use super::{assemble, Chassis, ChassisMotion, Draft, Motion, MotionInput, Outline, Unit};
+use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::steering::{Steer, Steering};
-use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// PI speed governor on the forward speed v_Bx, clamped to P_max / v and a torque
-/// limit (MODEL.md §4).
+/// limit (docs/model.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Drive {
     /// Set speed [m/s].
@@ -99,9 +99,7 @@ impl Tractor {
     pub(super) fn validate(&self) -> Result<(), ParamError> {
         self.chassis.validate()?;
         self.drive.validate()?;
-        self.steering
-            .validate()
-            .map_err(|e| ParamError::new("steering", e))?;
+        self.steering.validate()?;
         if self.wheelbase().is_nan() || self.wheelbase() <= 0.0 {
             return Err(ParamError::new(
                 "wheelbase",
@@ -136,6 +134,46 @@ impl Unit for Tractor {
     }
     fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
         Vector3::new(q[3], q[4], q[5])
+    }
+
+    fn is_leader(&self) -> bool {
+        true
+    }
+    fn drive(&self) -> Option<&Drive> {
+        Some(&self.drive)
+    }
+    fn draft(&self) -> Option<&Draft> {
+        None
+    }
+    fn free_coords(&self) -> &'static [usize] {
+        // Heave Z, roll α and pitch β; plan position and heading are held.
+        &[2, 3, 4]
+    }
+    fn undeformed_coords(&self, x: f64, y: f64, heading: f64) -> Vec<f64> {
+        let w = &self.chassis.wheels[0];
+        let height = w.radius - w.centre.z;
+        vec![x, y, height, 0.0, 0.0, heading]
+    }
+    fn start_speeds(&self, q: &[f64], speed: f64, u: &mut [f64]) {
+        // B moves horizontally: v_B = R (v_Bx e_x + v_Bz e_z) with zero vertical part.
+        let r = krylov::rotation(&self.angles(q));
+        let slope = r[(2, 0)] / r[(2, 2)];
+        let v_bx = speed / (1.0 + slope * slope).sqrt();
+        u[0] = v_bx;
+        u[1] = -v_bx * slope;
+    }
+    fn steer_input(&self, t: f64) -> Option<f64> {
+        Some(self.steering.angle(t))
+    }
+    fn wheel_steer(&self, wheel: usize, t: f64) -> f64 {
+        let psi = self.steering.angle(t);
+        self.chassis.wheels[wheel]
+            .steer
+            .angle_rate(psi, 0.0, self.ackermann_ratio())
+            .0
+    }
+    fn outline(&self) -> Outline {
+        Outline::new(&self.chassis, None, None, self.rear_hitch, None)
     }
 
     fn motion<T: Scalar>(&self, inp: &MotionInput<T>) -> Motion<T> {

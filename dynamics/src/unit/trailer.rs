@@ -4,15 +4,15 @@
 //! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
 //! (no lateral velocity of the axle midpoint) fixes ω_z.
 
-use super::{assemble, Chassis, ChassisMotion, Motion, MotionInput, Unit};
+use super::{assemble, Chassis, ChassisMotion, Drive, Motion, MotionInput, Outline, Unit};
+use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Implement draft D = w (A_d + B_d s²), s in km/h, against the heading at the tool
-/// line (MODEL.md §4, the shape of ASABE D497).
+/// line (docs/model.md §4, the shape of ASABE D497).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Draft {
     /// Working width w [m].
@@ -29,7 +29,7 @@ impl Draft {
     /// Draft force at speed v along the heading [N], sign smoothed near standstill.
     pub fn force(&self, v: f64) -> f64 {
         let s = v * 3.6;
-        self.width * (self.a + self.b * s * s) * (v / crate::wheel::SIGN_SMOOTHING_SPEED).tanh()
+        self.width * (self.a + self.b * s * s) * (v / super::wheel::SIGN_SMOOTHING_SPEED).tanh()
     }
 }
 
@@ -84,6 +84,43 @@ impl Unit for Trailer {
     }
     fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
         Vector3::new(q[0], q[1], q[2])
+    }
+
+    fn is_leader(&self) -> bool {
+        false
+    }
+    fn drive(&self) -> Option<&Drive> {
+        None
+    }
+    fn draft(&self) -> Option<&Draft> {
+        self.draft.as_ref()
+    }
+    fn free_coords(&self) -> &'static [usize] {
+        // Roll α and pitch β about the hitch; the heading is held.
+        &[0, 1]
+    }
+    fn undeformed_coords(&self, _x: f64, _y: f64, heading: f64) -> Vec<f64> {
+        vec![0.0, 0.0, heading]
+    }
+    fn start_speeds(&self, _q: &[f64], _speed: f64, _u: &mut [f64]) {
+        // Roll and pitch rates start at zero; the hitch carries the trailer along.
+    }
+    fn steer_input(&self, _t: f64) -> Option<f64> {
+        None
+    }
+    fn wheel_steer(&self, _wheel: usize, _t: f64) -> f64 {
+        0.0
+    }
+    fn outline(&self) -> Outline {
+        let reach = self.axle.x + 0.6 * (self.front_hitch.x - self.axle.x);
+        let tool = self.draft.as_ref().map(|d| (d.tool, d.width));
+        Outline::new(
+            &self.chassis,
+            Some(reach),
+            Some(self.front_hitch),
+            self.rear_hitch,
+            tool,
+        )
     }
 
     fn motion<T: Scalar>(&self, inp: &MotionInput<T>) -> Motion<T> {

@@ -1,12 +1,12 @@
-//! A wheel on an elastic, dissipative tyre (MODEL.md §2–§4).
+//! A wheel on an elastic, dissipative tyre (docs/model.md §2–§4).
 //!
 //! The wheel's mass is part of its chassis; the wheel adds only its rotational inertia.
 //! Its spin is not a degree of freedom: the rolling constraint (eq. 15) fixes the
 //! spin rate about the axle to (v_centre · h) / Z_centre.
 
+use super::steering::Steer;
+use crate::error::ParamError;
 use crate::scalar::Scalar;
-use crate::steering::Steer;
-use crate::ParamError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +27,7 @@ pub struct Wheel {
     pub rolling_resistance: f64,
     /// Axial moment of inertia I_w about the axle [kg·m²].
     pub axial_inertia: f64,
-    /// Transverse moment of inertia I_t [kg·m²] (MODEL.md default I_w/2).
+    /// Transverse moment of inertia I_t [kg·m²] (docs/model.md default I_w/2).
     pub transverse_inertia: f64,
     /// Steer angle law of this wheel.
     pub steer: Steer,
@@ -36,7 +36,7 @@ pub struct Wheel {
 }
 
 /// Speed below which the sign of rolling resistance and draft is smoothed [m/s]
-/// (MODEL.md §4: tanh(v / 0.05 m/s)).
+/// (docs/model.md §4: tanh(v / 0.05 m/s)).
 pub const SIGN_SMOOTHING_SPEED: f64 = 0.05;
 
 impl Wheel {

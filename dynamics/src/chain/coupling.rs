@@ -1,0 +1,234 @@
+//! The coupling choreography of one member (docs/model.md §6), written once as a
+//! sans-IO state machine: the in-process [`crate::Train`] drives it with an in-memory
+//! queue, a distributed node with messages over the wire, and both compute the same
+//! numbers because each member computes from its own data and what it received, in
+//! the same order.
+//!
+//! Per stage, a trailer waits for the forward pass from ahead (the previous stage's
+//! rear-hitch acceleration and this stage's front hitch motion), solves the previous
+//! stage if an acceleration came, runs its forward pass and sends the result behind,
+//! waits for the backward pass from behind (unless it is last), runs its backward pass
+//! and sends its front load ahead. The leader solves at the end of each of its stages.
+//! After the last stage a closing forward pass ([`PassStage::Final`]) carries only the
+//! accelerations. At any time a member waits for exactly one message.
+
+use super::member::Member;
+use crate::error::DynamicsError;
+use crate::unit::{HitchLoad, HitchMotion};
+use nalgebra::Vector3;
+use std::ops::Range;
+
+/// A neighbour in the chain: the unit ahead (towards the leader) or behind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    Ahead,
+    Behind,
+}
+
+/// Which pass a message belongs to: an integrator stage, or the closing forward pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassStage {
+    Stage(usize),
+    Final,
+}
+
+/// What crosses a hitch between two members.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pass {
+    /// Towards the back: the sender's rear-hitch acceleration of the stage it solved
+    /// last (none in the first stage) and its rear hitch motion at this stage (none in
+    /// the final pass).
+    Forward {
+        accel: Option<Vector3<f64>>,
+        motion: Option<HitchMotion>,
+    },
+    /// Towards the front: the load of the sender and everything behind it.
+    Backward(HitchLoad),
+}
+
+/// One member's passes for the stages of one step.
+#[derive(Clone, Debug)]
+pub struct Exchange {
+    index: usize,
+    units: usize,
+    /// The stage in progress; `stages.end` once the stages are done.
+    stage: usize,
+    end: usize,
+    h: f64,
+    /// The message this member waits for.
+    waits: Option<(Side, PassStage)>,
+    /// Rear-hitch acceleration of the stage solved last, for the next forward pass.
+    accel: Option<Vector3<f64>>,
+}
+
+impl Exchange {
+    /// `index`/`units`: the member's place in the train; `stages`:
+    /// [`Member::step_stages`] (or `0..1` with `h = 0` for an evaluation at the
+    /// committed state); `h`: the step.
+    pub fn new(index: usize, units: usize, stages: Range<usize>, h: f64) -> Self {
+        let mut x = Self {
+            index,
+            units,
+            stage: stages.start,
+            end: stages.end,
+            h,
+            waits: None,
+            accel: None,
+        };
+        if index > 0 {
+            x.waits = Some((Side::Ahead, x.pass_stage()));
+        }
+        x
+    }
+
+    /// Run what needs no input (the leader's first forward pass, or everything for a
+    /// one-unit train); emits via `out`.
+    pub fn start(
+        &mut self,
+        m: &mut Member,
+        out: &mut impl FnMut(Side, PassStage, Pass),
+    ) -> Result<(), DynamicsError> {
+        if self.index > 0 {
+            return Ok(());
+        }
+        if self.stage < self.end {
+            self.forward(m, None, out)
+        } else {
+            self.finish(out);
+            Ok(())
+        }
+    }
+
+    /// The one message this member waits for next, or `None` when its part is done.
+    pub fn expects(&self) -> Option<(Side, PassStage)> {
+        self.waits
+    }
+
+    /// Take that message (an error if it is not what [`Exchange::expects`] says),
+    /// compute, emit.
+    pub fn take(
+        &mut self,
+        m: &mut Member,
+        from: Side,
+        stage: PassStage,
+        pass: Pass,
+        out: &mut impl FnMut(Side, PassStage, Pass),
+    ) -> Result<(), DynamicsError> {
+        if self.waits != Some((from, stage)) {
+            return Err(DynamicsError::Chain(format!(
+                "unit {} expects {:?}, not a pass from {from:?} for {stage:?}",
+                self.index, self.waits
+            )));
+        }
+        self.waits = None;
+        match (stage, pass) {
+            (PassStage::Stage(_), Pass::Forward { accel, motion }) if from == Side::Ahead => {
+                if let Some(a) = accel {
+                    self.accel = Some(m.solve(Some(&a)));
+                }
+                let motion = motion.ok_or_else(|| {
+                    DynamicsError::Chain("a forward pass without hitch motion".into())
+                })?;
+                self.forward(m, Some(&motion), out)
+            }
+            (PassStage::Final, Pass::Forward { accel: Some(a), .. }) if from == Side::Ahead => {
+                self.accel = Some(m.solve(Some(&a)));
+                self.finish(out);
+                Ok(())
+            }
+            (PassStage::Stage(_), Pass::Backward(load)) if from == Side::Behind => {
+                self.backward(m, Some(&load), out)
+            }
+            (stage, pass) => Err(DynamicsError::Chain(format!(
+                "unit {}: unexpected {pass:?} from {from:?} for {stage:?}",
+                self.index
+            ))),
+        }
+    }
+
+    fn pass_stage(&self) -> PassStage {
+        if self.stage < self.end {
+            PassStage::Stage(self.stage)
+        } else {
+            PassStage::Final
+        }
+    }
+
+    fn has_behind(&self) -> bool {
+        self.index + 1 < self.units
+    }
+
+    /// Pass 1 of the current stage; then wait for the backward pass, or run it at once
+    /// as the last unit.
+    fn forward(
+        &mut self,
+        m: &mut Member,
+        front: Option<&HitchMotion>,
+        out: &mut impl FnMut(Side, PassStage, Pass),
+    ) -> Result<(), DynamicsError> {
+        m.begin_stage(self.stage, self.h);
+        let rear = m.forward(front)?;
+        if !self.has_behind() {
+            return self.backward(m, None, out);
+        }
+        let motion = rear.ok_or_else(|| {
+            DynamicsError::Chain(format!("unit {} has no rear hitch", self.index))
+        })?;
+        let stage = self.pass_stage();
+        let accel = self.accel.take();
+        out(
+            Side::Behind,
+            stage,
+            Pass::Forward {
+                accel,
+                motion: Some(motion),
+            },
+        );
+        self.waits = Some((Side::Behind, stage));
+        Ok(())
+    }
+
+    /// Pass 2 of the current stage, the load sent ahead (or, for the leader, pass 3);
+    /// then on to the next stage.
+    fn backward(
+        &mut self,
+        m: &mut Member,
+        rear: Option<&HitchLoad>,
+        out: &mut impl FnMut(Side, PassStage, Pass),
+    ) -> Result<(), DynamicsError> {
+        let front_load = m.backward(rear)?;
+        if self.index > 0 {
+            let load = front_load
+                .ok_or_else(|| DynamicsError::Chain("a trailer without front load".into()))?;
+            out(Side::Ahead, self.pass_stage(), Pass::Backward(load));
+        } else {
+            self.accel = Some(m.solve(None));
+        }
+        self.stage += 1;
+        if self.index > 0 {
+            self.waits = Some((Side::Ahead, self.pass_stage()));
+            Ok(())
+        } else if self.stage < self.end {
+            self.forward(m, None, out)
+        } else {
+            self.finish(out);
+            Ok(())
+        }
+    }
+
+    /// The closing forward pass: the last stage's rear-hitch acceleration.
+    fn finish(&mut self, out: &mut impl FnMut(Side, PassStage, Pass)) {
+        self.waits = None;
+        if self.has_behind() {
+            let accel = self.accel.take();
+            out(
+                Side::Behind,
+                PassStage::Final,
+                Pass::Forward {
+                    accel,
+                    motion: None,
+                },
+            );
+        }
+    }
+}

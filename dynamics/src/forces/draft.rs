@@ -1,0 +1,23 @@
+//! The implement's draft at its tool line, against the unit's heading:
+//! D = w (A_d + B_d s²) (docs/model.md §4); its power D · v.
+
+use super::{Applied, Context, ForceLaw};
+use crate::power::PowerChannel;
+use crate::unit::Unit;
+
+/// Draft of a unit with a tool line, on the last velocity channel.
+pub(crate) struct ToolDraft;
+
+impl ForceLaw for ToolDraft {
+    fn apply(&self, cx: &Context, out: &mut Applied) {
+        let (Some(draft), Some(tool)) = (cx.unit.draft(), &cx.motion.tool) else {
+            return;
+        };
+        if cx.switches.draft {
+            let v = tool.velocity.dot(&tool.heading);
+            let force = -tool.heading * draft.force(v);
+            out.powers[PowerChannel::Draft] = force.dot(&tool.velocity);
+            out.phi[cx.layout.channels - 1] = force;
+        }
+    }
+}

@@ -1,0 +1,49 @@
+//! The drive: the PI governor's traction force (docs/model.md §4), shared over the
+//! driven wheels as torques about their axles and reacted on the chassis, with the
+//! governor's anti-windup.
+
+use super::{Applied, Context, ForceLaw};
+use crate::power::PowerChannel;
+use crate::unit::{channels, Unit};
+
+/// Drive torques on the driven wheels of a unit with a drive.
+pub(crate) struct DriveTorque;
+
+impl ForceLaw for DriveTorque {
+    fn apply(&self, cx: &Context, out: &mut Applied) {
+        let chassis = cx.unit.chassis();
+        let m = cx.motion;
+        out.drive_force = 0.0;
+        out.governor_rate = 0.0;
+        out.torques.fill(0.0);
+        if let (Some(drive), Some(g)) = (cx.unit.drive(), cx.layout.governor()) {
+            let driven: Vec<usize> = (0..chassis.wheels.len())
+                .filter(|&i| chassis.wheels[i].driven)
+                .collect();
+            let radius =
+                driven.iter().map(|&i| m.wheels[i].centre.z).sum::<f64>() / driven.len() as f64;
+            let speed = cx.y[cx.layout.u().start];
+            let error = drive.set_speed - speed;
+            if cx.switches.drive {
+                let (force, saturated) = drive.force(speed, cx.y[g], radius);
+                out.drive_force = force;
+                // Anti-windup: stop integrating while saturated in the error's direction.
+                out.governor_rate = if saturated && error * force > 0.0 {
+                    0.0
+                } else {
+                    error
+                };
+                for &i in &driven {
+                    out.torques[i] = force * m.wheels[i].centre.z / driven.len() as f64;
+                }
+            }
+        }
+        // Every wheel, driven or not, in wheel order (a zero torque adds zero).
+        for (w, wm) in m.wheels.iter().enumerate() {
+            let torque = wm.axle * out.torques[w];
+            out.phi[channels::wheel_spin(w)] = torque;
+            out.phi[1] -= torque;
+            out.powers[PowerChannel::Drive] += out.torques[w] * wm.spin;
+        }
+    }
+}

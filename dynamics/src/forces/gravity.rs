@@ -1,0 +1,14 @@
+//! Gravity on the chassis CM: Φ_C = (0, 0, −m g) (docs/model.md §4).
+
+use super::{Applied, Context, ForceLaw};
+
+/// Weight of the whole unit (chassis and wheels) at its CM.
+pub(crate) struct Gravity;
+
+impl ForceLaw for Gravity {
+    fn apply(&self, cx: &Context, out: &mut Applied) {
+        use crate::unit::Unit;
+        // Applied even when switched off (g = 0), as −m · 0: the same Φ bit for bit.
+        out.phi[0].z = -cx.unit.chassis().mass * cx.switches.g();
+    }
+}

@@ -1,0 +1,77 @@
+//! The non-conservative power channels: what each force law and the steering
+//! constraint feed into the unit, and the work the state integrates (docs/model.md §5).
+
+use serde::{Deserialize, Serialize};
+use std::ops::{Index, IndexMut};
+
+/// One channel of power. The order is the order of `timeseries.csv`'s columns and of
+/// the work entries in a unit's state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PowerChannel {
+    /// The governor's traction torques on the driven wheels.
+    Drive,
+    /// Tyre damping.
+    Damping,
+    /// Rolling resistance.
+    Resistance,
+    /// Implement draft.
+    Draft,
+    /// Power fed in through the time-varying steering constraint.
+    Steering,
+}
+
+impl PowerChannel {
+    /// Every channel, in column order.
+    pub const ALL: [PowerChannel; 5] = [
+        PowerChannel::Drive,
+        PowerChannel::Damping,
+        PowerChannel::Resistance,
+        PowerChannel::Draft,
+        PowerChannel::Steering,
+    ];
+
+    /// The channel's name in outputs (`power.drive`, `work.drive`, ...).
+    pub fn name(self) -> &'static str {
+        Powers::NAMES[self as usize]
+    }
+}
+
+/// Power [W] (or work [J]) of each channel, indexed by [`PowerChannel`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Powers([f64; Powers::COUNT]);
+
+impl Powers {
+    pub const COUNT: usize = PowerChannel::ALL.len();
+    pub const NAMES: [&'static str; Powers::COUNT] =
+        ["drive", "damping", "resistance", "draft", "steering"];
+
+    /// The values in [`PowerChannel`] order.
+    pub fn to_array(self) -> [f64; Powers::COUNT] {
+        self.0
+    }
+
+    /// Values in [`PowerChannel`] order (the work part of a unit's state).
+    pub fn from_slice(s: &[f64]) -> Self {
+        let mut p = Self::default();
+        p.0.copy_from_slice(&s[..Self::COUNT]);
+        p
+    }
+
+    /// Sum over the channels, in channel order.
+    pub fn total(&self) -> f64 {
+        self.0.iter().sum()
+    }
+}
+
+impl Index<PowerChannel> for Powers {
+    type Output = f64;
+    fn index(&self, c: PowerChannel) -> &f64 {
+        &self.0[c as usize]
+    }
+}
+
+impl IndexMut<PowerChannel> for Powers {
+    fn index_mut(&mut self, c: PowerChannel) -> &mut f64 {
+        &mut self.0[c as usize]
+    }
+}

@@ -1,0 +1,129 @@
+//! The machines of docs/model.md §7 and the trains built from them. Values marked (a)
+//! there are assumptions.
+
+use crate::chain::Train;
+use crate::forces::ForceSwitches;
+use crate::solve::{start_states, Method, Start};
+use crate::unit::{DraftSpec, DriveSpec, Steering, TractorSpec, TrailerSpec, TyreSpec, UnitModel};
+
+/// Tyre of the given values, I_t = I_w / 2.
+const fn tyre(radius: f64, stiffness: f64, damping: f64, f: f64, iw: f64) -> TyreSpec {
+    TyreSpec {
+        radius,
+        stiffness,
+        damping,
+        rolling_resistance: f,
+        axial_inertia: iw,
+        transverse_inertia: None,
+    }
+}
+
+/// John Deere 8345R. Mass assumed from the sibling 8245R (Deere OMAR276030);
+/// inertia, geometry, tyres and governor assumed (a); 257 kW (345 hp).
+pub fn jd_8345r() -> TractorSpec {
+    TractorSpec {
+        mass: 13_500.0,
+        inertia: [12_000.0, 35_000.0, 35_000.0],
+        wheelbase: 3.05,
+        cm_ahead_of_rear_axle: 1.24,
+        cm_height: 1.25,
+        track: 1.93,
+        hitch_behind_rear_axle: 1.2,
+        hitch_height: 0.5,
+        front_tyre: tyre(0.80, 600e3, 4e3, 0.08, 40.0),
+        rear_tyre: tyre(1.00, 800e3, 4e3, 0.08, 120.0),
+        drive: DriveSpec {
+            max_power: 257e3,
+            max_torque: 100e3,
+            kp: 2e4,
+            ki: 5e3,
+        },
+    }
+}
+
+/// John Deere 1910 air cart, 350 bu, loaded (Deere OMA98462: 15 604 kg loaded,
+/// 4536 kg empty); inertia, geometry and tyres (30.5L-32) assumed (a).
+pub fn jd_1910() -> TrailerSpec {
+    TrailerSpec {
+        mass: 15_604.0,
+        inertia: [30_000.0, 60_000.0, 60_000.0],
+        hitch_to_axle: 4.5,
+        cm_ahead_of_axle: 0.3,
+        cm_height: 2.0,
+        wheel_y: vec![1.5, -1.5],
+        tyre: tyre(0.83, 1000e3, 6e3, 0.08, 90.0),
+        rear_hitch_behind_axle: Some(1.5),
+        rear_hitch_height: Some(0.6),
+        draft: None,
+    }
+}
+
+/// John Deere 1840 air drill, 12.2 m; everything assumed (a).
+pub fn jd_1840() -> TrailerSpec {
+    TrailerSpec {
+        mass: 9_000.0,
+        inertia: [100_000.0, 20_000.0, 110_000.0],
+        hitch_to_axle: 4.0,
+        cm_ahead_of_axle: 0.5,
+        cm_height: 0.9,
+        wheel_y: vec![3.5, 1.2, -1.2, -3.5],
+        tyre: tyre(0.50, 300e3, 3e3, 0.08, 10.0),
+        rear_hitch_behind_axle: None,
+        rear_hitch_height: None,
+        draft: Some(DraftSpec {
+            width: 12.2,
+            a: 1500.0,
+            b: 10.0,
+            tool_ahead_of_axle: 1.5,
+            tool_height: 0.0,
+        }),
+    }
+}
+
+/// The paper's train: 8345R → 1910 → 1840, with `extra` more seeders behind
+/// (each given a rear hitch as the hopper's so that the chain continues).
+pub fn paper_train(steering: Steering, speed: f64, extra: usize) -> Vec<UnitModel> {
+    let tractor = jd_8345r();
+    let mut units = vec![tractor.build(steering, speed)];
+    let mut hitch = tractor.hitch_height;
+    let mut specs = vec![jd_1910(), jd_1840()];
+    for _ in 0..extra {
+        specs.push(jd_1840());
+    }
+    let n = specs.len();
+    for (i, mut s) in specs.into_iter().enumerate() {
+        if i + 1 < n && s.rear_hitch_height.is_none() {
+            s.rear_hitch_behind_axle = Some(1.0);
+            s.rear_hitch_height = Some(0.6);
+        }
+        units.push(s.build(hitch, i + 1));
+        hitch = s.rear_hitch_height.unwrap_or(hitch);
+    }
+    units
+}
+
+/// The harmonic steering of the paper's check (docs/model.md §8):
+/// ψ = 0.1 sin(0.5 t) rad.
+pub const HARMONIC: Steering = Steering::Harmonic {
+    amplitude: 0.1,
+    omega: 0.5,
+    phase: 0.0,
+    offset: 0.0,
+};
+
+/// The paper's train (with `extra` more seeders) under [`HARMONIC`] steering at 3 m/s,
+/// starting level on undeformed tyres at the origin, every force on: the reference run
+/// of the benchmarks, the accuracy example and the physics tests.
+pub fn harmonic_train(extra: usize, method: Method) -> Train {
+    let units = paper_train(HARMONIC, 3.0, extra);
+    let start = Start {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+        speed: 3.0,
+        equilibrium: false,
+    };
+    let forces = ForceSwitches::default();
+    let y = start_states(&units, &start, &forces).expect("the paper's train starts");
+    Train::new(units, forces, y, method, 0.0).expect("the paper's train is valid")
+}

@@ -1,0 +1,43 @@
+//! A unit's rigid chassis with its wheels, and the check of its parameters.
+
+use super::wheel::Wheel;
+use crate::error::ParamError;
+use nalgebra::Matrix3;
+use serde::{Deserialize, Serialize};
+
+/// A rigid chassis: mass and inertia include the wheels' masses (docs/model.md §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Chassis {
+    /// Total mass m of chassis and wheels [kg].
+    pub mass: f64,
+    /// Inertia tensor J about the CM, body axes [kg·m²].
+    pub inertia: Matrix3<f64>,
+    /// The wheels, centres in body coordinates relative to the CM.
+    pub wheels: Vec<Wheel>,
+}
+
+impl Chassis {
+    /// What is wrong with these parameters, if anything.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !(self.mass.is_finite() && self.mass > 0.0) {
+            return Err(ParamError::new(
+                "mass",
+                format!("{} must be a positive number", self.mass),
+            ));
+        }
+        let j = &self.inertia;
+        if !j.iter().all(|x| x.is_finite()) || (j - j.transpose()).norm() > 1e-9 * j.norm() {
+            return Err(ParamError::new(
+                "inertia",
+                "must be a finite symmetric tensor",
+            ));
+        }
+        if j.cholesky().is_none() {
+            return Err(ParamError::new("inertia", "must be positive definite"));
+        }
+        if self.wheels.is_empty() {
+            return Err(ParamError::new("wheels", "a unit needs at least one wheel"));
+        }
+        self.wheels.iter().try_for_each(Wheel::validate)
+    }
+}

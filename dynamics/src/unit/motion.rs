@@ -1,0 +1,144 @@
+//! The kinematics of a unit at one instant (world frame): what its [`Unit::motion`]
+//! returns, generic over the scalar, and [`assemble`], which completes it from the
+//! chassis motion (docs/model.md §3).
+//!
+//! [`Unit::motion`]: super::Unit::motion
+
+use super::chassis::Chassis;
+use super::hitch::HitchMotion;
+use super::wheel::Wheel;
+use crate::scalar::Scalar;
+use nalgebra::{Matrix3, Vector3};
+
+/// Inputs of the kinematics of one unit at one instant.
+pub struct MotionInput<'a, T> {
+    /// Time [s].
+    pub t: T,
+    /// The unit's coordinates.
+    pub q: &'a [T],
+    /// The unit's independent speeds.
+    pub u: &'a [T],
+    /// Position and velocity of the front hitch (world); `None` for the tractor.
+    pub front: Option<HitchMotion<T>>,
+}
+
+/// Motion of one wheel, world frame.
+#[derive(Clone, Debug)]
+pub struct WheelMotion<T> {
+    pub centre: Vector3<T>,
+    pub velocity: Vector3<T>,
+    pub heading: Vector3<T>,
+    pub axle: Vector3<T>,
+    /// Angular velocity of the spinning wheel.
+    pub omega: Vector3<T>,
+    /// Rolling rate (v_centre · h) / Z_centre [rad/s] (eq. 15): the reported wheel speed.
+    pub rolling: T,
+    /// Spin rate relative to the chassis about the axle [rad/s].
+    pub spin: T,
+}
+
+/// A force point that is not a wheel (the seeder's tool line).
+#[derive(Clone, Debug)]
+pub struct ToolMotion<T> {
+    pub position: Vector3<T>,
+    pub velocity: Vector3<T>,
+    /// Horizontal unit vector along the unit's heading.
+    pub heading: Vector3<T>,
+}
+
+/// Everything the dynamics needs of a unit's kinematics at one instant (world frame).
+#[derive(Clone, Debug)]
+pub struct Motion<T> {
+    pub rotation: Matrix3<T>,
+    pub cm: Vector3<T>,
+    pub v_cm: Vector3<T>,
+    /// Chassis angular velocity, world axes.
+    pub omega: Vector3<T>,
+    /// Chassis angular velocity, body axes.
+    pub omega_body: Vector3<T>,
+    pub wheels: Vec<WheelMotion<T>>,
+    pub rear_hitch: Option<HitchMotion<T>>,
+    pub tool: Option<ToolMotion<T>>,
+    /// Coordinate rates q̇ (the kinematic equations).
+    pub qdot: Vec<T>,
+}
+
+/// The chassis part of a unit's motion, from which [`assemble`] completes the rest.
+pub(crate) struct ChassisMotion<T> {
+    pub rotation: Matrix3<T>,
+    pub cm: Vector3<T>,
+    pub v_cm: Vector3<T>,
+    pub omega_body: Vector3<T>,
+    pub qdot: Vec<T>,
+}
+
+/// Completes a unit's motion from its chassis motion: wheels, rear hitch, tool point.
+/// `steer(i)` is wheel i's steer angle and rate.
+pub(crate) fn assemble<T: Scalar>(
+    chassis: &Chassis,
+    body: ChassisMotion<T>,
+    steer: impl Fn(usize) -> (T, T),
+    rear_hitch: Option<&Vector3<f64>>,
+    tool: Option<&Vector3<f64>>,
+) -> Motion<T> {
+    let ChassisMotion {
+        rotation,
+        cm,
+        v_cm,
+        omega_body,
+        qdot,
+    } = body;
+    let omega = rotation * omega_body;
+    let up = rotation * Vector3::z();
+    let point = |body: &Vector3<f64>| {
+        let arm = rotation * body.map(T::c);
+        (cm + arm, v_cm + omega.cross(&arm))
+    };
+    let wheels = chassis
+        .wheels
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let (delta, delta_dot) = steer(i);
+            let (h, a) = Wheel::frame(delta);
+            let (heading, axle) = (rotation * h, rotation * a);
+            let (centre, velocity) = point(&w.centre);
+            let rolling = velocity.dot(&heading) / centre.z;
+            let spin = rolling - omega.dot(&axle);
+            WheelMotion {
+                omega: omega + up * delta_dot + axle * spin,
+                centre,
+                velocity,
+                heading,
+                axle,
+                rolling,
+                spin,
+            }
+        })
+        .collect();
+    let rear_hitch = rear_hitch.map(|r| {
+        let (position, velocity) = point(r);
+        HitchMotion { position, velocity }
+    });
+    let tool = tool.map(|r| {
+        let (position, velocity) = point(r);
+        let x = rotation.column(0);
+        let heading = Vector3::new(x[0], x[1], T::zero()).normalize();
+        ToolMotion {
+            position,
+            velocity,
+            heading,
+        }
+    });
+    Motion {
+        rotation,
+        cm,
+        v_cm,
+        omega,
+        omega_body,
+        wheels,
+        rear_hitch,
+        tool,
+        qdot,
+    }
+}
