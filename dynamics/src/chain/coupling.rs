@@ -232,3 +232,6 @@ impl Exchange {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
