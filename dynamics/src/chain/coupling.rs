@@ -46,6 +46,13 @@ pub enum Pass {
     Backward(HitchLoad),
 }
 
+/// Where a member's messages go: called with the side they go to.
+trait Emit: FnMut(Side, PassStage, Pass) {}
+impl<F: FnMut(Side, PassStage, Pass)> Emit for F {}
+
+/// What a step of the state machine returns.
+type Done = Result<(), DynamicsError>;
+
 /// One member's passes for the stages of one step.
 #[derive(Clone, Debug)]
 pub struct Exchange {
@@ -164,8 +171,8 @@ impl Exchange {
         &mut self,
         m: &mut Member,
         front: Option<&HitchMotion>,
-        out: &mut impl FnMut(Side, PassStage, Pass),
-    ) -> Result<(), DynamicsError> {
+        out: &mut impl Emit,
+    ) -> Done {
         m.begin_stage(self.stage, self.h);
         let rear = m.forward(front)?;
         if !self.has_behind() {
@@ -190,12 +197,7 @@ impl Exchange {
 
     /// Pass 2 of the current stage, the load sent ahead (or, for the leader, pass 3);
     /// then on to the next stage.
-    fn backward(
-        &mut self,
-        m: &mut Member,
-        rear: Option<&HitchLoad>,
-        out: &mut impl FnMut(Side, PassStage, Pass),
-    ) -> Result<(), DynamicsError> {
+    fn backward(&mut self, m: &mut Member, rear: Option<&HitchLoad>, out: &mut impl Emit) -> Done {
         let front_load = m.backward(rear)?;
         if self.index > 0 {
             let load = front_load
@@ -217,7 +219,7 @@ impl Exchange {
     }
 
     /// The closing forward pass: the last stage's rear-hitch acceleration.
-    fn finish(&mut self, out: &mut impl FnMut(Side, PassStage, Pass)) {
+    fn finish(&mut self, out: &mut impl Emit) {
         self.waits = None;
         if self.has_behind() {
             let accel = self.accel.take();

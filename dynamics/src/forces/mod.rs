@@ -12,7 +12,7 @@ mod resistance;
 mod tyre;
 
 use crate::power::Powers;
-use crate::unit::{Layout, Motion, UnitModel};
+use crate::unit::{Layout, Motion, Unit, UnitModel, Wheel, WheelMotion};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -70,6 +70,14 @@ pub(crate) struct Context<'a> {
     pub y: &'a [f64],
     pub layout: &'a Layout,
     pub switches: &'a ForceSwitches,
+}
+
+impl Context<'_> {
+    /// Each wheel with its index and motion, in wheel order.
+    pub fn wheels(&self) -> impl Iterator<Item = (usize, &Wheel, &WheelMotion<f64>)> {
+        let wheels = self.unit.chassis().wheels.iter().zip(&self.motion.wheels);
+        wheels.enumerate().map(|(w, (wheel, wm))| (w, wheel, wm))
+    }
 }
 
 /// What the laws produce at one evaluation.

@@ -3,7 +3,7 @@
 
 use super::{Applied, Context, ForceLaw};
 use crate::power::PowerChannel;
-use crate::unit::{channels, Unit};
+use crate::unit::channels;
 
 /// Rolling resistance on every wheel, from the tyre load of this evaluation.
 pub(crate) struct RollingResistance;
@@ -13,14 +13,7 @@ impl ForceLaw for RollingResistance {
         if !cx.switches.rolling_resistance {
             return;
         }
-        for (w, (wheel, wm)) in cx
-            .unit
-            .chassis()
-            .wheels
-            .iter()
-            .zip(&cx.motion.wheels)
-            .enumerate()
-        {
+        for (w, wheel, wm) in cx.wheels() {
             let r = wheel.resistance(out.loads[w].0, &wm.heading, &wm.velocity);
             out.powers[PowerChannel::Resistance] += r.dot(&wm.velocity);
             out.phi[channels::wheel_centre(w)] += r;

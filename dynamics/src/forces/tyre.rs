@@ -3,7 +3,7 @@
 
 use super::{Applied, Context, ForceLaw};
 use crate::power::PowerChannel;
-use crate::unit::{channels, Unit};
+use crate::unit::channels;
 use nalgebra::Vector3;
 
 /// Vertical tyre force on every wheel.
@@ -12,14 +12,7 @@ pub(crate) struct TyreLoad;
 impl ForceLaw for TyreLoad {
     fn apply(&self, cx: &Context, out: &mut Applied) {
         let damped = cx.switches.tyre_damping;
-        for (w, (wheel, wm)) in cx
-            .unit
-            .chassis()
-            .wheels
-            .iter()
-            .zip(&cx.motion.wheels)
-            .enumerate()
-        {
+        for (w, wheel, wm) in cx.wheels() {
             let climb = wm.velocity.z;
             let (load, elastic) = wheel.tyre_force(wm.centre.z, climb, damped);
             out.loads[w] = (load, elastic);

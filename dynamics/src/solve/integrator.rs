@@ -51,6 +51,17 @@ pub static RK4: Tableau = Tableau {
     order: 4,
 };
 
+/// Weights of Dormand–Prince's 5th-order solution, also the last row of its `a`.
+const DOPRI5_B: &[f64] = &[
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+
 /// Dormand–Prince 5(4).
 pub static DOPRI5: Tableau = Tableau {
     c: &[0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0],
@@ -72,24 +83,10 @@ pub static DOPRI5: Tableau = Tableau {
             49.0 / 176.0,
             -5103.0 / 18656.0,
         ],
-        &[
-            35.0 / 384.0,
-            0.0,
-            500.0 / 1113.0,
-            125.0 / 192.0,
-            -2187.0 / 6784.0,
-            11.0 / 84.0,
-        ],
+        // FSAL: the last stage is evaluated at the new state (its zero weight is skipped).
+        DOPRI5_B,
     ],
-    b: &[
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ],
+    b: DOPRI5_B,
     e: Some(&[
         71.0 / 57600.0,
         0.0,

@@ -25,8 +25,10 @@ pub struct MotionInput<'a, T> {
 /// Motion of one wheel, world frame.
 #[derive(Clone, Debug)]
 pub struct WheelMotion<T> {
+    /// Wheel centre and its velocity.
     pub centre: Vector3<T>,
     pub velocity: Vector3<T>,
+    /// Rolling direction h and axle direction a (unit vectors, steer angle applied).
     pub heading: Vector3<T>,
     pub axle: Vector3<T>,
     /// Angular velocity of the spinning wheel.
@@ -49,7 +51,10 @@ pub struct ToolMotion<T> {
 /// Everything the dynamics needs of a unit's kinematics at one instant (world frame).
 #[derive(Clone, Debug)]
 pub struct Motion<T> {
+    /// Rotation R, body → world: the matrix of the unit's Krylov angles
+    /// (docs/model.md §1).
     pub rotation: Matrix3<T>,
+    /// CM position and velocity.
     pub cm: Vector3<T>,
     pub v_cm: Vector3<T>,
     /// Chassis angular velocity, world axes.

@@ -103,6 +103,12 @@ pub struct DraftSpec {
     pub tool_height: f64,
 }
 
+/// A point on the unit's centre line, `x` ahead of the CM and `height` above the
+/// ground, in body coordinates of a CM at `cm_height`.
+fn centre_line(x: f64, height: f64, cm_height: f64) -> Vector3<f64> {
+    Vector3::new(x, 0.0, height - cm_height)
+}
+
 fn inertia(j: [f64; 3]) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::from(j))
 }
@@ -126,15 +132,12 @@ impl TractorSpec {
     /// Body-frame model (origin at the CM). Wheels named as the paper: 11 front-left,
     /// 12 front-right, 21 rear-left, 22 rear-right.
     pub fn build(&self, steering: Steering, set_speed: f64) -> UnitModel {
-        let rear = Vector3::new(
-            -self.cm_ahead_of_rear_axle,
-            0.0,
-            self.rear_tyre.radius - self.cm_height,
-        );
-        let front = Vector3::new(
+        let h = self.cm_height;
+        let rear = centre_line(-self.cm_ahead_of_rear_axle, self.rear_tyre.radius, h);
+        let front = centre_line(
             self.wheelbase - self.cm_ahead_of_rear_axle,
-            0.0,
-            self.front_tyre.radius - self.cm_height,
+            self.front_tyre.radius,
+            h,
         );
         let half = Vector3::new(0.0, 0.5 * self.track, 0.0);
         let wheels = vec![
@@ -184,11 +187,7 @@ impl TrailerSpec {
     /// Body-frame model. `hitch_height` is the height of the hitch of the unit ahead,
     /// where this unit's front hitch sits; `index` numbers the wheels (i1, i2, …).
     pub fn build(&self, hitch_height: f64, index: usize) -> UnitModel {
-        let axle = Vector3::new(
-            -self.cm_ahead_of_axle,
-            0.0,
-            self.tyre.radius - self.cm_height,
-        );
+        let axle = centre_line(-self.cm_ahead_of_axle, self.tyre.radius, self.cm_height);
         let wheels = self
             .wheel_y
             .iter()

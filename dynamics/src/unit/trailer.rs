@@ -39,7 +39,8 @@ pub struct Trailer {
     pub chassis: Chassis,
     /// Front hitch point, body coordinates.
     pub front_hitch: Vector3<f64>,
-    /// Axle midpoint, body coordinates.
+    /// Axle midpoint, body coordinates: the point whose lateral velocity N3 holds
+    /// at zero.
     pub axle: Vector3<f64>,
     /// Rear hitch point for the next unit, body coordinates.
     pub rear_hitch: Option<Vector3<f64>>,
@@ -70,24 +71,23 @@ impl Trailer {
 }
 
 impl Unit for Trailer {
-    fn coords(&self) -> usize {
-        3
-    }
-    fn speeds(&self) -> usize {
-        2
+    fn is_leader(&self) -> bool {
+        false
     }
     fn chassis(&self) -> &Chassis {
         &self.chassis
     }
+    fn coords(&self) -> usize {
+        3
+    }
     fn rear_hitch(&self) -> Option<Vector3<f64>> {
         self.rear_hitch
     }
+    fn speeds(&self) -> usize {
+        2
+    }
     fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
         Vector3::new(q[0], q[1], q[2])
-    }
-
-    fn is_leader(&self) -> bool {
-        false
     }
     fn drive(&self) -> Option<&Drive> {
         None

@@ -22,36 +22,6 @@ struct Flat {
     qdot: Vec<f64>,
 }
 
-impl Flat {
-    fn ju(&self) -> DMatrix<f64> {
-        self.ju.clone()
-    }
-    fn jd(&self) -> DMatrix<f64> {
-        self.jd.clone()
-    }
-    fn pu(&self) -> DMatrix<f64> {
-        self.pu.clone()
-    }
-    fn pd(&self) -> DMatrix<f64> {
-        self.pd.clone()
-    }
-    fn pb(&self) -> DVector<f64> {
-        self.pb.clone()
-    }
-    fn eu(&self) -> DMatrix<f64> {
-        self.eu.clone()
-    }
-    fn ed(&self) -> Matrix3<f64> {
-        self.ed
-    }
-    fn eb(&self) -> Vector3<f64> {
-        self.eb
-    }
-    fn phi(&self) -> DVector<f64> {
-        self.phi.clone()
-    }
-}
-
 impl Evaluation {
     fn flat(&self, link: &Link) -> Flat {
         let (d_front, d_b) = link.directions();
@@ -173,17 +143,17 @@ fn dual_partials_match_central_differences() {
             let (vm, pm, em) = channel_values(unit, t, q, &dn, front);
             close(
                 &DMatrix::from_column_slice(vp.len(), 1, ((vp - vm) / (2.0 * eps)).as_slice()),
-                &ev.ju().columns(k, 1).into(),
+                &ev.ju.columns(k, 1).into(),
                 1e-7,
             );
             close(
                 &DMatrix::from_column_slice(pp.len(), 1, ((pp - pm) / (2.0 * eps)).as_slice()),
-                &ev.pu().columns(k, 1).into(),
+                &ev.pu.columns(k, 1).into(),
                 1e-7,
             );
             close(
                 &DMatrix::from_column_slice(3, 1, ((ep - em) / (2.0 * eps)).as_slice()),
-                &ev.eu().columns(k, 1).into(),
+                &ev.eu.columns(k, 1).into(),
                 1e-7,
             );
         }
@@ -196,7 +166,7 @@ fn dual_partials_match_central_differences() {
                 let (vm, _, _) = channel_values(unit, t, q, u, Some(fm));
                 close(
                     &DMatrix::from_column_slice(vp.len(), 1, ((vp - vm) / (2.0 * eps)).as_slice()),
-                    &ev.jd().columns(j, 1).into(),
+                    &ev.jd.columns(j, 1).into(),
                     1e-7,
                 );
             }
@@ -216,12 +186,12 @@ fn dual_partials_match_central_differences() {
         // Central differences of a smooth function: truncation O(h²) ≈ 1e-10 relative.
         close(
             &DMatrix::from_column_slice(pp.len(), 1, ((pp - pm) / (2.0 * h)).as_slice()),
-            &DMatrix::from_column_slice(ev.pb().len(), 1, ev.pb().as_slice()),
+            &DMatrix::from_column_slice(ev.pb.len(), 1, ev.pb.as_slice()),
             1e-6,
         );
         close(
             &DMatrix::from_column_slice(3, 1, ((ep - em) / (2.0 * h)).as_slice()),
-            &DMatrix::from_column_slice(3, 1, ev.eb().as_slice()),
+            &DMatrix::from_column_slice(3, 1, ev.eb.as_slice()),
             1e-6,
         );
         front = rear;
@@ -326,21 +296,21 @@ fn chain_elimination_equals_monolithic_solve() {
     for l in &links {
         let ev = l.ev.flat(l);
         let nu = l.layout.speeds;
-        let rows = ev.ju().nrows();
+        let rows = ev.ju.nrows();
         let mut g = DMatrix::zeros(rows, n);
         let mut q = DMatrix::zeros(rows, n);
         let mut h = DMatrix::zeros(3, n);
-        g.view_mut((0, offset), (rows, nu)).copy_from(&ev.ju());
-        q.view_mut((0, offset), (rows, nu)).copy_from(&ev.pu());
-        h.view_mut((0, offset), (3, nu)).copy_from(&ev.eu());
-        let ed = DMatrix::from_column_slice(3, 3, ev.ed().as_slice());
-        g += &ev.jd() * &h_prev;
-        q += &ev.pd() * &h_prev;
+        g.view_mut((0, offset), (rows, nu)).copy_from(&ev.ju);
+        q.view_mut((0, offset), (rows, nu)).copy_from(&ev.pu);
+        h.view_mut((0, offset), (3, nu)).copy_from(&ev.eu);
+        let ed = DMatrix::from_column_slice(3, 3, ev.ed.as_slice());
+        g += &ev.jd * &h_prev;
+        q += &ev.pd * &h_prev;
         h += &ed * &h_prev;
-        let pb = &ev.pb() + &ev.pd() * DVector::from_column_slice(hb_prev.as_slice());
+        let pb = &ev.pb + &ev.pd * DVector::from_column_slice(hb_prev.as_slice());
         m += g.transpose() * &q;
-        f -= g.transpose() * (pb - &ev.phi());
-        hb_prev = ev.ed() * hb_prev + ev.eb();
+        f -= g.transpose() * (pb - &ev.phi);
+        hb_prev = ev.ed * hb_prev + ev.eb;
         h_prev = h;
         offset += nu;
     }
