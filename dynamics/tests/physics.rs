@@ -72,9 +72,7 @@ fn check_static_rest(units: Vec<UnitModel>) {
     // Downward load on the rear hitch of unit i from the units behind.
     let mut behind = 0.0;
     for i in (1..units.len()).rev() {
-        let UnitModel::Trailer(t) = &units[i] else {
-            unreachable!()
-        };
+        let t = units[i].as_trailer().expect("a trailer behind the tractor");
         let m_g = t.chassis.mass * GRAVITY;
         let h = world(i, &t.front_hitch);
         let mut moment = m_g * along(s[i].position, h);
@@ -89,9 +87,7 @@ fn check_static_rest(units: Vec<UnitModel>) {
         );
         behind = m_g + behind - expected;
     }
-    let UnitModel::Tractor(t) = &units[0] else {
-        unreachable!()
-    };
+    let t = units[0].as_tractor().expect("a tractor ahead");
     let b = world(0, &t.rear_axle);
     let a = world(0, &t.front_axle);
     let m_g = t.chassis.mass * GRAVITY;
@@ -156,22 +152,19 @@ fn check_steady_turn(extra: usize) {
     let samples = run(&mut tr, 0.01, 150.0, 100);
     // Axle midpoint of each unit in world coordinates at three late instants.
     let axle = |i: usize, s: &UnitSample| -> Vector3<f64> {
-        let body = match &units[i] {
-            UnitModel::Tractor(t) => t.rear_axle,
-            UnitModel::Trailer(t) => t.axle,
-        };
+        let body = units[i]
+            .as_tractor()
+            .map_or_else(|| units[i].as_trailer().unwrap().axle, |t| t.rear_axle);
         s.position + s.rotation() * body
     };
     let n = samples.len();
     let picks = [n - 31, n - 16, n - 1];
     // docs/model.md §8: R0 = l / tan ψ; R_i = sqrt(R_{i-1}² + M_{i-1}² − L_i²).
-    let UnitModel::Tractor(t) = &units[0] else {
-        unreachable!()
-    };
+    let t = units[0].as_tractor().expect("a tractor ahead");
     let mut expected = t.wheelbase() / psi.tan();
     let mut m_prev = t.rear_axle.x - t.rear_hitch.unwrap().x;
     for i in 0..units.len() {
-        if let UnitModel::Trailer(tr) = &units[i] {
+        if let Some(tr) = units[i].as_trailer() {
             let l = tr.front_hitch.x - tr.axle.x;
             expected = (expected * expected + m_prev * m_prev - l * l).sqrt();
             m_prev = tr.rear_hitch.map_or(0.0, |r| tr.axle.x - r.x);
@@ -289,26 +282,24 @@ fn constraint_residuals_stay_at_rounding() {
             let vel = |body: &Vector3<f64>| u.velocity + w.cross(&(r * body));
             let pos = |body: &Vector3<f64>| u.position + r * body;
             let ey = r * Vector3::y();
-            match unit {
-                UnitModel::Tractor(t) => {
-                    let n1 = vel(&t.rear_axle).dot(&ey) / speed;
-                    let psi = u.steer.unwrap();
-                    let n = r * Vector3::new(-psi.sin(), psi.cos(), 0.0);
-                    let n2 = vel(&t.front_axle).dot(&n) / speed;
-                    assert!(
-                        n1.abs() < 1e-12 && n2.abs() < 1e-12,
-                        "t {}: N1 {n1:e} N2 {n2:e}",
-                        u.t
-                    );
-                    prev_hitch = t.rear_hitch.map(|h| pos(&h));
-                }
-                UnitModel::Trailer(t) => {
-                    let n3 = vel(&t.axle).dot(&ey) / speed;
-                    assert!(n3.abs() < 1e-12, "t {}: N3 of unit {i}: {n3:e}", u.t);
-                    let gap = (pos(&t.front_hitch) - prev_hitch.unwrap()).norm();
-                    assert!(gap < 1e-12, "hitch {i} gap {gap:e}");
-                    prev_hitch = t.rear_hitch.map(|h| pos(&h));
-                }
+            if let Some(t) = unit.as_tractor() {
+                let n1 = vel(&t.rear_axle).dot(&ey) / speed;
+                let psi = u.steer.unwrap();
+                let n = r * Vector3::new(-psi.sin(), psi.cos(), 0.0);
+                let n2 = vel(&t.front_axle).dot(&n) / speed;
+                assert!(
+                    n1.abs() < 1e-12 && n2.abs() < 1e-12,
+                    "t {}: N1 {n1:e} N2 {n2:e}",
+                    u.t
+                );
+                prev_hitch = t.rear_hitch.map(|h| pos(&h));
+            } else {
+                let t = unit.as_trailer().unwrap();
+                let n3 = vel(&t.axle).dot(&ey) / speed;
+                assert!(n3.abs() < 1e-12, "t {}: N3 of unit {i}: {n3:e}", u.t);
+                let gap = (pos(&t.front_hitch) - prev_hitch.unwrap()).norm();
+                assert!(gap < 1e-12, "hitch {i} gap {gap:e}");
+                prev_hitch = t.rear_hitch.map(|h| pos(&h));
             }
             // Rolling (eq. 15): reported wheel speed = (v_centre · h) / Z_centre.
             for (wheel, ws) in unit.chassis().wheels.iter().zip(&u.wheels) {
@@ -316,10 +307,7 @@ fn constraint_residuals_stay_at_rounding() {
                 let heading = if wheel.steer == Steer::None {
                     r * Vector3::x()
                 } else {
-                    let mu = match unit {
-                        UnitModel::Tractor(t) => t.ackermann_ratio(),
-                        _ => unreachable!(),
-                    };
+                    let mu = unit.as_tractor().unwrap().ackermann_ratio();
                     let (d, _) = wheel.steer.angle_rate(u.steer.unwrap(), 0.0, mu);
                     r * Vector3::new(d.cos(), d.sin(), 0.0)
                 };

@@ -86,6 +86,22 @@ pub enum UnitModel {
 }
 
 impl UnitModel {
+    /// The tractor, if this unit is one (for code that reads a tractor's geometry).
+    pub fn as_tractor(&self) -> Option<&Tractor> {
+        match self {
+            UnitModel::Tractor(t) => Some(t),
+            UnitModel::Trailer(_) => None,
+        }
+    }
+
+    /// The trailer, if this unit is one.
+    pub fn as_trailer(&self) -> Option<&Trailer> {
+        match self {
+            UnitModel::Trailer(t) => Some(t),
+            UnitModel::Tractor(_) => None,
+        }
+    }
+
     /// What is wrong with this unit's parameters, if anything.
     pub fn validate(&self) -> Result<(), ParamError> {
         let directions = self.speeds() + if self.is_leader() { 0 } else { 3 } + 1;
