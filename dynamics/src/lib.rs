@@ -28,19 +28,27 @@ mod scalar;
 mod solve;
 mod unit;
 
-pub use analysis::{peak_to_peak, period};
-pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train};
-pub use error::{DynamicsError, ParamError};
+// The model of a unit: kinds, parameters, kinematics, drawing geometry.
+pub use unit::{
+    Chassis, Draft, DraftSpec, Drive, DriveSpec, Motion, MotionInput, Outline, Steer, Steering,
+    ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit, UnitModel, Wheel,
+    WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
+};
+// A unit's state vector and what crosses its hitches.
+pub use unit::{HitchLoad, HitchMotion, Layout};
+// Force laws and their powers.
 pub use forces::{ForceSwitches, GRAVITY};
 pub use power::{PowerChannel, Powers};
-pub use sample::{UnitSample, WheelSample};
-pub use scalar::Scalar;
+// The chain: one unit's passes, a member, the choreography, the train.
+pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train};
+// Integration, schedule and start.
 pub use solve::{
     start_states, Controller, Decision, ErrorSum, Method, Planner, Progress, Schedule, Start,
     Tableau, Tolerance,
 };
-pub use unit::{
-    Chassis, Draft, DraftSpec, Drive, DriveSpec, HitchLoad, HitchMotion, Layout, Motion,
-    MotionInput, Outline, Steer, Steering, ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec,
-    TyreSpec, Unit, UnitModel, Wheel, WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
-};
+// Outputs and their analysis.
+pub use analysis::{peak_to_peak, period};
+pub use sample::{UnitSample, WheelSample};
+// Errors and the scalar the kinematics is generic over.
+pub use error::{DynamicsError, ParamError};
+pub use scalar::Scalar;

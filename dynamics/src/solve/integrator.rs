@@ -24,7 +24,7 @@ pub enum Method {
 #[derive(Debug)]
 pub struct Tableau {
     pub c: &'static [f64],
-    /// Lower-triangular a[s][j], j < s.
+    /// Lower-triangular `a[s][j]`, j < s.
     pub a: &'static [&'static [f64]],
     pub b: &'static [f64],
     /// Error weights b − b̂ of the embedded method, if any.

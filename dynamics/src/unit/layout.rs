@@ -14,7 +14,7 @@ pub struct Layout {
     pub speeds: usize,
     pub governor: bool,
     pub wheels: usize,
-    /// Number of velocity channels (see [`channels`]).
+    /// Number of velocity channels (see `unit/channels.rs`).
     pub channels: usize,
 }
 
