@@ -337,11 +337,6 @@ impl Link {
         ev.e * w
     }
 
-    /// The load the rear subtrain puts on the front hitch at this evaluation.
-    pub fn front_load(&self) -> Option<HitchLoad> {
-        self.ev.front_load
-    }
-
     /// Observables at the last evaluated state `y` (after [`Link::solve`]).
     pub fn observe(&self, y: &[f64]) -> UnitSample {
         let ev = &self.ev;

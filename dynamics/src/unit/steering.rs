@@ -82,17 +82,6 @@ impl Steering {
         }
     }
 
-    /// Whether ψ is constant in time (energy is then conserved without losses, docs/model.md §5).
-    pub fn is_constant(&self) -> bool {
-        match self {
-            Steering::Constant { .. } => true,
-            Steering::Harmonic {
-                amplitude, omega, ..
-            } => *amplitude == 0.0 || *omega == 0.0,
-            Steering::Table { points } => points.windows(2).all(|w| w[0][1] == w[1][1]),
-        }
-    }
-
     /// What is wrong with the law, if anything; keys under `steering.`
     /// (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
     pub fn validate(&self) -> Result<(), ParamError> {
