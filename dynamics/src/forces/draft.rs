@@ -3,7 +3,15 @@
 
 use super::{Applied, Context, ForceLaw};
 use crate::power::PowerChannel;
-use crate::unit::Unit;
+use crate::unit::{Draft, Unit, SIGN_SMOOTHING_SPEED};
+
+impl Draft {
+    /// Draft force at speed v along the heading [N], sign smoothed near standstill.
+    pub fn force(&self, v: f64) -> f64 {
+        let s = v * 3.6;
+        self.width * (self.a + self.b * s * s) * (v / SIGN_SMOOTHING_SPEED).tanh()
+    }
+}
 
 /// Draft of a unit with a tool line, on the last velocity channel.
 pub(crate) struct ToolDraft;

@@ -4,7 +4,21 @@
 
 use super::{Applied, Context, ForceLaw};
 use crate::power::PowerChannel;
-use crate::unit::{channels, Unit};
+use crate::unit::{channels, Drive, Unit};
+
+/// Speed below which the power limit P_max / v is taken at this speed [m/s].
+pub(crate) const POWER_LIMIT_MIN_SPEED: f64 = 0.5;
+
+impl Drive {
+    /// The traction force commanded by the governor and whether it is saturated:
+    /// F = clamp(Kp (v_set − v) + Ki ξ, ±min(P_max / v, T_max / r)).
+    pub fn force(&self, speed: f64, integral: f64, radius: f64) -> (f64, bool) {
+        let demand = self.kp * (self.set_speed - speed) + self.ki * integral;
+        let limit =
+            (self.max_power / speed.abs().max(POWER_LIMIT_MIN_SPEED)).min(self.max_torque / radius);
+        (demand.clamp(-limit, limit), demand.abs() > limit)
+    }
+}
 
 /// Drive torques on the driven wheels of a unit with a drive.
 pub(crate) struct DriveTorque;

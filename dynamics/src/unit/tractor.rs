@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// PI speed governor on the forward speed v_Bx, clamped to P_max / v and a torque
-/// limit (docs/model.md §4).
+/// limit (docs/model.md §4). The law itself is in `forces/drive.rs`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Drive {
     /// Set speed [m/s].
@@ -28,19 +28,7 @@ pub struct Drive {
     pub max_torque: f64,
 }
 
-/// Speed below which the power limit P_max / v is taken at this speed [m/s].
-pub const POWER_LIMIT_MIN_SPEED: f64 = 0.5;
-
 impl Drive {
-    /// The traction force commanded by the governor and whether it is saturated:
-    /// F = clamp(Kp (v_set − v) + Ki ξ, ±min(P_max / v, T_max / r)).
-    pub fn force(&self, speed: f64, integral: f64, radius: f64) -> (f64, bool) {
-        let demand = self.kp * (self.set_speed - speed) + self.ki * integral;
-        let limit =
-            (self.max_power / speed.abs().max(POWER_LIMIT_MIN_SPEED)).min(self.max_torque / radius);
-        (demand.clamp(-limit, limit), demand.abs() > limit)
-    }
-
     fn validate(&self) -> Result<(), ParamError> {
         let checks = [
             ("drive.set_speed", self.set_speed, self.set_speed >= 0.0),

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Implement draft D = w (A_d + B_d s²), s in km/h, against the heading at the tool
-/// line (docs/model.md §4, the shape of ASABE D497).
+/// line (docs/model.md §4, the shape of ASABE D497); the law is in `forces/draft.rs`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Draft {
     /// Working width w [m].
@@ -23,14 +23,6 @@ pub struct Draft {
     pub b: f64,
     /// Point of the tool line where the draft acts, body coordinates.
     pub tool: Vector3<f64>,
-}
-
-impl Draft {
-    /// Draft force at speed v along the heading [N], sign smoothed near standstill.
-    pub fn force(&self, v: f64) -> f64 {
-        let s = v * 3.6;
-        self.width * (self.a + self.b * s * s) * (v / super::wheel::SIGN_SMOOTHING_SPEED).tanh()
-    }
 }
 
 /// A trailer with one axle line of unsteered wheels.
