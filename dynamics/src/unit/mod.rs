@@ -177,3 +177,6 @@ impl Unit for UnitModel {
         dispatch!(self, u => u.outline())
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -249,5 +249,18 @@ mod tests {
         .validate()
         .is_err());
         assert!(Steering::Constant { angle: 0.5 }.validate().is_ok());
+        // Each error names the offending value's key.
+        let key = |law: Steering| law.validate().unwrap_err().key;
+        assert_eq!(key(Steering::Constant { angle: 1.1 }), "steering.angle");
+        let harmonic = |amplitude, omega| Steering::Harmonic {
+            amplitude,
+            omega,
+            phase: 0.0,
+            offset: 0.0,
+        };
+        assert_eq!(key(harmonic(1.2, 1.0)), "steering.amplitude");
+        assert_eq!(key(harmonic(0.1, f64::INFINITY)), "steering.omega");
+        let table = Steering::Table { points: vec![] };
+        assert_eq!(key(table), "steering.points");
     }
 }

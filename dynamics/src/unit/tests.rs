@@ -1,0 +1,71 @@
+//! The per-variant answers of [`Unit`] for the default machines.
+
+use super::*;
+use crate::presets;
+
+fn train() -> Vec<UnitModel> {
+    let steering = Steering::Harmonic {
+        amplitude: 0.2,
+        omega: 0.5,
+        phase: 0.3,
+        offset: 0.0,
+    };
+    presets::paper_train(steering, 3.0, 1)
+}
+
+#[test]
+fn steer_angles_follow_the_tractors_law() {
+    let units = train();
+    let tractor = units[0].as_tractor().unwrap();
+    for t in [0.0, 1.3, 4.7] {
+        let psi = tractor.steering.angle(t);
+        assert_eq!(units[0].steer_input(t), Some(psi));
+        let mu = tractor.ackermann_ratio();
+        for (i, w) in tractor.chassis.wheels.iter().enumerate() {
+            assert_eq!(
+                units[0].wheel_steer(i, t),
+                w.steer.angle_rate(psi, 0.0, mu).0
+            );
+        }
+        // Inner and outer front wheels differ; the rear wheels do not steer.
+        assert_ne!(units[0].wheel_steer(0, t), units[0].wheel_steer(1, t));
+        assert_eq!(units[0].wheel_steer(2, t), 0.0);
+        for u in &units[1..] {
+            assert_eq!(u.steer_input(t), None);
+            assert!((0..u.chassis().wheels.len()).all(|i| u.wheel_steer(i, t) == 0.0));
+        }
+    }
+}
+
+#[test]
+fn start_pose_and_free_coordinates_fit_the_unit() {
+    for u in train() {
+        let q = u.undeformed_coords(1.0, 2.0, 0.3);
+        assert_eq!(q.len(), u.coords());
+        assert_eq!(u.angles(&q).z, 0.3);
+        assert!(u.free_coords().iter().all(|&j| j < u.coords()));
+        let mut s = vec![0.0; u.speeds()];
+        u.start_speeds(&q, 3.0, &mut s);
+        // Level at the start: B moves horizontally at the start speed.
+        let expect = if u.is_leader() { 3.0 } else { 0.0 };
+        assert_eq!(s[0], expect);
+    }
+}
+
+#[test]
+fn outline_holds_the_wheels_and_reaches_towards_the_hitch() {
+    for u in train() {
+        let o = u.outline();
+        assert_eq!(o.wheels.len(), u.chassis().wheels.len());
+        for w in &o.wheels {
+            assert!((w.centre.x - o.body_centre.x).abs() <= o.body_half.x + 1e-12);
+        }
+        assert_eq!(o.rear_hitch, u.rear_hitch());
+        assert_eq!(o.front_hitch.is_some(), !u.is_leader());
+        assert_eq!(o.tool.is_some(), u.draft().is_some());
+        if let Some(t) = u.as_trailer() {
+            let reach = t.axle.x + 0.6 * (t.front_hitch.x - t.axle.x);
+            assert!(o.body_centre.x + o.body_half.x >= reach - 1e-12);
+        }
+    }
+}
