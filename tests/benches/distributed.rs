@@ -96,7 +96,7 @@ fn main() {
         .units
         .iter()
         .map(|u| {
-            let role = proto::Role::parse(&u.role).unwrap();
+            let role = u.role;
             let ep = ep.clone();
             std::thread::spawn(move || {
                 let s = net::open(&NetOptions {

@@ -43,10 +43,7 @@ fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<
 }
 
 fn roles(s: &Scenario) -> Vec<Role> {
-    s.units
-        .iter()
-        .map(|u| Role::parse(&u.role).unwrap())
-        .collect()
+    s.units.iter().map(|u| u.role).collect()
 }
 
 fn options() -> Options {
@@ -75,7 +72,7 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
 
 fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
-    let mut engine = coordinator::inprocess::InProcess::new(&s).unwrap();
+    let mut engine = coordinator::InProcess::new(&s).unwrap();
     std::fs::create_dir_all(&out).unwrap();
     coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
     out

@@ -3,8 +3,8 @@
 //! acknowledged it; a node that dies (liveliness) or stays silent (deadline) ends the
 //! run with an error naming it.
 
-use crate::drive::Engine;
-use crate::launch::{self, Children};
+use super::drive::Engine;
+use super::launch::{self, Children};
 use crate::scenario::Scenario;
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
@@ -101,11 +101,7 @@ impl Lockstep {
         let mut children = Children::default();
 
         // Discovery: free nodes announce themselves in the lobby.
-        let roles: Vec<Role> = scenario
-            .units
-            .iter()
-            .map(|u| Role::parse(&u.role).expect("scenario checked the node role"))
-            .collect();
+        let roles: Vec<Role> = scenario.units.iter().map(|u| u.role).collect();
         let wanted: Vec<Option<u64>> = if opts.spawn {
             let endpoints = net::locators(&session);
             anyhow::ensure!(

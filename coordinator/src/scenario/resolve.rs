@@ -1,0 +1,255 @@
+//! From `[[unit]]` tables to checked units: presets (the docs/model.md §7 machines),
+//! overrides merged over them, names, kinds and the node role of each unit.
+
+use super::error::UnitProblem;
+use super::file::File;
+use super::UnitEntry;
+use dynamics::{presets, Steering, TractorSpec, TrailerSpec, UnitModel};
+use proto::Role;
+use std::collections::BTreeMap;
+
+/// What a `[[unit]]` is (`kind = "tractor" | "trailer"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Tractor,
+    Trailer,
+}
+
+impl Kind {
+    fn parse(s: &str) -> Option<Kind> {
+        match s {
+            "tractor" => Some(Kind::Tractor),
+            "trailer" => Some(Kind::Trailer),
+            _ => None,
+        }
+    }
+
+    fn as_str(self) -> &'static str {
+        match self {
+            Kind::Tractor => "tractor",
+            Kind::Trailer => "trailer",
+        }
+    }
+}
+
+/// The node that runs a unit unless the file names one (`node = …`): the tractor-node
+/// for the leader, the seeder-node for a unit with a draft (an implement), the
+/// hopper-node for any other trailer.
+pub fn default_role(model: &UnitModel) -> Role {
+    if model.is_leader() {
+        Role::Tractor
+    } else if model.draft().is_some() {
+        Role::Seeder
+    } else {
+        Role::Hopper
+    }
+}
+
+/// The default name of the unit at `index`: tractor, hopper, seeder, seeder2, …
+fn default_name(index: usize) -> String {
+    match index {
+        0 => "tractor".into(),
+        1 => "hopper".into(),
+        2 => "seeder".into(),
+        i => format!("seeder{}", i - 1),
+    }
+}
+
+/// Preset parameter tables by name (docs/model.md §7).
+fn preset(name: &str) -> Option<(Kind, toml::Table)> {
+    let table = |v: toml::Value| v.as_table().cloned().expect("preset is a table");
+    match name {
+        "jd-8345r" => Some((
+            Kind::Tractor,
+            table(toml::Value::try_from(presets::jd_8345r()).ok()?),
+        )),
+        "jd-1910" => Some((
+            Kind::Trailer,
+            table(toml::Value::try_from(presets::jd_1910()).ok()?),
+        )),
+        "jd-1840" => Some((
+            Kind::Trailer,
+            table(toml::Value::try_from(presets::jd_1840()).ok()?),
+        )),
+        _ => None,
+    }
+}
+
+/// Overlay `over` on `base`, table by table.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Whether a dotted key names a value in the table.
+fn has_key(t: &toml::Table, key: &str) -> bool {
+    let mut parts = key.splitn(2, '.');
+    let head = parts.next().unwrap_or_default();
+    match (t.get(head), parts.next()) {
+        (Some(_), None) => true,
+        (Some(toml::Value::Table(sub)), Some(rest)) => has_key(sub, rest),
+        _ => false,
+    }
+}
+
+/// One `[[unit]]` table being resolved: its place, and its name once known.
+struct At {
+    index: usize,
+    name: Option<String>,
+}
+
+impl At {
+    fn problem(&self, key: impl Into<String>, reason: impl Into<String>) -> UnitProblem {
+        UnitProblem {
+            index: self.index,
+            name: self.name.clone(),
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// A string value taken out of the table.
+    fn take_str(&self, raw: &mut toml::Table, k: &str) -> Result<Option<String>, UnitProblem> {
+        match raw.remove(k) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(s)),
+            Some(v) => Err(self.problem(k, format!("must be a string, not {v}"))),
+        }
+    }
+
+    /// A toml error of the unit's parameters (read from a merged table: no span; the
+    /// key is the one its message names in backticks).
+    fn toml(&self, e: toml::de::Error) -> UnitProblem {
+        let key = e
+            .message()
+            .split('`')
+            .nth(1)
+            .unwrap_or_default()
+            .to_string();
+        self.problem(key, e.message().trim())
+    }
+}
+
+/// The units of a file, in train order, checked.
+pub(super) fn resolve_units(
+    file: &File,
+    steering: &Steering,
+    set_speed: f64,
+) -> Result<Vec<UnitEntry>, UnitProblem> {
+    if file.unit.is_empty() {
+        return Err(UnitProblem {
+            index: 0,
+            name: None,
+            key: String::new(),
+            reason: "a train needs at least a tractor".into(),
+        });
+    }
+    let mut out: Vec<UnitEntry> = Vec::new();
+    let mut hitch_height: Option<f64> = None;
+    for (index, raw) in file.unit.iter().enumerate() {
+        let mut at = At { index, name: None };
+        let mut raw = raw.clone();
+        let kind = at.take_str(&mut raw, "kind")?;
+        let preset_name = at.take_str(&mut raw, "preset")?;
+        let name = at.take_str(&mut raw, "name")?;
+        let role = at.take_str(&mut raw, "node")?;
+        let sources = match raw.remove("source") {
+            None => BTreeMap::new(),
+            Some(v) => v
+                .try_into::<BTreeMap<String, String>>()
+                .map_err(|e| at.problem("source", e.to_string()))?,
+        };
+        let mut kind = match kind {
+            None => None,
+            Some(k) => Some(Kind::parse(&k).ok_or_else(|| {
+                at.problem("kind", format!("unknown kind `{k}` (tractor or trailer)"))
+            })?),
+        };
+        let mut params = toml::Table::new();
+        if let Some(p) = &preset_name {
+            let (pkind, table) = preset(p).ok_or_else(|| {
+                at.problem(
+                    "preset",
+                    format!("unknown preset `{p}` (known: jd-8345r, jd-1910, jd-1840)"),
+                )
+            })?;
+            if kind.is_some_and(|k| k != pkind) {
+                return Err(at.problem("kind", format!("preset `{p}` is a {}", pkind.as_str())));
+            }
+            kind = Some(pkind);
+            params = table;
+        }
+        merge(&mut params, raw);
+        let kind = kind.ok_or_else(|| at.problem("kind", "missing: `tractor` or `trailer`"))?;
+        let name = name.unwrap_or_else(|| default_name(index));
+        at.name = Some(name.clone());
+        for key in sources.keys() {
+            if !has_key(&params, key) {
+                return Err(at.problem(format!("source.{key}"), "names no parameter of this unit"));
+            }
+        }
+        let (model, rear_height) = match (index, kind) {
+            (0, Kind::Tractor) => {
+                let spec: TractorSpec = toml::Value::Table(params)
+                    .try_into()
+                    .map_err(|e| at.toml(e))?;
+                let h = spec.hitch_height;
+                (spec.build(steering.clone(), set_speed), Some(h))
+            }
+            (0, k) => {
+                return Err(at.problem(
+                    "kind",
+                    format!("the first unit must be a tractor, not `{}`", k.as_str()),
+                ))
+            }
+            (_, Kind::Trailer) => {
+                let spec: TrailerSpec = toml::Value::Table(params)
+                    .try_into()
+                    .map_err(|e| at.toml(e))?;
+                let front = hitch_height
+                    .ok_or_else(|| at.problem("", "the unit ahead has no rear hitch"))?;
+                let rear = spec.rear_hitch_height;
+                if spec.rear_hitch_behind_axle.is_some() != rear.is_some() {
+                    return Err(at.problem(
+                        "rear_hitch_height",
+                        "rear_hitch_behind_axle and rear_hitch_height go together",
+                    ));
+                }
+                (spec.build(front, index), rear)
+            }
+            (_, Kind::Tractor) => {
+                return Err(at.problem("kind", "only the first unit may be a tractor"))
+            }
+        };
+        model.validate().map_err(|e| at.problem(e.key, e.reason))?;
+        let role = match role {
+            None => default_role(&model),
+            Some(r) => Role::parse(&r).ok_or_else(|| {
+                at.problem(
+                    "node",
+                    format!("unknown node `{r}` (tractor, hopper or seeder)"),
+                )
+            })?,
+        };
+        if (index == 0) != (role == Role::Tractor) {
+            return Err(at.problem("node", "the tractor-node runs the first unit and only it"));
+        }
+        if out.iter().any(|u| u.name == name) {
+            return Err(at.problem("name", format!("two units are named `{name}`")));
+        }
+        hitch_height = rear_height;
+        out.push(UnitEntry {
+            name,
+            role,
+            model,
+            sources,
+        });
+    }
+    Ok(out)
+}
