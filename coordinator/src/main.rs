@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -72,28 +73,28 @@ fn main() -> ExitCode {
             rerun,
         } => {
             let rerun = match rerun.split_first() {
-                None => coordinator::viewer::RerunTarget::default(),
-                Some((mode, arg)) => match coordinator::viewer::RerunTarget::parse(
-                    mode,
-                    arg.first().map(String::as_str),
-                ) {
-                    Ok(t) => t,
-                    Err(e) => {
-                        eprintln!("error: {e:#}");
-                        return ExitCode::from(2);
+                None => coordinator::RerunTarget::default(),
+                Some((mode, arg)) => {
+                    match coordinator::RerunTarget::parse(mode, arg.first().map(String::as_str)) {
+                        Ok(t) => t,
+                        Err(e) => {
+                            eprintln!("error: {e:#}");
+                            return ExitCode::from(2);
+                        }
                     }
-                },
+                }
             };
             let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
-            for (name, v) in [
-                ("--node-timeout", node_timeout),
-                ("--step-timeout", step_timeout),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    eprintln!("error: {name} must be a positive number of seconds");
+            let (node_timeout, step_timeout) = match (
+                seconds("--node-timeout", node_timeout),
+                seconds("--step-timeout", step_timeout),
+            ) {
+                (Ok(n), Ok(s)) => (n, s),
+                (Err(e), _) | (_, Err(e)) => {
+                    eprintln!("error: {e}");
                     return ExitCode::from(2);
                 }
-            }
+            };
             let listen =
                 if listen.is_empty() && zenoh_config.is_none() && (!no_spawn || connect.is_empty())
                 {
@@ -111,14 +112,14 @@ fn main() -> ExitCode {
                 in_process,
                 quiet,
                 distributed: coordinator::lockstep::Options {
-                    net: node::net::NetOptions {
+                    net: coordinator::NetOptions {
                         listen,
                         connect,
                         config_file: zenoh_config,
                     },
                     spawn: !no_spawn,
-                    node_timeout: std::time::Duration::from_secs_f64(node_timeout),
-                    step_timeout: std::time::Duration::from_secs_f64(step_timeout),
+                    node_timeout,
+                    step_timeout,
                 },
                 rerun,
             };
@@ -131,4 +132,15 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// A positive, finite number of seconds that fits a [`Duration`]; the error names the
+/// option.
+fn seconds(option: &str, v: f64) -> Result<Duration, String> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!(
+            "{option} must be a positive number of seconds, not {v}"
+        ));
+    }
+    Duration::try_from_secs_f64(v).map_err(|_| format!("{option} {v} s is too long a time"))
 }
