@@ -2,149 +2,22 @@
 //!
 //! Reads a scenario, runs the train (in this process, or distributed over zenoh in
 //! lockstep) and writes the outputs of the run.
+//!
+//! - [`scenario`]: the scenario file, read and checked ([`Scenario`], [`ScenarioError`]).
+//! - [`run`]: the drive loop and its engines (in process, lockstep), [`run()`](run::run).
+//! - [`sinks`]: the outputs, all reading one column table ([`Columns`]): CSV, summary,
+//!   PNG figures, the rerun recording.
 
-pub mod drive;
-pub mod inprocess;
-pub mod launch;
-pub mod lockstep;
-pub mod output;
-pub mod plots;
-pub mod progress;
+pub mod run;
 pub mod scenario;
-pub mod viewer;
+pub mod sinks;
 
-use anyhow::Context;
-use output::{CsvSink, Sink, Summary};
-use scenario::Scenario;
-use std::path::{Path, PathBuf};
-
-/// Options of `coordinator run`.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    pub scenario: PathBuf,
-    pub out: Option<PathBuf>,
-    pub in_process: bool,
-    pub quiet: bool,
-    /// How to run distributed (ignored with `in_process`).
-    pub distributed: lockstep::Options,
-    /// Where the rerun recording goes (`recording.rrd` in the run folder by default).
-    pub rerun: viewer::RerunTarget,
-}
-
-/// What a run writes besides `timeseries.csv` and `summary.json`.
-#[derive(Debug, Clone, Default)]
-pub struct Extras {
-    /// The rerun recording and live viewer.
-    pub rerun: viewer::RerunTarget,
-    /// The figures as PNG (fig6-wheel-speeds.png, fig7-cm-velocities.png, hitch-forces.png).
-    pub plots: bool,
-    /// No progress bar and no closing line.
-    pub quiet: bool,
-}
-
-impl Extras {
-    /// Only the CSV and the summary, silently (tests).
-    pub fn none() -> Self {
-        Extras {
-            rerun: viewer::RerunTarget::Off,
-            plots: false,
-            quiet: true,
-        }
-    }
-}
-
-/// Outcome of a run: where the files are, and how it went.
-#[derive(Debug)]
-pub struct RunOutcome {
-    pub dir: PathBuf,
-    pub report: drive::Report,
-}
-
-/// Run a scenario and write its outputs.
-pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
-    let scenario = Scenario::load(&opts.scenario)?;
-    let dir = output::run_dir(&scenario, opts.out.as_deref());
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
-    let extras = Extras {
-        rerun: opts.rerun.clone(),
-        plots: true,
-        quiet: opts.quiet,
-    };
-    if opts.in_process {
-        let mut engine = inprocess::InProcess::new(&scenario)?;
-        return run_with(&scenario, &dir, &mut engine, &extras);
-    }
-    let session = node::net::open(&opts.distributed.net)?;
-    if !opts.distributed.spawn && !opts.quiet {
-        println!(
-            "waiting up to {:.0} s for nodes; start them with --connect {}",
-            opts.distributed.node_timeout.as_secs_f64(),
-            node::net::locators(&session).join(" --connect ")
-        );
-    }
-    let mut engine = lockstep::Lockstep::start(&scenario, &opts.distributed, Some(session))?;
-    let outcome = run_with(&scenario, &dir, &mut engine, &extras);
-    engine.stop(if outcome.is_ok() {
-        "run complete"
-    } else {
-        "run failed"
-    });
-    outcome
-}
-
-/// Run an engine for a scenario, writing the files of a run into `dir`.
-pub fn run_with(
-    scenario: &Scenario,
-    dir: &Path,
-    engine: &mut dyn drive::Engine,
-    extras: &Extras,
-) -> anyhow::Result<RunOutcome> {
-    let quiet = extras.quiet;
-    let mut csv = CsvSink::create(&dir.join("timeseries.csv"), scenario)?;
-    let mut summary = Summary::new(&dir.join("summary.json"), scenario);
-    let mut plots = extras.plots.then(|| plots::PlotSink::new(scenario, dir));
-    let mut rerun = viewer::RerunSink::new(&extras.rerun, scenario, dir)?;
-    let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
-    let began = std::time::Instant::now();
-    let result = {
-        let mut sinks: Vec<&mut dyn Sink> = vec![&mut csv, &mut summary];
-        if let Some(p) = plots.as_mut() {
-            sinks.push(p);
-        }
-        if let Some(r) = rerun.as_mut() {
-            sinks.push(r);
-        }
-        drive::drive(engine, scenario.schedule, &mut sinks, |t, steps| {
-            progress.update(t, steps)
-        })
-    };
-    progress.finish();
-    let wall = began.elapsed().as_secs_f64();
-    summary.stats = serde_json::json!({
-        "scenario": scenario.name,
-        "integrator": scenario.schedule.method,
-        "step": scenario.schedule.step,
-        "wall_seconds": wall,
-        "real_time_factor": scenario.schedule.duration / wall,
-        "completed": result.is_ok(),
-    });
-    summary.save()?;
-    let report = result?;
-    if !quiet {
-        println!(
-            "{}: {} steps, {} rows, t = {} s in {:.2} s ({:.0}× real time) → {}",
-            scenario.name,
-            report.steps,
-            report.rows,
-            report.last_time,
-            wall,
-            scenario.schedule.duration / wall,
-            dir.display()
-        );
-    }
-    Ok(RunOutcome {
-        dir: dir.to_path_buf(),
-        report,
-    })
-}
+pub use run::drive::{drive, Engine, Failed, Report};
+pub use run::lockstep::{self, Lockstep};
+pub use run::{run, run_dir, run_with, Extras, InProcess, NetOptions, RunOptions, RunOutcome};
+pub use scenario::{Scenario, ScenarioError, UnitEntry};
+pub use sinks::csv::CsvSink;
+pub use sinks::plots::PlotSink;
+pub use sinks::rerun::{RerunSink, RerunTarget};
+pub use sinks::summary::Summary;
+pub use sinks::{Col, Columns, Row, Rows, Sink};

@@ -1,24 +1,29 @@
 //! End-to-end runs: scenario file in, output files out.
 
 use agritrain_tests::*;
-use coordinator::{output, scenario::Scenario, RunOptions};
+use coordinator::{Columns, RerunTarget, RunOptions, Scenario};
+use std::path::PathBuf;
+
+/// A quiet in-process run of a scenario file into `out`, without a recording.
+fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
+    RunOptions {
+        scenario,
+        out: Some(out),
+        in_process: true,
+        quiet: true,
+        distributed: Default::default(),
+        rerun: RerunTarget::Off,
+    }
+}
 
 #[test]
 fn in_process_run_writes_complete_outputs() {
     let dir = scratch("in-process");
     let path = scenario("harmonic-steer");
-    let out = coordinator::run(&RunOptions {
-        scenario: path.clone(),
-        out: Some(dir.join("run")),
-        in_process: true,
-        quiet: true,
-        distributed: Default::default(),
-        rerun: coordinator::viewer::RerunTarget::Off,
-    })
-    .unwrap();
+    let out = coordinator::run(&in_process(path.clone(), dir.join("run"))).unwrap();
     let s = Scenario::load(&path).unwrap();
     let (header, rows) = read_csv(&out.dir.join("timeseries.csv"));
-    assert_eq!(header, output::columns(&s));
+    assert_eq!(header, Columns::new(&s).names());
     // 60 s every 0.05 s, both ends included.
     assert_eq!(rows.len(), 1201);
     assert!(rows
@@ -58,16 +63,9 @@ fn bad_scenario_is_rejected_before_anything_runs() {
         .replace("mass = 9000.0", "mass = -9000.0");
     let path = dir.join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let err = coordinator::run(&RunOptions {
-        scenario: path.clone(),
-        out: Some(dir.join("run")),
-        in_process: true,
-        quiet: true,
-        distributed: Default::default(),
-        rerun: coordinator::viewer::RerunTarget::Off,
-    })
-    .unwrap_err()
-    .to_string();
+    let err = coordinator::run(&in_process(path.clone(), dir.join("run")))
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("bad.toml") && err.contains("seeder") && err.contains("mass"),
         "{err}"
@@ -98,7 +96,7 @@ fn golden_outputs_are_byte_identical() {
         let s = Scenario::load(&golden.join(format!("{name}.toml"))).unwrap();
         let out = dir.join(name);
         std::fs::create_dir_all(&out).unwrap();
-        let mut engine = coordinator::inprocess::InProcess::new(&s).unwrap();
+        let mut engine = coordinator::InProcess::new(&s).unwrap();
         coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
         let got = out.join("timeseries.csv");
         let want = golden.join(format!("{name}.csv"));

@@ -3,13 +3,11 @@
 //! viewers that vanish mid-run must not hold up the run nor cost the files anything.
 
 use agritrain_tests::*;
-use coordinator::drive::{self, Report};
-use coordinator::inprocess::InProcess;
-use coordinator::output::{CsvSink, Sink};
-use coordinator::plots::{self, PlotSink};
-use coordinator::scenario::Scenario;
-use coordinator::viewer::{RerunSink, RerunTarget};
-use dynamics::{Unit, UnitSample};
+use coordinator::sinks::plots;
+use coordinator::{
+    Columns, CsvSink, InProcess, PlotSink, Report, RerunSink, RerunTarget, Row, Scenario, Sink,
+};
+use dynamics::Unit;
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
@@ -47,9 +45,9 @@ fn rerun() -> Command {
 }
 
 /// Runs a scenario in process into the given sinks.
-fn run(scenario: &Scenario, sinks: &mut [&mut dyn Sink]) -> Report {
+fn run(scenario: &Scenario, columns: &Arc<Columns>, sinks: &mut [&mut dyn Sink]) -> Report {
     let mut engine = InProcess::new(scenario).unwrap();
-    drive::drive(&mut engine, scenario.schedule, sinks, |_, _| {}).unwrap()
+    coordinator::drive(&mut engine, scenario.schedule, columns, sinks, |_, _| {}).unwrap()
 }
 
 /// `rerun rrd verify FILE` succeeds.
@@ -121,13 +119,14 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
     let _serial = serial();
     let dir = scratch("viewer-rrd");
     let scenario = Scenario::load(&shortened("harmonic-steer", 2.0, &dir)).unwrap();
-    let mut csv = CsvSink::create(&dir.join("timeseries.csv"), &scenario).unwrap();
-    let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &dir)
+    let columns = Arc::new(Columns::new(&scenario));
+    let mut csv = CsvSink::create(&dir.join("timeseries.csv"), &columns).unwrap();
+    let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &columns, &dir)
         .unwrap()
         .expect("a file by default");
     let file = dir.join("recording.rrd");
     assert_eq!(rec.path(), file);
-    let report = run(&scenario, &mut [&mut csv, &mut rec]);
+    let report = run(&scenario, &columns, &mut [&mut csv, &mut rec]);
     drop(rec);
     let n = read_csv(&dir.join("timeseries.csv")).1.len() as u64;
     assert_eq!(n, report.rows);
@@ -236,8 +235,9 @@ fn figures_are_drawn_with_every_curve() {
     let _serial = serial();
     let dir = scratch("viewer-png");
     let scenario = Scenario::load(&shortened("harmonic-steer", 12.0, &dir)).unwrap();
-    let mut sink = PlotSink::new(&scenario, &dir);
-    run(&scenario, &mut [&mut sink]);
+    let columns = Arc::new(Columns::new(&scenario));
+    let mut sink = PlotSink::new(&scenario, &columns, &dir);
+    run(&scenario, &columns, &mut [&mut sink]);
     // Curves per figure: 4 tractor wheels, 3 units, 2 hitches.
     for (file, curves) in [(plots::FIG6, 4), (plots::FIG7, 3), (plots::HITCH, 2)] {
         let image = decode(&dir.join(file));
@@ -278,7 +278,7 @@ struct AtRow {
 }
 
 impl Sink for AtRow {
-    fn write(&mut self, _: &[UnitSample]) -> anyhow::Result<()> {
+    fn write(&mut self, _: &Row) -> anyhow::Result<()> {
         self.seen += 1;
         if self.seen == self.row {
             if let Some(a) = self.action.take() {
@@ -381,8 +381,11 @@ fn timed_run(
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let began = Instant::now();
-        let mut csv = CsvSink::create(&dir.join("timeseries.csv"), &scenario).unwrap();
-        let mut rec = RerunSink::new(&target, &scenario, &dir).unwrap().unwrap();
+        let columns = Arc::new(Columns::new(&scenario));
+        let mut csv = CsvSink::create(&dir.join("timeseries.csv"), &columns).unwrap();
+        let mut rec = RerunSink::new(&target, &scenario, &columns, &dir)
+            .unwrap()
+            .unwrap();
         let (row, action) = at.map_or((0, None), |(r, a)| (r, Some(a)));
         let mut trigger = AtRow {
             row,
@@ -390,7 +393,7 @@ fn timed_run(
             action,
             took: Duration::ZERO,
         };
-        run(&scenario, &mut [&mut trigger, &mut csv, &mut rec]);
+        run(&scenario, &columns, &mut [&mut trigger, &mut csv, &mut rec]);
         drop(rec);
         let _ = tx.send((began.elapsed() - trigger.took, dir.join("recording.rrd")));
     });

@@ -1,10 +1,10 @@
-//! The run loop shared by every mode: walk the schedule, step the engine, hand each
-//! output instant to the sinks. An engine is the in-process train or the distributed
-//! lockstep; the loop neither knows nor cares which.
+//! The run loop shared by every mode: walk the schedule, step the engine, turn each
+//! output instant into a [`Row`] (once) and hand it to the sinks. An engine is the
+//! in-process train or the distributed lockstep; the loop neither knows nor cares which.
 
-use crate::output::Sink;
-use dynamics::Decision;
-use dynamics::{Planner, Schedule, UnitSample};
+use crate::sinks::{Columns, Row, Rows, Sink};
+use dynamics::{Decision, Planner, Schedule, UnitSample};
+use std::sync::Arc;
 
 /// What advances the train: one attempted step at a time.
 pub trait Engine {
@@ -36,20 +36,23 @@ pub struct Failed {
     pub last_time: f64,
 }
 
-/// Run the schedule. Sinks are finished whatever happens, so files stay well-formed.
+/// Run the schedule, making the rows of `columns`. Sinks are finished whatever
+/// happens, so files stay well-formed.
 pub fn drive(
     engine: &mut dyn Engine,
     schedule: Schedule,
+    columns: &Arc<Columns>,
     sinks: &mut [&mut dyn Sink],
     mut progress: impl FnMut(f64, u64),
 ) -> Result<Report, Failed> {
     let began = std::time::Instant::now();
     let mut planner = Planner::new(schedule);
     let mut rows = 0u64;
+    let mut make = Rows::new(Arc::clone(columns));
     let mut emit = |engine: &mut dyn Engine, sinks: &mut [&mut dyn Sink]| -> anyhow::Result<()> {
-        let samples = engine.samples()?;
+        let row: Row = make.row(engine.samples()?)?;
         for s in sinks.iter_mut() {
-            s.write(&samples)?;
+            s.write(&row)?;
         }
         rows += 1;
         Ok(())

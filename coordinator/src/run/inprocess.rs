@@ -1,6 +1,6 @@
 //! The single-process reference run: the whole train in this process.
 
-use crate::drive::Engine;
+use super::drive::Engine;
 use crate::scenario::Scenario;
 use dynamics::Decision;
 use dynamics::{Planner, Train, UnitSample};

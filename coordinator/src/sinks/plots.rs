@@ -5,9 +5,9 @@
 //! Text is set in DejaVu Sans, shipped inside the `dejavu` crate, so the figures build
 //! and render without any system font.
 
-use crate::output::Sink;
+use super::{Col, Columns, Row, Sink};
 use crate::scenario::Scenario;
-use dynamics::{Unit, UnitSample};
+use dynamics::Unit;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -44,10 +44,13 @@ fn register_font() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One curve of a panel.
+/// One curve of a panel: the values of a column divided by `divisor` (1 for SI units),
+/// filled in when the figure is drawn.
 struct Curve {
     name: String,
     colour: [u8; 3],
+    series: usize,
+    divisor: f64,
     values: Vec<f64>,
 }
 
@@ -58,122 +61,142 @@ struct Panel {
     curves: Vec<Curve>,
 }
 
+/// One PNG file: stacked panels sharing the time axis.
+struct Figure {
+    file: &'static str,
+    title: &'static str,
+    panels: Vec<Panel>,
+}
+
 /// Collects the series of Figs. 6 and 7 and the hitch forces; draws them at the end.
 pub struct PlotSink {
     dir: PathBuf,
+    figures: Vec<Figure>,
     t: Vec<f64>,
-    /// Fig. 6: the tractor's wheels grouped by axle, as (wheel index, name).
-    axles: Vec<Vec<(usize, String)>>,
-    /// Per tractor wheel: speed [rpm].
-    wheels: Vec<Vec<f64>>,
-    units: Vec<String>,
-    /// Per unit: v_x, v_y, v_z [m/s].
-    velocity: Vec<[Vec<f64>; 3]>,
-    /// Per unit (`None` for the tractor): hitch force F_x, F_y, F_z [N].
-    hitch: Vec<Option<[Vec<f64>; 3]>>,
+    /// The columns drawn, each with its values so far.
+    series: Vec<(Col, Vec<f64>)>,
 }
 
 impl PlotSink {
-    pub fn new(scenario: &Scenario, run_dir: &Path) -> PlotSink {
-        let mut axles: Vec<(f64, Vec<(usize, String)>)> = Vec::new();
-        let tractor = &scenario.units[0].model;
-        for (i, w) in tractor.chassis().wheels.iter().enumerate() {
-            let wheel = (i, w.name.clone());
-            match axles
-                .iter_mut()
-                .find(|(x, _)| (x - w.centre.x).abs() < 0.01)
-            {
-                Some((_, a)) => a.push(wheel),
-                None => axles.push((w.centre.x, vec![wheel])),
+    pub fn new(scenario: &Scenario, columns: &Columns, run_dir: &Path) -> PlotSink {
+        let mut series = Vec::new();
+        let mut curve = |name: String, colour: usize, col: Col, divisor: f64| {
+            series.push((col, Vec::new()));
+            Curve {
+                name,
+                colour: PALETTE[colour % PALETTE.len()],
+                series: series.len() - 1,
+                divisor,
+                values: Vec::new(),
             }
+        };
+        let mut figures = vec![Figure {
+            file: FIG6,
+            title: "Fig. 6: tractor wheel speeds ω = v·h / Z (eq. 15)",
+            panels: fig6(scenario, columns, &mut curve),
+        }];
+        let velocities: Vec<_> = columns
+            .units
+            .iter()
+            .map(|u| (&u.name, u.velocity))
+            .collect();
+        figures.push(Figure {
+            file: FIG7,
+            title: "Fig. 7: velocities of the units' centres of mass",
+            panels: per_axis(
+                |q| format!("v_{q} of the CM (world frame)"),
+                |q| format!("v_{q} [m/s]"),
+                &velocities,
+                1.0,
+                &mut curve,
+            ),
+        });
+        let hitches: Vec<_> = columns
+            .units
+            .iter()
+            .filter_map(|u| Some((&u.name, u.hitch?)))
+            .collect();
+        if !hitches.is_empty() {
+            figures.push(Figure {
+                file: HITCH,
+                title: "Hitch forces, world frame",
+                panels: per_axis(
+                    |q| format!("F_{q} at each unit's front hitch (on the unit ahead)"),
+                    |q| format!("F_{q} [kN]"),
+                    &hitches,
+                    1000.0,
+                    &mut curve,
+                ),
+            });
         }
-        // Front axle first.
-        axles.sort_by(|a, b| b.0.total_cmp(&a.0));
         PlotSink {
             dir: run_dir.to_path_buf(),
+            figures,
             t: Vec::new(),
-            wheels: vec![Vec::new(); tractor.chassis().wheels.len()],
-            axles: axles.into_iter().map(|(_, a)| a).collect(),
-            units: scenario.units.iter().map(|u| u.name.clone()).collect(),
-            velocity: scenario.units.iter().map(|_| Default::default()).collect(),
-            hitch: scenario
-                .units
-                .iter()
-                .map(|u| (!u.model.is_leader()).then(Default::default))
-                .collect(),
+            series,
         }
     }
+}
 
-    fn fig6(&self) -> Vec<Panel> {
-        let n = self.axles.len();
-        self.axles
-            .iter()
-            .enumerate()
-            .map(|(k, axle)| Panel {
-                title: match (k, n) {
-                    (0, 2) => "front axle".to_string(),
-                    (1, 2) => "rear axle".to_string(),
-                    _ => format!("axle {}", k + 1),
-                },
-                y_label: "ω [rpm]".into(),
-                curves: axle
-                    .iter()
-                    .map(|(i, name)| Curve {
-                        name: format!("ω{name}"),
-                        colour: PALETTE[i % PALETTE.len()],
-                        values: self.wheels[*i].clone(),
-                    })
-                    .collect(),
-            })
-            .collect()
+/// Fig. 6: a panel per axle of the tractor (front first), a curve per wheel [rpm].
+fn fig6(
+    scenario: &Scenario,
+    columns: &Columns,
+    curve: &mut impl FnMut(String, usize, Col, f64) -> Curve,
+) -> Vec<Panel> {
+    let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
+    for (i, w) in scenario.units[0].model.chassis().wheels.iter().enumerate() {
+        match axles
+            .iter_mut()
+            .find(|(x, _)| (x - w.centre.x).abs() < 0.01)
+        {
+            Some((_, a)) => a.push(i),
+            None => axles.push((w.centre.x, vec![i])),
+        }
     }
+    // Front axle first.
+    axles.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let n = axles.len();
+    let wheels = &columns.units[0].wheels;
+    axles
+        .iter()
+        .enumerate()
+        .map(|(k, (_, axle))| Panel {
+            title: match (k, n) {
+                (0, 2) => "front axle".to_string(),
+                (1, 2) => "rear axle".to_string(),
+                _ => format!("axle {}", k + 1),
+            },
+            y_label: "ω [rpm]".into(),
+            curves: axle
+                .iter()
+                .map(|&i| curve(format!("ω{}", wheels[i].name), i, wheels[i].rpm, 1.0))
+                .collect(),
+        })
+        .collect()
+}
 
-    fn fig7(&self) -> Vec<Panel> {
-        (0..3)
-            .map(|k| {
-                let q = ["x", "y", "z"][k];
-                Panel {
-                    title: format!("v_{q} of the CM (world frame)"),
-                    y_label: format!("v_{q} [m/s]"),
-                    curves: self
-                        .units
-                        .iter()
-                        .zip(&self.velocity)
-                        .enumerate()
-                        .map(|(u, (name, v))| Curve {
-                            name: name.clone(),
-                            colour: PALETTE[u % PALETTE.len()],
-                            values: v[k].clone(),
-                        })
-                        .collect(),
-                }
-            })
-            .collect()
-    }
-
-    fn hitch_forces(&self) -> Vec<Panel> {
-        (0..3)
-            .map(|k| {
-                let q = ["x", "y", "z"][k];
-                Panel {
-                    title: format!("F_{q} at each unit's front hitch (on the unit ahead)"),
-                    y_label: format!("F_{q} [kN]"),
-                    curves: self
-                        .units
-                        .iter()
-                        .zip(&self.hitch)
-                        .filter_map(|(name, f)| Some((name, f.as_ref()?)))
-                        .enumerate()
-                        .map(|(i, (name, f))| Curve {
-                            name: name.clone(),
-                            colour: PALETTE[i % PALETTE.len()],
-                            values: f[k].iter().map(|v| v / 1000.0).collect(),
-                        })
-                        .collect(),
-                }
-            })
-            .collect()
-    }
+/// A panel per axis x, y, z, a curve per named vector of columns.
+fn per_axis(
+    title: impl Fn(&str) -> String,
+    y_label: impl Fn(&str) -> String,
+    vectors: &[(&String, [Col; 3])],
+    divisor: f64,
+    curve: &mut impl FnMut(String, usize, Col, f64) -> Curve,
+) -> Vec<Panel> {
+    ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .map(|(k, q)| Panel {
+            title: title(q),
+            y_label: y_label(q),
+            curves: vectors
+                .iter()
+                .enumerate()
+                .map(|(i, (name, cols))| curve((*name).clone(), i, cols[k], divisor))
+                .collect(),
+        })
+        .collect()
 }
 
 /// Value range of the curves with a margin; a flat or empty series gets a unit span.
@@ -263,48 +286,22 @@ fn draw(path: &Path, title: &str, t: &[f64], panels: &[Panel]) -> anyhow::Result
 }
 
 impl Sink for PlotSink {
-    fn write(&mut self, samples: &[UnitSample]) -> anyhow::Result<()> {
-        self.t.push(samples[0].t);
-        for (series, w) in self.wheels.iter_mut().zip(&samples[0].wheels) {
-            series.push(w.speed * 60.0 / std::f64::consts::TAU);
-        }
-        for (s, (v, f)) in samples
-            .iter()
-            .zip(self.velocity.iter_mut().zip(&mut self.hitch))
-        {
-            for (series, x) in v.iter_mut().zip(s.velocity.iter()) {
-                series.push(*x);
-            }
-            if let (Some(f), Some(force)) = (f, &s.hitch_force) {
-                for (series, x) in f.iter_mut().zip(force.iter()) {
-                    series.push(*x);
-                }
-            }
+    fn write(&mut self, row: &Row) -> anyhow::Result<()> {
+        self.t.push(row.t());
+        for (col, values) in &mut self.series {
+            values.push(row[*col]);
         }
         Ok(())
     }
 
     /// Draws the figures of what was computed (the whole run, or up to where it stopped).
     fn finish(&mut self) -> anyhow::Result<()> {
-        draw(
-            &self.dir.join(FIG6),
-            "Fig. 6: tractor wheel speeds ω = v·h / Z (eq. 15)",
-            &self.t,
-            &self.fig6(),
-        )?;
-        draw(
-            &self.dir.join(FIG7),
-            "Fig. 7: velocities of the units' centres of mass",
-            &self.t,
-            &self.fig7(),
-        )?;
-        if self.hitch.iter().any(Option::is_some) {
-            draw(
-                &self.dir.join(HITCH),
-                "Hitch forces, world frame",
-                &self.t,
-                &self.hitch_forces(),
-            )?;
+        for f in &mut self.figures {
+            for c in f.panels.iter_mut().flat_map(|p| &mut p.curves) {
+                let values = &self.series[c.series].1;
+                c.values = values.iter().map(|v| v / c.divisor).collect();
+            }
+            draw(&self.dir.join(f.file), f.title, &self.t, &f.panels)?;
         }
         Ok(())
     }

@@ -1,0 +1,282 @@
+//! What the recording draws, derived once from the scenario: each unit's geometry
+//! (body, wheels, hitches, tool line) and the time-series panels with the columns of
+//! the [`Columns`] table they show.
+
+use crate::scenario::{Scenario, UnitEntry};
+use crate::sinks::plots::PALETTE;
+use crate::sinks::{Col, Columns};
+use dynamics::{Powers, Steer, Unit, UnitModel};
+use nalgebra::Vector3;
+
+/// Tyre width as a fraction of the free radius, for display only (the model has none).
+const TYRE_WIDTH_PER_RADIUS: f64 = 0.45;
+/// Length of a hitch-force arrow per newton [m/N]: 1 m per 10 kN.
+pub const HITCH_FORCE_SCALE: f64 = 1e-4;
+/// Length of a tyre-load arrow per newton [m/N]: 1 m per 20 kN.
+pub const TYRE_LOAD_SCALE: f64 = 5e-5;
+/// Chassis colours by unit: the tractor, the hopper, then the seeders.
+const UNIT_COLOURS: [[u8; 3]; 3] = [[54, 124, 43], [235, 190, 30], [190, 105, 45]];
+
+/// A wheel as drawn: body-frame centre, size, steer law.
+pub(super) struct WheelGeom {
+    /// Its label, e.g. "11", and the entity of its frame, a child of the unit's.
+    pub name: String,
+    pub path: String,
+    pub centre: Vector3<f64>,
+    pub radius: f64,
+    pub width: f64,
+    pub steer: Steer,
+}
+
+/// A unit as drawn, derived from its geometry (wheel centres, axle, hitch points).
+pub(super) struct UnitGeom {
+    pub name: String,
+    /// Entity of its body frame: `world/train/<unit>`.
+    pub path: String,
+    pub colour: [u8; 3],
+    pub body_centre: Vector3<f64>,
+    pub body_half: Vector3<f64>,
+    pub wheels: Vec<WheelGeom>,
+    pub front_hitch: Option<Vector3<f64>>,
+    pub rear_hitch: Option<Vector3<f64>>,
+    /// The implement's tool line: centre and working width.
+    pub tool: Option<(Vector3<f64>, f64)>,
+    /// Ackermann ratio of a tractor's front axle (0 for trailers).
+    pub mu: f64,
+}
+
+impl UnitGeom {
+    pub fn new(entry: &UnitEntry, index: usize) -> Self {
+        let model = &entry.model;
+        let chassis = model.chassis();
+        let path = format!("world/train/{}", entry.name);
+        let wheels: Vec<WheelGeom> = chassis
+            .wheels
+            .iter()
+            .map(|w| WheelGeom {
+                name: w.name.clone(),
+                path: format!("{path}/wheel{}", w.name),
+                centre: w.centre,
+                radius: w.radius,
+                width: TYRE_WIDTH_PER_RADIUS * w.radius,
+                steer: w.steer,
+            })
+            .collect();
+        // The body spans the wheels lengthwise, sits between them and is centred on the
+        // CM in height, from the lowest wheel centre up; a trailer's reaches 60 % of the
+        // way from its axle to its hitch, the rest is drawn as a drawbar.
+        let (mut x0, mut x1, mut y, mut z0) = (f64::MAX, f64::MIN, 0.0_f64, f64::MAX);
+        for w in &wheels {
+            x0 = x0.min(w.centre.x - w.radius);
+            x1 = x1.max(w.centre.x + w.radius);
+            y = y.max(w.centre.y.abs() - 0.5 * w.width);
+            z0 = z0.min(w.centre.z);
+        }
+        let (front_hitch, mu, tool) = match model {
+            UnitModel::Tractor(t) => (None, t.ackermann_ratio(), None),
+            UnitModel::Trailer(t) => {
+                let reach = t.axle.x + 0.6 * (t.front_hitch.x - t.axle.x);
+                x0 = x0.min(reach);
+                x1 = x1.max(reach);
+                let tool = t.draft.as_ref().map(|d| (d.tool, d.width));
+                (Some(t.front_hitch), 0.0, tool)
+            }
+        };
+        let z1 = (-z0).max(z0 + 0.3);
+        let y = y.max(0.3);
+        Self {
+            name: entry.name.clone(),
+            path,
+            colour: UNIT_COLOURS[index.min(UNIT_COLOURS.len() - 1)],
+            body_centre: Vector3::new(0.5 * (x0 + x1), 0.0, 0.5 * (z0 + z1)),
+            body_half: Vector3::new(0.5 * (x1 - x0), y, 0.5 * (z1 - z0)),
+            wheels,
+            front_hitch,
+            rear_hitch: model.rear_hitch(),
+            tool,
+            mu,
+        }
+    }
+}
+
+/// Where a plotted value comes from: columns of the [`Columns`] table.
+pub(super) enum Value {
+    Column(Col),
+    /// Total energy change E − E(0).
+    EnergyChange(Col),
+    Sum(Vec<Col>),
+    /// A tractor wheel's steer angle from ψ.
+    Steer {
+        unit: usize,
+        wheel: usize,
+    },
+}
+
+/// One time series: an entity with one scalar per output row.
+pub(super) struct Series {
+    pub path: String,
+    pub name: String,
+    pub colour: [u8; 3],
+    pub value: Value,
+}
+
+/// A time-series panel of the layout.
+pub(super) struct Panel {
+    pub title: String,
+    pub origin: String,
+    pub series: Vec<Series>,
+}
+
+/// Everything drawn, derived once from the scenario.
+pub(super) struct Scene {
+    pub units: Vec<UnitGeom>,
+    pub panels: Vec<Panel>,
+    /// Centre and half-size of the ground grid, and its spacing [m].
+    pub ground: ([f64; 2], f64, f64),
+    /// The tractor's start (X, Y, heading) and how far the run can take it [m].
+    pub start: [f64; 3],
+    pub reach: f64,
+}
+
+impl Scene {
+    pub fn new(scenario: &Scenario, columns: &Columns) -> Self {
+        let units: Vec<UnitGeom> = scenario
+            .units
+            .iter()
+            .enumerate()
+            .map(|(i, u)| UnitGeom::new(u, i))
+            .collect();
+        let s = &scenario.start;
+        Self {
+            panels: panels(columns, &units),
+            units,
+            ground: ground(scenario),
+            start: [s.x, s.y, s.heading],
+            reach: reach(scenario),
+        }
+    }
+}
+
+/// A panel's series as (entity leaf, name, value).
+type Entries = Vec<(String, String, Value)>;
+
+/// A panel of series coloured in order, under `/plots/<origin>`.
+fn panel(title: &str, origin: &str, series: Entries) -> Panel {
+    Panel {
+        title: title.to_string(),
+        origin: format!("/plots/{origin}"),
+        series: series
+            .into_iter()
+            .enumerate()
+            .map(|(i, (leaf, name, value))| Series {
+                path: format!("plots/{origin}/{leaf}"),
+                name,
+                colour: PALETTE[i % PALETTE.len()],
+                value,
+            })
+            .collect(),
+    }
+}
+
+/// The time-series panels: Figs. 6 and 7 of the paper, ψ, hitch forces, tyre loads and
+/// the energy audit, with the values of the CSV columns of the same names.
+fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
+    let leader = &columns.units[0];
+    let fig6 = leader.wheels.iter().map(|w| {
+        let n = &w.name;
+        (
+            format!("omega{n}"),
+            format!("ω{n} [rpm]"),
+            Value::Column(w.rpm),
+        )
+    });
+    let mut out = vec![panel(
+        "Fig. 6: tractor wheel speeds ω [rpm]",
+        "fig6_wheel_speeds",
+        fig6.collect(),
+    )];
+    for (k, (q, sub)) in ["vx", "vy", "vz"].iter().zip(["x", "y", "z"]).enumerate() {
+        let series = columns.units.iter().map(|u| {
+            let name = format!("{} v_{sub} [m/s]", u.name);
+            (u.name.clone(), name, Value::Column(u.velocity[k]))
+        });
+        let title = format!("Fig. 7: CM velocity v_{sub} [m/s]");
+        out.push(panel(&title, &format!("fig7_{q}"), series.collect()));
+    }
+    let mut steering: Entries = vec![("psi".into(), "ψ [rad]".into(), Value::Column(columns.psi))];
+    for (w, g) in units[0].wheels.iter().enumerate() {
+        if g.steer != Steer::None {
+            let n = &g.name;
+            let name = format!("ψ{n} (Ackermann) [rad]");
+            steering.push((format!("psi{n}"), name, Value::Steer { unit: 0, wheel: w }));
+        }
+    }
+    out.push(panel("Steering ψ [rad]", "steering", steering));
+    let mut hitch = Vec::new();
+    for u in &columns.units {
+        for (k, (q, sub)) in ["fx", "fy", "fz"].iter().zip(["x", "y", "z"]).enumerate() {
+            if let Some(f) = u.hitch {
+                let name = format!("{} F_{sub} [N]", u.name);
+                hitch.push((format!("{}/{q}", u.name), name, Value::Column(f[k])));
+            }
+        }
+    }
+    out.push(panel("Hitch forces F [N]", "hitch_forces", hitch));
+    let mut loads = Vec::new();
+    for u in &columns.units {
+        for w in &u.wheels {
+            let n = &w.name;
+            let name = format!("{} N{n} [N]", u.name);
+            loads.push((format!("{}/wheel{n}", u.name), name, Value::Column(w.load)));
+        }
+    }
+    out.push(panel("Tyre loads N [N]", "tyre_loads", loads));
+    let total = columns.energy.total;
+    debug_assert_eq!(columns.work.len(), Powers::NAMES.len());
+    out.push(panel(
+        "Energy [J]",
+        "energy",
+        vec![
+            ("total".into(), "E [J]".into(), Value::Column(total)),
+            (
+                "change".into(),
+                "E − E(0) [J]".into(),
+                Value::EnergyChange(total),
+            ),
+            (
+                "work".into(),
+                "Σ work [J]".into(),
+                Value::Sum(columns.work.clone()),
+            ),
+        ],
+    ));
+    let balance = Value::Column(columns.energy.balance);
+    let name = "E − E(0) − Σ work [J]";
+    out.push(panel(
+        &format!("Energy balance {name}"),
+        "energy_balance",
+        vec![("balance".into(), name.into(), balance)],
+    ));
+    out
+}
+
+/// How far the tractor can drive in the run: start or set speed, whichever is higher.
+fn reach(scenario: &Scenario) -> f64 {
+    let set_speed = scenario
+        .units
+        .first()
+        .and_then(|u| u.model.drive())
+        .map_or(0.0, |d| d.set_speed);
+    scenario.start.speed.max(set_speed) * scenario.schedule.duration
+}
+
+/// A ground grid that holds any path the run can drive: centred on the start, as far
+/// out as the set speed takes the train in the run, with at most ~100 lines a side.
+fn ground(scenario: &Scenario) -> ([f64; 2], f64, f64) {
+    let half = reach(scenario) + 20.0;
+    let spacing = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0]
+        .into_iter()
+        .find(|s| 2.0 * half / s <= 100.0)
+        .unwrap_or(1000.0);
+    ([scenario.start.x, scenario.start.y], half, spacing)
+}

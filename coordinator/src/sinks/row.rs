@@ -1,0 +1,115 @@
+//! One output instant, computed once for every sink: the units' samples, the train-wide
+//! totals (energies, powers, works, the energy balance against E(0)) and the value of
+//! every column of the [`Columns`] table.
+
+use super::columns::{Col, Columns};
+use dynamics::{Powers, UnitSample};
+use std::sync::Arc;
+
+/// Power channels, in [`Powers::NAMES`] order.
+const CHANNELS: usize = Powers::NAMES.len();
+
+/// A wheel speed ω [rad/s] in revolutions per minute.
+pub fn rpm(omega: f64) -> f64 {
+    omega * 60.0 / std::f64::consts::TAU
+}
+
+/// The train-wide values of one instant: sums over the units, in train order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Totals {
+    /// E = kinetic + potential + spring [J], and its parts.
+    pub energy: f64,
+    pub kinetic: f64,
+    pub potential: f64,
+    pub spring: f64,
+    /// Power [W] and work [J] of each channel.
+    pub power: [f64; CHANNELS],
+    pub work: [f64; CHANNELS],
+    /// E(t) − E(0) − Σ work [J]: zero up to the integration error.
+    pub balance: f64,
+}
+
+impl Totals {
+    /// The totals of `samples`; `e0` is E(0), or `None` at the first instant (which
+    /// defines it).
+    fn new(samples: &[UnitSample], e0: Option<f64>) -> Totals {
+        let sum = |f: &dyn Fn(&UnitSample) -> f64| samples.iter().map(f).sum::<f64>();
+        let energy = sum(&|s| s.energy());
+        let e0 = e0.unwrap_or(energy);
+        let powers: Vec<[f64; CHANNELS]> = samples.iter().map(|s| s.powers.to_array()).collect();
+        let works: Vec<[f64; CHANNELS]> = samples.iter().map(|s| s.work.to_array()).collect();
+        let power = std::array::from_fn(|k| powers.iter().map(|p| p[k]).sum());
+        let work: [f64; CHANNELS] = std::array::from_fn(|k| works.iter().map(|p| p[k]).sum());
+        let mut total_work = 0.0;
+        for w in work {
+            total_work += w;
+        }
+        Totals {
+            energy,
+            kinetic: sum(&|s| s.kinetic),
+            potential: sum(&|s| s.potential),
+            spring: sum(&|s| s.spring),
+            power,
+            work,
+            balance: energy - e0 - total_work,
+        }
+    }
+}
+
+/// One output instant: every unit's sample in train order, the totals and the value
+/// of every column.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub samples: Vec<UnitSample>,
+    pub totals: Totals,
+    /// E(0), the total energy of the run's first row [J].
+    pub e0: f64,
+    values: Vec<f64>,
+}
+
+impl Row {
+    /// Simulation time [s].
+    pub fn t(&self) -> f64 {
+        self.samples[0].t
+    }
+
+    /// Every column's value, in column order.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+impl std::ops::Index<Col> for Row {
+    type Output = f64;
+
+    fn index(&self, c: Col) -> &f64 {
+        &self.values[c.index()]
+    }
+}
+
+/// Makes the rows of one run, in order: it keeps E(0) from the first.
+pub struct Rows {
+    columns: Arc<Columns>,
+    e0: Option<f64>,
+}
+
+impl Rows {
+    pub fn new(columns: Arc<Columns>) -> Rows {
+        Rows { columns, e0: None }
+    }
+
+    /// The next output instant, from every unit's sample; an error if the samples do
+    /// not fit the table.
+    pub fn row(&mut self, samples: Vec<UnitSample>) -> anyhow::Result<Row> {
+        self.columns.check(&samples)?;
+        let totals = Totals::new(&samples, self.e0);
+        let e0 = *self.e0.get_or_insert(totals.energy);
+        let values = self.columns.values(&samples, &totals);
+        Ok(Row {
+            samples,
+            totals,
+            e0,
+            values,
+        })
+    }
+}
