@@ -100,34 +100,39 @@ impl PlotSink {
             .iter()
             .map(|u| (&u.name, u.velocity))
             .collect();
-        figures.push(Figure {
-            file: FIG7,
-            title: "Fig. 7: velocities of the units' centres of mass",
-            panels: per_axis(
-                |q| format!("v_{q} of the CM (world frame)"),
-                |q| format!("v_{q} [m/s]"),
-                &velocities,
-                1.0,
-                &mut curve,
-            ),
-        });
         let hitches: Vec<_> = columns
             .units
             .iter()
             .filter_map(|u| Some((&u.name, u.hitch?)))
             .collect();
-        if !hitches.is_empty() {
-            figures.push(Figure {
-                file: HITCH,
-                title: "Hitch forces, world frame",
-                panels: per_axis(
-                    |q| format!("F_{q} at each unit's front hitch (on the unit ahead)"),
-                    |q| format!("F_{q} [kN]"),
-                    &hitches,
-                    1000.0,
-                    &mut curve,
-                ),
-            });
+        type Label = fn(&str) -> String;
+        let by_axis: [(&'static str, &'static str, Label, Label, _, f64); 2] = [
+            (
+                FIG7,
+                "Fig. 7: velocities of the units' centres of mass",
+                |q| format!("v_{q} of the CM (world frame)"),
+                |q| format!("v_{q} [m/s]"),
+                velocities,
+                1.0,
+            ),
+            (
+                HITCH,
+                "Hitch forces, world frame",
+                |q| format!("F_{q} at each unit's front hitch (on the unit ahead)"),
+                |q| format!("F_{q} [kN]"),
+                hitches,
+                1000.0,
+            ),
+        ];
+        for (file, title, panel, y_label, vectors, divisor) in by_axis {
+            if !vectors.is_empty() {
+                let panels = per_axis(panel, y_label, &vectors, divisor, &mut curve);
+                figures.push(Figure {
+                    file,
+                    title,
+                    panels,
+                });
+            }
         }
         PlotSink {
             dir: run_dir.to_path_buf(),
