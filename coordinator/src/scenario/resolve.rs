@@ -4,7 +4,7 @@
 use super::error::UnitProblem;
 use super::file::File;
 use super::UnitEntry;
-use dynamics::{presets, Steering, TractorSpec, TrailerSpec, UnitModel};
+use dynamics::{presets, Steering, TractorSpec, TrailerSpec, Unit, UnitModel};
 use proto::Role;
 use std::collections::BTreeMap;
 
