@@ -1,6 +1,6 @@
 //! The one codec: a 4-byte header (magic "AT" and the protocol version, little endian)
-//! followed by the envelope in bincode 2's standard configuration. Swapping the
-//! serialisation means changing this file only.
+//! followed by the envelope in bincode 2's standard configuration. The header is the only
+//! place the version travels. Swapping the serialisation means changing this file only.
 
 use crate::message::Envelope;
 use crate::PROTOCOL_VERSION;
@@ -24,11 +24,11 @@ fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_limit::<MAX_MESSAGE>()
 }
 
-/// Encode an envelope (its version field goes into the header).
+/// Encode an envelope of this protocol version.
 pub fn encode(msg: &Envelope) -> Vec<u8> {
     let mut out = Vec::with_capacity(128);
     out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&msg.version.to_le_bytes());
+    out.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
     bincode::serde::encode_into_std_write(msg, &mut out, config()).expect("encoding into memory");
     out
 }
@@ -56,40 +56,23 @@ pub fn decode(bytes: &[u8]) -> Result<Envelope, DecodeError> {
             bytes.len() - 4 - used
         )));
     }
-    if msg.version != version {
-        return Err(DecodeError::Malformed(
-            "header and envelope versions differ".into(),
-        ));
-    }
     Ok(msg)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::message::*;
-    use dynamics::{HitchLoad, HitchMotion};
-    use nalgebra::{Matrix3, Vector3};
+    use crate::*;
 
-    /// A full configuration: the paper's seeder and tractor models travel intact.
+    /// A configuration: the unit travels as a document, the state as numbers.
     fn configure() -> Configure {
-        let steering = dynamics::Steering::Harmonic {
-            amplitude: 0.1,
-            omega: 0.5,
-            phase: 0.0,
-            offset: 0.0,
-        };
-        let units = dynamics::presets::paper_train(steering, 3.0, 0);
         Configure {
             node: 7,
             index: 0,
             units: 3,
             name: "tractor".into(),
-            unit: units[0].clone(),
-            forces: dynamics::ForceSwitches::default(),
-            method: dynamics::Method::Dopri5,
-            tolerance: dynamics::Tolerance::default(),
-            state: vec![0.1, 1.0 / 3.0, -7.0],
+            unit: "method = \"dopri5\"\n[unit.Tractor]\nmass = 1.0e4\n".into(),
+            state: vec![0.1, 1.0 / 3.0, -7.0, -0.0, 5e-324],
             t0: 0.0,
             deadlines: Deadlines {
                 neighbour_ms: 1,
@@ -98,63 +81,109 @@ mod tests {
         }
     }
 
-    #[test]
-    fn every_unit_model_round_trips() {
-        let steering = dynamics::Steering::Table {
-            points: vec![[0.0, 0.0], [1.0, 0.2]],
+    fn sample() -> Sample {
+        let wheel = |x: f64| WheelSample {
+            speed: x,
+            load: -x,
+            angle: x / 3.0,
         };
-        for unit in dynamics::presets::paper_train(steering, 3.0, 1) {
-            let mut c = configure();
-            c.unit = unit;
-            let m = Envelope::new(
-                RunId(1),
-                Sender::Coordinator,
-                0,
-                0,
-                Body::Configure(Box::new(c)),
-            );
-            assert_eq!(decode(&encode(&m)).unwrap(), m);
+        Sample {
+            t: 0.07,
+            position: [1.0 / 3.0, -2.5e-17, 1e300],
+            angles: [f64::MIN_POSITIVE, -0.0, 2.2e-308 / 7.0],
+            roll: 0.1,
+            pitch: -0.2,
+            velocity: [3.0, 0.0, -1e-9],
+            velocity_body: [2.9, 0.1, 0.0],
+            omega_body: [1e-3, -1e-4, 0.02],
+            wheels: vec![wheel(4.3), wheel(-0.0), wheel(1e-310)],
+            hitch_force: Some([-55308.919417756304, 142.55127146854144, 0.5]),
+            steer: None,
+            drive_force: 11000.25,
+            kinetic: 1e6,
+            potential: -3.0,
+            spring: 0.0,
+            powers: [1.0, -2.0, -3.0, -4.0, 0.5],
+            work: [10.0, -20.0, -30.0, -40.0, 5.0],
         }
     }
 
     fn sample_messages() -> Vec<Envelope> {
         let run = RunId(0x1234_5678_9abc_def0);
         let motion = HitchMotion {
-            position: Vector3::new(1.0 / 3.0, -2.5e-17, 1e300),
-            velocity: Vector3::new(f64::MIN_POSITIVE, 3.0, -0.0),
+            position: [1.0 / 3.0, -2.5e-17, 1e300],
+            velocity: [f64::MIN_POSITIVE, 3.0, -0.0],
         };
         let load = HitchLoad {
-            f0: Vector3::new(
+            f0: [
                 -55308.919417756304,
                 142.55127146854144,
                 std::f64::consts::PI,
-            ),
-            k: Matrix3::new(1.0, 2.0, 3.0, 2.0, 5.0, 6.0, 3.0, 6.0, 9.0) * (1.0 / 7.0),
+            ],
+            k: [[1.0, 2.0, 3.0], [2.0, 5.0, 6.0], [3.0, 6.0, 9.0 / 7.0]],
         };
+        let stage = |evaluation, phase| Stage { evaluation, phase };
+        let unit = |i| Sender::Unit(i);
+        let env = |sender, step, body| Envelope::new(run, sender, step, body);
         vec![
-            Envelope::new(
-                run,
-                Sender::Unit(1),
+            env(
+                unit(1),
                 42,
-                3,
                 Body::Forward {
+                    stage: stage(Evaluation::Step, Phase::Stage(3)),
                     accel: Some([0.1, 0.2, 1.0 / 9.0]),
                     motion: Some(motion),
                 },
             ),
-            Envelope::new(run, Sender::Unit(2), 42, 2, Body::Backward { load }),
-            Envelope::new(
-                run,
+            env(
+                unit(1),
+                42,
+                Body::Forward {
+                    stage: stage(Evaluation::Observe, Phase::Closing),
+                    accel: Some([-0.0, 5e-324, 1.0]),
+                    motion: None,
+                },
+            ),
+            env(
+                unit(2),
+                42,
+                Body::Backward {
+                    stage: stage(Evaluation::Step, Phase::Stage(0)),
+                    load,
+                },
+            ),
+            env(Sender::Coordinator, 7, Body::Step { t: 0.07, h: 0.01 }),
+            env(Sender::Coordinator, 7, Body::Observe { t: 0.07 }),
+            env(Sender::Coordinator, 7, Body::Commit { accept: false }),
+            env(
                 Sender::Coordinator,
                 7,
-                0,
-                Body::Step { t: 0.07, h: 0.01 },
+                Body::Stop {
+                    reason: "done".into(),
+                },
             ),
-            Envelope::new(run, Sender::Free(99), 0, 0, Body::Ready),
-            Envelope::new(
-                run,
+            env(unit(0), 0, Body::Ready),
+            env(unit(0), 3, Body::Done { error: None }),
+            env(
+                unit(2),
+                3,
+                Body::Done {
+                    error: Some(ErrorSum {
+                        sum_sq: 1e-20,
+                        n: 17,
+                    }),
+                },
+            ),
+            env(unit(2), 3, Body::Sample(Box::new(sample()))),
+            env(
+                unit(2),
+                3,
+                Body::Failed {
+                    reason: "singular".into(),
+                },
+            ),
+            env(
                 Sender::Coordinator,
-                0,
                 0,
                 Body::Configure(Box::new(configure())),
             ),
@@ -179,6 +208,9 @@ mod tests {
         let mut other = good.clone();
         other[2] = 9;
         assert_eq!(decode(&other), Err(DecodeError::Version(9)));
+        let mut previous = good.clone();
+        previous[2..4].copy_from_slice(&1u16.to_le_bytes());
+        assert_eq!(decode(&previous), Err(DecodeError::Version(1)));
         assert!(matches!(
             decode(&good[..good.len() - 3]),
             Err(DecodeError::Malformed(_))
@@ -198,6 +230,16 @@ mod tests {
                 b.push(x as u8);
             }
             let _ = decode(&b);
+        }
+    }
+
+    #[test]
+    fn every_truncation_of_every_message_is_an_error() {
+        for m in sample_messages() {
+            let bytes = encode(&m);
+            for len in 0..bytes.len() {
+                assert!(decode(&bytes[..len]).is_err(), "{} at {len}", m.body.kind());
+            }
         }
     }
 }

@@ -1,16 +1,24 @@
 //! # proto
 //!
-//! The agritrain wire protocol: every message in a versioned [`Envelope`], the key
-//! expressions of a run ([`keys`]), and the one codec that turns them into bytes
-//! ([`codec`]). No physics and no I/O. See `docs/protocol.md`.
+//! The agritrain wire protocol: every message in an [`Envelope`], the key expressions of
+//! a run ([`keys`]), and the one codec that turns them into bytes ([`codec`]). The types
+//! are the protocol's own (plain arrays and numbers, no `dynamics` types): `net` converts
+//! at the edge. No physics and no I/O. See `docs/protocol.md`.
 
 pub mod codec;
+pub mod hitch;
 pub mod keys;
 pub mod message;
+pub mod report;
+pub mod stage;
 
 pub use codec::{decode, encode, DecodeError};
+pub use hitch::{HitchLoad, HitchMotion};
 pub use keys::Keys;
 pub use message::*;
+pub use report::{ErrorSum, Sample, WheelSample, POWER_CHANNELS};
+pub use stage::{Evaluation, Phase, Stage};
 
 /// Version of the protocol; a message of another version is dropped.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// 2: wire types of proto's own, the stage an enum in hitch messages, `Done` without state.
+pub const PROTOCOL_VERSION: u16 = 2;

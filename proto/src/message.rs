@@ -1,8 +1,10 @@
 //! Messages and their envelope. Physical quantities are SI and travel as full-precision
-//! f64 (bincode writes floats as their 8 bytes).
+//! f64 (bincode writes floats as their 8 bytes). Every type here belongs to the protocol:
+//! changing one changes the wire, and `PROTOCOL_VERSION` with it.
 
-use dynamics::{ErrorSum, Method, Tolerance};
-use dynamics::{ForceSwitches, HitchLoad, HitchMotion, UnitModel, UnitSample};
+use crate::hitch::{HitchLoad, HitchMotion};
+use crate::report::{ErrorSum, Sample};
+use crate::stage::Stage;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -52,29 +54,17 @@ pub enum Sender {
     Coordinator,
     /// A configured node: its unit's place in the train (0 = tractor).
     Unit(u32),
-    /// A node not yet configured: its random node id.
-    Free(u64),
 }
 
-/// Every message travels in an envelope.
+/// Every message travels in an envelope (the protocol version is in the codec's header).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
-    pub version: u16,
     pub run: RunId,
     pub sender: Sender,
     /// Step number (0 for configuration messages).
     pub step: u64,
-    /// Integrator stage, [`FINAL_STAGE`] for the last pass of a step.
-    pub stage: u8,
     pub body: Body,
 }
-
-/// Stage tag of the last forward pass of a step (accelerations only).
-pub const FINAL_STAGE: u8 = u8::MAX;
-/// Stage tags of the evaluation at the committed state that an `Observe` asks for: its
-/// passes are told apart from the step's own (same step number) by these tags.
-pub const OBSERVE_STAGE: u8 = 128;
-pub const OBSERVE_FINAL: u8 = 254;
 
 /// Deadlines a node applies while running [ms].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,11 +85,9 @@ pub struct Configure {
     pub units: u32,
     /// Unit name in outputs ("hopper", …).
     pub name: String,
-    pub unit: UnitModel,
-    pub forces: ForceSwitches,
-    pub method: Method,
-    /// Error tolerances of adaptive methods.
-    pub tolerance: Tolerance,
+    /// The unit's model, force switches, integration method and tolerance: a TOML
+    /// document (`net::UnitConfig`), self-describing, checked field by field on decoding.
+    pub unit: String,
     /// Initial state of the unit (layout of `dynamics::Layout`) and time [s].
     pub state: Vec<f64>,
     pub t0: f64,
@@ -132,26 +120,27 @@ pub enum Body {
     // node → coordinator (up key)
     /// Configured, subscribed, and matched with its neighbours.
     Ready,
-    /// The step is computed: its error contribution (adaptive methods) and the
-    /// resulting state of the unit.
+    /// The step is computed. Adaptive methods send the unit's part of the error norm;
+    /// fixed-step methods have committed already and send none.
     Done {
-        error: ErrorSum,
-        state: Vec<f64>,
+        error: Option<ErrorSum>,
     },
-    Sample(Box<UnitSample>),
+    Sample(Box<Sample>),
     /// The node cannot go on.
     Failed {
         reason: String,
     },
     // node → node (hitch keys)
     /// Forward pass: the previous stage's rear-hitch acceleration [m/s²] (pass 3) and
-    /// this stage's rear-hitch motion (pass 1).
+    /// this stage's rear-hitch motion (pass 1); the closing pass has no motion.
     Forward {
+        stage: Stage,
         accel: Option<[f64; 3]>,
         motion: Option<HitchMotion>,
     },
     /// Backward pass: the rear subtrain's load on the front hitch (pass 2).
     Backward {
+        stage: Stage,
         load: HitchLoad,
     },
 }
@@ -173,16 +162,22 @@ impl Body {
             Body::Backward { .. } => "backward",
         }
     }
+
+    /// The stage of a hitch message; other messages have none.
+    pub fn stage(&self) -> Option<Stage> {
+        match self {
+            Body::Forward { stage, .. } | Body::Backward { stage, .. } => Some(*stage),
+            _ => None,
+        }
+    }
 }
 
 impl Envelope {
-    pub fn new(run: RunId, sender: Sender, step: u64, stage: u8, body: Body) -> Self {
+    pub fn new(run: RunId, sender: Sender, step: u64, body: Body) -> Self {
         Self {
-            version: crate::PROTOCOL_VERSION,
             run,
             sender,
             step,
-            stage,
             body,
         }
     }
