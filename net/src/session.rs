@@ -1,10 +1,9 @@
 //! Zenoh sessions as agritrain uses them: peers on explicit endpoints, no multicast
-//! scouting, gossip so that peers link directly, a short lease so a frozen peer is
-//! noticed, and publishers tuned for latency.
+//! scouting, gossip so that peers link directly, and a short lease so a frozen peer is
+//! noticed.
 
 use anyhow::Context;
 use std::path::PathBuf;
-use zenoh::qos::{CongestionControl, Priority};
 use zenoh::{Config, Session, Wait};
 
 /// Where a session listens and connects, and an optional zenoh config file.
@@ -28,7 +27,7 @@ fn list(v: &[String]) -> String {
 }
 
 /// The zenoh configuration for these options.
-pub fn config(opts: &NetOptions) -> anyhow::Result<Config> {
+pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
     let set = |c: &mut Config, k: &str, v: &str| {
         c.insert_json5(k, v)
             .map_err(|e| anyhow::anyhow!("zenoh config {k} = {v}: {e}"))
@@ -62,7 +61,7 @@ pub fn config(opts: &NetOptions) -> anyhow::Result<Config> {
 
 /// Open a session.
 pub fn open(opts: &NetOptions) -> anyhow::Result<Session> {
-    let c = config(opts)?;
+    let c = zenoh_config(opts)?;
     zenoh::open(c)
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))
@@ -83,51 +82,4 @@ pub fn locators(session: &Session) -> Vec<String> {
         .iter()
         .map(|l| l.to_string())
         .collect()
-}
-
-/// A publisher for lockstep traffic: never dropped under congestion, not batched.
-pub fn publisher(
-    session: &Session,
-    key: String,
-) -> anyhow::Result<zenoh::pubsub::Publisher<'static>> {
-    session
-        .declare_publisher(key.clone())
-        .congestion_control(CongestionControl::Block)
-        .priority(Priority::RealTime)
-        .express(true)
-        .wait()
-        .map_err(|e| anyhow::anyhow!("declaring publisher {key}: {e}"))
-}
-
-/// Wait until a publisher has at least one matching subscriber.
-pub fn wait_matching(
-    publisher: &zenoh::pubsub::Publisher<'static>,
-    deadline: std::time::Instant,
-) -> anyhow::Result<bool> {
-    let listener = publisher
-        .matching_listener()
-        .wait()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    if publisher
-        .matching_status()
-        .wait()
-        .map_err(|e| anyhow::anyhow!("{e}"))?
-        .matching()
-    {
-        return Ok(true);
-    }
-    loop {
-        let left = deadline.saturating_duration_since(std::time::Instant::now());
-        if left.is_zero() {
-            return Ok(false);
-        }
-        match listener
-            .recv_timeout(left)
-            .map_err(|e| anyhow::anyhow!("{e}"))?
-        {
-            Some(s) if s.matching() => return Ok(true),
-            Some(_) => {}
-            None => return Ok(false),
-        }
-    }
 }

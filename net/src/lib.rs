@@ -1,0 +1,21 @@
+//! # net
+//!
+//! The zenoh plumbing that nodes and the coordinator share, in one place: session set-up
+//! ([`open`]), the one receive queue ([`Inbox`]), ids ([`random_id`]), lockstep
+//! publishers ([`publisher`], [`send`]), and the conversions between `dynamics` values
+//! and their `proto` wire forms ([`Wire`], [`UnitConfig`]): converted at the edge, one
+//! place each. See `docs/protocol.md`.
+
+mod config;
+mod edge;
+mod id;
+mod inbox;
+mod publish;
+mod session;
+
+pub use config::UnitConfig;
+pub use edge::{Wire, WireError};
+pub use id::{new_run_id, random_id};
+pub use inbox::{Drops, Event, Inbox};
+pub use publish::{publisher, send, wait_matching};
+pub use session::{locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS, LEASE_MS};
