@@ -1,7 +1,7 @@
 //! The command line shared by the node binaries.
 
-use crate::net::{self, NetOptions};
 use clap::Parser;
+use net::NetOptions;
 use proto::Role;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -38,18 +38,6 @@ fn parse_hex(s: &str) -> Result<u64, String> {
     u64::from_str_radix(s, 16).map_err(|e| format!("{s:?} is not a hex node id: {e}"))
 }
 
-/// A random node id from the clock and the process id.
-pub fn random_id() -> u64 {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
-    let mut x = nanos ^ (u64::from(std::process::id()) << 32) ^ 0x9e37_79b9_7f4a_7c15;
-    // splitmix64 finaliser
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
-}
-
 /// `main` of a node binary.
 pub fn main(role: Role) -> ExitCode {
     let args = Args::parse();
@@ -62,7 +50,7 @@ pub fn main(role: Role) -> ExitCode {
         connect: args.connect,
         config_file: args.zenoh_config,
     };
-    let id = args.id.unwrap_or_else(random_id);
+    let id = args.id.unwrap_or_else(net::random_id);
     let result = net::open(&opts).and_then(|session| {
         let r = crate::runtime::serve(&session, role, id, Duration::from_secs_f64(args.wait));
         let _ = zenoh::Wait::wait(session.close());

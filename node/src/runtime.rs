@@ -3,15 +3,10 @@
 //! **run** (Step, Observe, Commit from the coordinator; the three passes with the
 //! neighbours in every stage) → **stop**. Any error sends `Failed` and ends the node.
 
-use crate::inbox::{Event, Inbox};
-use crate::net;
-use dynamics::ErrorSum;
 use dynamics::{HitchLoad, HitchMotion, Member};
 use nalgebra::Vector3;
-use proto::{
-    keys, Body, Configure, Envelope, Keys, Role, RunId, Sender, FINAL_STAGE, OBSERVE_FINAL,
-    OBSERVE_STAGE,
-};
+use net::{Event, Inbox, UnitConfig, Wire};
+use proto::{keys, Body, Configure, Envelope, Evaluation, Keys, Phase, Role, RunId, Sender, Stage};
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
@@ -101,7 +96,8 @@ impl Node {
     ) -> anyhow::Result<Node> {
         let keys = Keys::new(run);
         let (index, units) = (cfg.index, cfg.units);
-        let member = Member::new(cfg.unit, cfg.forces, cfg.state, cfg.method, cfg.t0)?;
+        let unit = UnitConfig::from_document(&cfg.unit)?;
+        let member = Member::new(unit.unit, unit.forces, cfg.state, unit.method, cfg.t0)?;
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {
@@ -147,7 +143,7 @@ impl Node {
             index,
             units,
             tolerance_adaptive: member.tableau().e.is_some(),
-            tol: cfg.tolerance,
+            tol: unit.tolerance,
             member,
             deadlines: cfg.deadlines,
             up,
@@ -161,30 +157,20 @@ impl Node {
         Ok(node)
     }
 
-    fn envelope(&self, step: u64, stage: u8, body: Body) -> Vec<u8> {
-        proto::encode(&Envelope::new(
-            self.run,
-            Sender::Unit(self.index),
-            step,
-            stage,
-            body,
-        ))
-    }
-
-    fn send_up(&self, step: u64, body: Body) {
-        let _ = self.up.put(self.envelope(step, 0, body)).wait();
-    }
-
     fn send(
         &self,
         to: &zenoh::pubsub::Publisher<'static>,
         step: u64,
-        stage: u8,
         body: Body,
     ) -> anyhow::Result<()> {
-        to.put(self.envelope(step, stage, body))
-            .wait()
-            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", to.key_expr()))
+        net::send(
+            to,
+            &Envelope::new(self.run, Sender::Unit(self.index), step, body),
+        )
+    }
+
+    fn send_up(&self, step: u64, body: Body) {
+        let _ = self.send(&self.up, step, body);
     }
 
     /// Where an envelope on `key` comes from, if it is a sender we listen to there.
@@ -253,11 +239,11 @@ impl Node {
         &mut self,
         from: From,
         step: u64,
-        stage: Option<u8>,
+        stage: Option<Stage>,
         limit_ms: u64,
     ) -> anyhow::Result<Envelope> {
         let matches = |f: From, e: &Envelope| {
-            f == from && e.step == step && stage.is_none_or(|s| e.stage == s)
+            f == from && e.step == step && stage.is_none_or(|s| e.body.stage() == Some(s))
         };
         if let Some(i) = self.pending.iter().position(|(f, e)| matches(*f, e)) {
             return Ok(self.pending.remove(i).expect("index in range").1);
@@ -288,21 +274,10 @@ impl Node {
                 Body::Step { t, h } if env.step == next => {
                     self.member.set_time(t);
                     let stages = self.member.step_stages();
-                    self.exchange(next, stages, h, false)?;
-                    let error = if self.tolerance_adaptive {
-                        self.member.error(&self.tol)
-                    } else {
-                        self.member.commit(true);
-                        ErrorSum::default()
-                    };
+                    self.exchange(next, stages, h, Evaluation::Step)?;
                     if self.tolerance_adaptive {
-                        self.send_up(
-                            next,
-                            Body::Done {
-                                error,
-                                state: self.member.state().to_vec(),
-                            },
-                        );
+                        let error = self.member.error(&self.tol).to_wire();
+                        self.send_up(next, Body::Done { error: Some(error) });
                         let verdict =
                             self.wait(From::Coordinator, next, None, self.deadlines.command_ms)?;
                         match verdict.body {
@@ -313,22 +288,18 @@ impl Node {
                             ),
                         }
                     } else {
-                        self.send_up(
-                            next,
-                            Body::Done {
-                                error,
-                                state: self.member.state().to_vec(),
-                            },
-                        );
+                        self.member.commit(true);
+                        self.send_up(next, Body::Done { error: None });
                     }
                     self.step = next;
                 }
                 Body::Observe { t } if env.step == self.step => {
                     self.member.set_time(t);
                     if self.member.needs_evaluation() {
-                        self.exchange(self.step, 0..1, 0.0, true)?;
+                        self.exchange(self.step, 0..1, 0.0, Evaluation::Observe)?;
                     }
-                    self.send_up(self.step, Body::Sample(Box::new(self.member.observe())));
+                    let sample = self.member.observe().to_wire();
+                    self.send_up(self.step, Body::Sample(Box::new(sample)));
                 }
                 Body::Stop { .. } => return Ok(()),
                 other => anyhow::bail!(
@@ -366,38 +337,39 @@ impl Node {
         }
     }
 
-    /// The three passes of each stage with the neighbours (MODEL.md §6), pass 3 of a
-    /// stage travelling with pass 1 of the next, then a final forward pass. `observe`
-    /// tags the passes of an evaluation at the committed state.
+    /// The three passes of each stage with the neighbours (docs/model.md §6), pass 3 of a
+    /// stage travelling with pass 1 of the next, then the closing forward pass, all marked
+    /// with the `evaluation` they belong to.
     fn exchange(
         &mut self,
         step: u64,
         stages: std::ops::Range<usize>,
         h: f64,
-        observe: bool,
+        evaluation: Evaluation,
     ) -> anyhow::Result<()> {
         let leader = self.index == 0;
-        let (base, last) = if observe {
-            (OBSERVE_STAGE, OBSERVE_FINAL)
-        } else {
-            (0, FINAL_STAGE)
-        };
+        let last = Stage::new(evaluation, Phase::Closing);
         let limit = self.deadlines.neighbour_ms;
         // Rear-hitch acceleration of the previous stage, to travel with the next message.
         let mut accel: Option<Vector3<f64>> = None;
         for s in stages {
-            let stage = base + s as u8;
+            let stage = Stage::new(evaluation, Phase::Stage(u8::try_from(s)?));
             let front: Option<HitchMotion> = if leader {
                 None
             } else {
                 let env = self.wait(From::Ahead, step, Some(stage), limit)?;
-                let Body::Forward { accel: a, motion } = env.body else {
+                let Body::Forward {
+                    accel: a, motion, ..
+                } = env.body
+                else {
                     anyhow::bail!("expected a forward pass from the unit ahead");
                 };
                 if let Some(a) = a {
-                    accel = Some(self.member.solve(Some(&Vector3::from(a))));
+                    accel = Some(self.member.solve(Some(&Vector3::from_wire(a)?)));
                 }
-                Some(motion.ok_or_else(|| anyhow::anyhow!("forward pass without hitch motion"))?)
+                let motion =
+                    motion.ok_or_else(|| anyhow::anyhow!("forward pass without hitch motion"))?;
+                Some(HitchMotion::from_wire(motion)?)
             };
             self.member.begin_stage(s, h);
             let rear = self.member.forward(front.as_ref())?;
@@ -406,19 +378,19 @@ impl Node {
                 self.send(
                     p,
                     step,
-                    stage,
                     Body::Forward {
-                        accel: accel.take().map(Into::into),
-                        motion: Some(motion),
+                        stage,
+                        accel: accel.take().map(|a| a.to_wire()),
+                        motion: Some(motion.to_wire()),
                     },
                 )?;
             }
             let load: Option<HitchLoad> = if self.index + 1 < self.units {
                 let env = self.wait(From::Behind, step, Some(stage), limit)?;
-                let Body::Backward { load } = env.body else {
+                let Body::Backward { load, .. } = env.body else {
                     anyhow::bail!("expected a backward pass from the unit behind");
                 };
-                Some(load)
+                Some(HitchLoad::from_wire(load)?)
             } else {
                 None
             };
@@ -426,7 +398,8 @@ impl Node {
             if let Some(p) = &self.to_ahead {
                 let load =
                     front_load.ok_or_else(|| anyhow::anyhow!("trailer without front load"))?;
-                self.send(p, step, stage, Body::Backward { load })?;
+                let load = load.to_wire();
+                self.send(p, step, Body::Backward { stage, load })?;
             }
             if leader {
                 accel = Some(self.member.solve(None));
@@ -438,15 +411,15 @@ impl Node {
             let Body::Forward { accel: Some(a), .. } = env.body else {
                 anyhow::bail!("expected the final forward pass from the unit ahead");
             };
-            accel = Some(self.member.solve(Some(&Vector3::from(a))));
+            accel = Some(self.member.solve(Some(&Vector3::from_wire(a)?)));
         }
         if let Some(p) = &self.to_behind {
             self.send(
                 p,
                 step,
-                last,
                 Body::Forward {
-                    accel: accel.map(Into::into),
+                    stage: last,
+                    accel: accel.map(|a| a.to_wire()),
                     motion: None,
                 },
             )?;
