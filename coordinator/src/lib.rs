@@ -75,12 +75,12 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         let mut engine = inprocess::InProcess::new(&scenario)?;
         return run_with(&scenario, &dir, &mut engine, &extras);
     }
-    let session = node::net::open(&opts.distributed.net)?;
+    let session = net::open(&opts.distributed.net)?;
     if !opts.distributed.spawn && !opts.quiet {
         println!(
             "waiting up to {:.0} s for nodes; start them with --connect {}",
             opts.distributed.node_timeout.as_secs_f64(),
-            node::net::locators(&session).join(" --connect ")
+            net::locators(&session).join(" --connect ")
         );
     }
     let mut engine = lockstep::Lockstep::start(&scenario, &opts.distributed, Some(session))?;

@@ -9,8 +9,7 @@ use crate::scenario::Scenario;
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
 use dynamics::{Planner, UnitSample};
-use node::inbox::{Event, Inbox};
-use node::net::{self, NetOptions};
+use net::{Event, Inbox, NetOptions, UnitConfig, Wire};
 use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Role, RunId, Sender};
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
@@ -69,11 +68,6 @@ fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("{e}")
 }
 
-/// A fresh run id.
-pub fn new_run_id() -> RunId {
-    RunId(node::cli::random_id())
-}
-
 impl Lockstep {
     /// Open a session, find (or start) a node for every unit, configure them and wait
     /// until all are ready. `session` may be given (tests share a process).
@@ -86,7 +80,7 @@ impl Lockstep {
             Some(s) => s,
             None => net::open(&opts.net)?,
         };
-        let run = new_run_id();
+        let run = net::new_run_id();
         let keys = Keys::new(run);
         let mut inbox = Inbox::new("coordinator");
         inbox.subscribe(&session, &keys.up_all())?;
@@ -117,7 +111,7 @@ impl Lockstep {
                 .iter()
                 .zip(&scenario.units)
                 .map(|(&role, u)| {
-                    let id = node::cli::random_id();
+                    let id = net::random_id();
                     children
                         .spawn(&dir, role, id, &endpoints, &u.name)
                         .map(|_| Some(id))
@@ -210,27 +204,24 @@ impl Lockstep {
                 "the node for unit {i} ({}) does not listen for its configuration",
                 p.name
             );
+            let unit = UnitConfig {
+                method: scenario.schedule.method,
+                tolerance: scenario.schedule.tolerance,
+                forces: scenario.forces,
+                unit: model,
+            };
             let cfg = Configure {
                 node: p.node,
                 index: i as u32,
                 units: peers.len() as u32,
                 name: p.name.clone(),
-                unit: model,
-                forces: scenario.forces,
-                method: scenario.schedule.method,
-                tolerance: scenario.schedule.tolerance,
+                unit: unit.to_document()?,
                 state,
                 t0: 0.0,
                 deadlines,
             };
-            let env = Envelope::new(
-                run,
-                Sender::Coordinator,
-                0,
-                0,
-                Body::Configure(Box::new(cfg)),
-            );
-            publisher.put(proto::encode(&env)).wait().map_err(zerr)?;
+            let body = Body::Configure(Box::new(cfg));
+            net::send(&publisher, &Envelope::new(run, Sender::Coordinator, 0, body))?;
         }
         let mut me = Lockstep {
             session,
@@ -266,8 +257,8 @@ impl Lockstep {
     }
 
     fn command(&self, body: Body) -> anyhow::Result<()> {
-        let env = Envelope::new(self.run, Sender::Coordinator, self.step, 0, body);
-        self.control.put(proto::encode(&env)).wait().map_err(zerr)
+        let env = Envelope::new(self.run, Sender::Coordinator, self.step, body);
+        net::send(&self.control, &env)
     }
 
     fn who(&self, i: usize) -> String {
@@ -377,10 +368,18 @@ impl Engine for Lockstep {
             });
         }
         // The global error norm, combined in chain order as in the single-process run.
-        let errors = done.iter().map(|b| match b {
-            Body::Done { error, .. } => *error,
-            _ => ErrorSum::default(),
-        });
+        let errors = done
+            .into_iter()
+            .enumerate()
+            .map(|(i, b)| match b {
+                Body::Done { error: Some(e) } => Ok(ErrorSum::from_wire(e)?),
+                _ => Err(anyhow::anyhow!(
+                    "the {} sent no error estimate for step {}",
+                    self.who(i),
+                    self.step
+                )),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let err = ErrorSum::norm(errors);
         let tab = planner.method().tableau();
         let decision = planner.controller().decide(tab, err, h);
@@ -397,13 +396,12 @@ impl Engine for Lockstep {
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         self.command(Body::Observe { t: self.t })?;
-        Ok(self
-            .collect(self.step, "sample")?
+        self.collect(self.step, "sample")?
             .into_iter()
             .map(|b| match b {
-                Body::Sample(s) => *s,
-                _ => unreachable!("collect returns samples"),
+                Body::Sample(s) => Ok(UnitSample::from_wire(*s)?),
+                other => anyhow::bail!("expected a sample, got {}", other.kind()),
             })
-            .collect())
+            .collect()
     }
 }

@@ -111,7 +111,7 @@ fn main() -> ExitCode {
                 in_process,
                 quiet,
                 distributed: coordinator::lockstep::Options {
-                    net: node::net::NetOptions {
+                    net: net::NetOptions {
                         listen,
                         connect,
                         config_file: zenoh_config,

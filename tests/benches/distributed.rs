@@ -3,7 +3,7 @@
 //! `cargo bench --workspace --bench distributed`
 //!
 //! 1. The zenoh round trip between two peers on loopback with the configuration the run
-//!    uses (`node::net`), message size as a hitch message; one-way latency = RTT / 2.
+//!    uses (`net`), message size as a hitch message; one-way latency = RTT / 2.
 //! 2. The 60 s harmonic scenario: the coordinator and three nodes, each node a thread
 //!    with its own zenoh session linked over loopback TCP (to zenoh exactly what separate
 //!    processes are; the test suite runs the real binaries).
@@ -11,8 +11,7 @@
 
 use coordinator::lockstep::{Lockstep, Options};
 use coordinator::scenario::Scenario;
-use node::inbox::{Event, Inbox};
-use node::net::{self, NetOptions};
+use net::{Event, Inbox, NetOptions};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
@@ -105,7 +104,7 @@ fn main() {
                     config_file: None,
                 })
                 .unwrap();
-                node::runtime::serve(&s, role, node::cli::random_id(), Duration::from_secs(30))
+                node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30))
                     .unwrap();
                 let _ = s.close().wait();
             })

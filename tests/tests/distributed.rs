@@ -3,7 +3,7 @@
 use agritrain_tests::*;
 use coordinator::lockstep::{Lockstep, Options};
 use coordinator::scenario::Scenario;
-use node::net::{self, NetOptions};
+use net::NetOptions;
 use proto::Role;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
@@ -34,7 +34,7 @@ fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<
                     config_file: None,
                 })?;
                 let r =
-                    node::runtime::serve(&s, role, node::cli::random_id(), Duration::from_secs(30));
+                    node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30));
                 let _ = s.close().wait();
                 r
             })
@@ -219,7 +219,6 @@ fn garbage_and_foreign_messages_change_nothing() {
                     foreign,
                     proto::Sender::Coordinator,
                     1,
-                    0,
                     proto::Body::Step { t: 0.0, h: 1.0 },
                 );
                 let mut other_version = proto::encode(&env);
