@@ -221,7 +221,10 @@ impl Lockstep {
                 deadlines,
             };
             let body = Body::Configure(Box::new(cfg));
-            net::send(&publisher, &Envelope::new(run, Sender::Coordinator, 0, body))?;
+            net::send(
+                &publisher,
+                &Envelope::new(run, Sender::Coordinator, 0, body),
+            )?;
         }
         let mut me = Lockstep {
             session,

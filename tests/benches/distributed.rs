@@ -104,8 +104,7 @@ fn main() {
                     config_file: None,
                 })
                 .unwrap();
-                node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30))
-                    .unwrap();
+                node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30)).unwrap();
                 let _ = s.close().wait();
             })
         })

@@ -153,7 +153,7 @@ fn make_awkward(v: &mut toml::Value, next: &mut usize) {
             *next += 1;
         }
         toml::Value::Array(a) => a.iter_mut().for_each(|x| make_awkward(x, next)),
-        toml::Value::Table(t) => t.values_mut().for_each(|x| make_awkward(x, next)),
+        toml::Value::Table(t) => t.iter_mut().for_each(|(_, x)| make_awkward(x, next)),
         _ => {}
     }
 }
