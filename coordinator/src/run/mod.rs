@@ -15,7 +15,7 @@ pub use folder::run_dir;
 pub use inprocess::InProcess;
 pub use lockstep::Lockstep;
 /// The zenoh session options of a distributed run.
-pub use node::net::NetOptions;
+pub use net::NetOptions;
 
 use crate::scenario::Scenario;
 use crate::sinks::{csv::CsvSink, plots::PlotSink, rerun, summary::Summary, Columns, Sink};
@@ -80,12 +80,12 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         let mut engine = InProcess::new(&scenario)?;
         return run_with(&scenario, &dir, &mut engine, &extras);
     }
-    let session = node::net::open(&opts.distributed.net)?;
+    let session = net::open(&opts.distributed.net)?;
     if !opts.distributed.spawn && !opts.quiet {
         println!(
             "waiting up to {:.0} s for nodes; start them with --connect {}",
             opts.distributed.node_timeout.as_secs_f64(),
-            node::net::locators(&session).join(" --connect ")
+            net::locators(&session).join(" --connect ")
         );
     }
     let mut engine = Lockstep::start(&scenario, &opts.distributed, Some(session))?;
