@@ -3,7 +3,7 @@
 //! **run** (Step, Observe, Commit from the coordinator; the three passes with the
 //! neighbours in every stage) → **stop**. Any error sends `Failed` and ends the node.
 
-use dynamics::{HitchLoad, HitchMotion, Member};
+use dynamics::{Exchange, HitchLoad, HitchMotion, Member, Pass, PassStage, Side};
 use nalgebra::Vector3;
 use net::{Event, Inbox, UnitConfig, Wire};
 use proto::{keys, Body, Configure, Envelope, Evaluation, Keys, Phase, Role, RunId, Sender, Stage};
@@ -337,9 +337,9 @@ impl Node {
         }
     }
 
-    /// The three passes of each stage with the neighbours (docs/model.md §6), pass 3 of a
-    /// stage travelling with pass 1 of the next, then the closing forward pass, all marked
-    /// with the `evaluation` they belong to.
+    /// The passes of one evaluation with the neighbours (docs/model.md §6), as the
+    /// choreography every member runs ([`Exchange`]) says, each message marked with the
+    /// `evaluation` it belongs to.
     fn exchange(
         &mut self,
         step: u64,
@@ -347,83 +347,80 @@ impl Node {
         h: f64,
         evaluation: Evaluation,
     ) -> anyhow::Result<()> {
-        let leader = self.index == 0;
-        let last = Stage::new(evaluation, Phase::Closing);
-        let limit = self.deadlines.neighbour_ms;
-        // Rear-hitch acceleration of the previous stage, to travel with the next message.
-        let mut accel: Option<Vector3<f64>> = None;
-        for s in stages {
-            let stage = Stage::new(evaluation, Phase::Stage(u8::try_from(s)?));
-            let front: Option<HitchMotion> = if leader {
-                None
-            } else {
-                let env = self.wait(From::Ahead, step, Some(stage), limit)?;
-                let Body::Forward {
-                    accel: a, motion, ..
-                } = env.body
-                else {
-                    anyhow::bail!("expected a forward pass from the unit ahead");
-                };
-                if let Some(a) = a {
-                    accel = Some(self.member.solve(Some(&Vector3::from_wire(a)?)));
-                }
-                let motion =
-                    motion.ok_or_else(|| anyhow::anyhow!("forward pass without hitch motion"))?;
-                Some(HitchMotion::from_wire(motion)?)
-            };
-            self.member.begin_stage(s, h);
-            let rear = self.member.forward(front.as_ref())?;
-            if let Some(p) = &self.to_behind {
-                let motion = rear.ok_or_else(|| anyhow::anyhow!("unit has no rear hitch"))?;
-                self.send(
-                    p,
-                    step,
-                    Body::Forward {
-                        stage,
-                        accel: accel.take().map(|a| a.to_wire()),
-                        motion: Some(motion.to_wire()),
-                    },
-                )?;
+        let mut x = Exchange::new(self.index as usize, self.units as usize, stages, h);
+        let mut outbox = Vec::with_capacity(1);
+        x.start(&mut self.member, &mut |side, stage, pass| {
+            outbox.push((side, stage, pass))
+        })?;
+        loop {
+            for (side, stage, pass) in outbox.drain(..) {
+                self.send_pass(step, evaluation, side, stage, pass)?;
             }
-            let load: Option<HitchLoad> = if self.index + 1 < self.units {
-                let env = self.wait(From::Behind, step, Some(stage), limit)?;
-                let Body::Backward { load, .. } = env.body else {
-                    anyhow::bail!("expected a backward pass from the unit behind");
-                };
-                Some(HitchLoad::from_wire(load)?)
-            } else {
-                None
+            let Some((side, stage)) = x.expects() else {
+                return Ok(());
             };
-            let front_load = self.member.backward(load.as_ref())?;
-            if let Some(p) = &self.to_ahead {
-                let load =
-                    front_load.ok_or_else(|| anyhow::anyhow!("trailer without front load"))?;
-                let load = load.to_wire();
-                self.send(p, step, Body::Backward { stage, load })?;
-            }
-            if leader {
-                accel = Some(self.member.solve(None));
-            }
-        }
-        // Final forward pass: the last stage's accelerations.
-        if !leader {
-            let env = self.wait(From::Ahead, step, Some(last), limit)?;
-            let Body::Forward { accel: Some(a), .. } = env.body else {
-                anyhow::bail!("expected the final forward pass from the unit ahead");
+            let from = match side {
+                Side::Ahead => From::Ahead,
+                Side::Behind => From::Behind,
             };
-            accel = Some(self.member.solve(Some(&Vector3::from_wire(a)?)));
+            let wire = wire_stage(evaluation, stage)?;
+            let env = self.wait(from, step, Some(wire), self.deadlines.neighbour_ms)?;
+            let pass = pass_of(env.body)?;
+            x.take(&mut self.member, side, stage, pass, &mut |s, st, p| {
+                outbox.push((s, st, p))
+            })?;
         }
-        if let Some(p) = &self.to_behind {
-            self.send(
-                p,
-                step,
-                Body::Forward {
-                    stage: last,
-                    accel: accel.map(|a| a.to_wire()),
-                    motion: None,
-                },
-            )?;
-        }
-        Ok(())
     }
+
+    /// Send a pass to the neighbour on `side`.
+    fn send_pass(
+        &self,
+        step: u64,
+        evaluation: Evaluation,
+        side: Side,
+        stage: PassStage,
+        pass: Pass,
+    ) -> anyhow::Result<()> {
+        let stage = wire_stage(evaluation, stage)?;
+        let to = match side {
+            Side::Ahead => &self.to_ahead,
+            Side::Behind => &self.to_behind,
+        };
+        let to = to
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("unit {} has no neighbour {side:?}", self.index))?;
+        let body = match pass {
+            Pass::Forward { accel, motion } => Body::Forward {
+                stage,
+                accel: accel.map(|a| a.to_wire()),
+                motion: motion.map(|m| m.to_wire()),
+            },
+            Pass::Backward(load) => Body::Backward {
+                stage,
+                load: load.to_wire(),
+            },
+        };
+        self.send(to, step, body)
+    }
+}
+
+/// The wire's name of a pass of `evaluation`.
+fn wire_stage(evaluation: Evaluation, stage: PassStage) -> anyhow::Result<Stage> {
+    let phase = match stage {
+        PassStage::Stage(s) => Phase::Stage(u8::try_from(s)?),
+        PassStage::Final => Phase::Closing,
+    };
+    Ok(Stage::new(evaluation, phase))
+}
+
+/// The pass a hitch message carries.
+fn pass_of(body: Body) -> anyhow::Result<Pass> {
+    Ok(match body {
+        Body::Forward { accel, motion, .. } => Pass::Forward {
+            accel: accel.map(Vector3::from_wire).transpose()?,
+            motion: motion.map(HitchMotion::from_wire).transpose()?,
+        },
+        Body::Backward { load, .. } => Pass::Backward(HitchLoad::from_wire(load)?),
+        other => anyhow::bail!("expected a hitch pass, got {}", other.kind()),
+    })
 }

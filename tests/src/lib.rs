@@ -57,11 +57,22 @@ pub fn binaries() -> PathBuf {
     BUILT
         .get_or_init(|| {
             let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-            let status = std::process::Command::new(cargo)
+            let mut build = std::process::Command::new(cargo);
+            // Binaries and tests of the whole workspace: the same profile and feature
+            // set as `cargo test --workspace`, so only the binaries themselves are
+            // linked here. Without the variables cargo sets for this test process:
+            // some build scripts (ring's) rerun when CARGO_MANIFEST_DIR changes, which
+            // would rebuild half the dependency tree twice per test run.
+            for (k, _) in std::env::vars_os() {
+                let k = k.to_string_lossy().into_owned();
+                if k.starts_with("CARGO_")
+                    && !matches!(k.as_str(), "CARGO_HOME" | "CARGO_TARGET_DIR")
+                {
+                    build.env_remove(k);
+                }
+            }
+            let status = build
                 .current_dir(root())
-                // Binaries and tests of the whole workspace: the same profile and
-                // feature set as `cargo test --workspace`, so only the binaries
-                // themselves are linked here.
                 .args(["build", "--workspace", "--bins", "--tests"])
                 .status()
                 .expect("running cargo build");

@@ -87,7 +87,7 @@ fn bad_input_names_file_key_and_reason() {
     assert_eq!(e.line, line_of(BASE, "duration"), "{e}");
 
     let e = error_of(&BASE.replace("angle = 0.0", "angle = 1.2"));
-    assert_eq!(e.key, "steering", "{e}");
+    assert_eq!(e.key, "steering.angle", "{e}");
     assert!(e.reason.contains("60"), "{e}");
 
     let text = BASE.replace("speed = 3.0", "speed = 3.0\ncolour = 1");
@@ -157,10 +157,11 @@ fn shipped_scenarios_use_the_default_machines() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
     for name in ["straight", "constant-steer", "harmonic-steer"] {
         let s = Scenario::load(&dir.join(format!("{name}.toml"))).unwrap();
-        let steering = match &s.units[0].model {
-            UnitModel::Tractor(t) => t.steering.clone(),
-            _ => unreachable!(),
-        };
+        let tractor = s.units[0]
+            .model
+            .as_tractor()
+            .expect("the first unit is a tractor");
+        let steering = tractor.steering.clone();
         assert_eq!(s.models(), presets::paper_train(steering, 3.0, 0), "{name}");
         assert!(s.units.iter().all(|u| !u.sources.is_empty()));
     }

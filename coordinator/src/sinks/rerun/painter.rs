@@ -166,8 +166,8 @@ impl Painter {
         rec.log_static(
             format!("{}/body", u.path),
             &rerun::Boxes3D::from_centers_and_half_sizes(
-                [f32s(&u.body_centre)],
-                [f32s(&u.body_half)],
+                [f32s(&u.outline.body_centre)],
+                [f32s(&u.outline.body_half)],
             )
             .with_colors([u.colour])
             .with_fill_mode(rerun::FillMode::Solid)
@@ -180,12 +180,12 @@ impl Painter {
                 .with_colors([[20, 20, 20]]),
         )?;
         let (front, back) = (
-            u.body_centre.x + u.body_half.x,
-            u.body_centre.x - u.body_half.x,
+            u.outline.body_centre.x + u.outline.body_half.x,
+            u.outline.body_centre.x - u.outline.body_half.x,
         );
         let mut hitches = Vec::new();
         let mut bars = Vec::new();
-        for (h, edge) in [(u.front_hitch, front), (u.rear_hitch, back)] {
+        for (h, edge) in [(u.outline.front_hitch, front), (u.outline.rear_hitch, back)] {
             if let Some(h) = h {
                 hitches.push(f32s(&h));
                 bars.push(vec![[edge as f32, 0.0, h.z as f32], f32s(&h)]);
@@ -205,7 +205,7 @@ impl Painter {
                     .with_colors([[60, 60, 60]]),
             )?;
         }
-        if let Some((c, width)) = u.tool {
+        if let Some((c, width)) = u.outline.tool {
             let half = 0.5 * width as f32;
             let (x, z) = (c.x as f32, c.z as f32 + 0.05);
             rec.log_static(
@@ -255,7 +255,7 @@ impl Painter {
         );
         rec.set_time_sequence("step", step as i64);
         rec.set_duration_secs("sim_time", samples[0].t);
-        let psi = samples[0].steer.unwrap_or(0.0);
+        let t = samples[0].t;
         let scene = Arc::clone(&self.scene);
         for ((u, s), trails) in scene.units.iter().zip(samples).zip(&mut self.trails) {
             let r = s.rotation();
@@ -265,8 +265,9 @@ impl Painter {
             )?;
             let mut contacts = Vec::with_capacity(u.wheels.len());
             let mut loads = Vec::with_capacity(u.wheels.len());
-            for ((w, ws), track) in u.wheels.iter().zip(&s.wheels).zip(&mut trails[1..]) {
-                let delta = w.steer.angle_rate(psi, 0.0, u.mu).0;
+            let wheels = u.wheels.iter().zip(&s.wheels).zip(&mut trails[1..]);
+            for (i, ((w, ws), track)) in wheels.enumerate() {
+                let delta = u.wheel_steer(i, t);
                 rec.log(
                     w.path.as_str(),
                     &rerun::Transform3D::from_translation_mat3x3(
@@ -290,7 +291,7 @@ impl Painter {
                     .with_colors([[40, 90, 220]])
                     .with_radii([0.04]),
             )?;
-            if let (Some(f), Some(h)) = (&s.hitch_force, &u.front_hitch) {
+            if let (Some(f), Some(h)) = (&s.hitch_force, &u.outline.front_hitch) {
                 rec.log(
                     format!("world/forces/{}/hitch", u.name),
                     &rerun::Arrows3D::from_vectors([f32s(&(f * HITCH_FORCE_SCALE))])
@@ -307,10 +308,7 @@ impl Painter {
                     Value::Column(c) => row[*c],
                     Value::EnergyChange(c) => row[*c] - row.e0,
                     Value::Sum(cs) => cs.iter().map(|c| row[*c]).sum(),
-                    Value::Steer { unit, wheel } => {
-                        let u = &scene.units[*unit];
-                        u.wheels[*wheel].steer.angle_rate(psi, 0.0, u.mu).0
-                    }
+                    Value::Steer { unit, wheel } => scene.units[*unit].wheel_steer(*wheel, t),
                 };
                 rec.log(s.path.as_str(), &rerun::Scalars::single(v))?;
             }

@@ -5,11 +5,9 @@
 use crate::scenario::{Scenario, UnitEntry};
 use crate::sinks::plots::PALETTE;
 use crate::sinks::{Col, Columns};
-use dynamics::{Powers, Steer, Unit, UnitModel};
+use dynamics::{Outline, Powers, Steer, Unit, UnitModel};
 use nalgebra::Vector3;
 
-/// Tyre width as a fraction of the free radius, for display only (the model has none).
-const TYRE_WIDTH_PER_RADIUS: f64 = 0.45;
 /// Length of a hitch-force arrow per newton [m/N]: 1 m per 10 kN.
 pub const HITCH_FORCE_SCALE: f64 = 1e-4;
 /// Length of a tyre-load arrow per newton [m/N]: 1 m per 20 kN.
@@ -17,7 +15,7 @@ pub const TYRE_LOAD_SCALE: f64 = 5e-5;
 /// Chassis colours by unit: the tractor, the hopper, then the seeders.
 const UNIT_COLOURS: [[u8; 3]; 3] = [[54, 124, 43], [235, 190, 30], [190, 105, 45]];
 
-/// A wheel as drawn: body-frame centre, size, steer law.
+/// A wheel as drawn: body-frame centre, size, whether it steers.
 pub(super) struct WheelGeom {
     /// Its label, e.g. "11", and the entity of its frame, a child of the unit's.
     pub name: String,
@@ -25,77 +23,54 @@ pub(super) struct WheelGeom {
     pub centre: Vector3<f64>,
     pub radius: f64,
     pub width: f64,
-    pub steer: Steer,
+    pub steered: bool,
 }
 
-/// A unit as drawn, derived from its geometry (wheel centres, axle, hitch points).
+/// A unit as drawn: its outline (`dynamics::Unit::outline`) placed in the recording.
 pub(super) struct UnitGeom {
     pub name: String,
     /// Entity of its body frame: `world/train/<unit>`.
     pub path: String,
     pub colour: [u8; 3],
-    pub body_centre: Vector3<f64>,
-    pub body_half: Vector3<f64>,
+    /// Body box, hitches and tool line, body coordinates.
+    pub outline: Outline,
     pub wheels: Vec<WheelGeom>,
-    pub front_hitch: Option<Vector3<f64>>,
-    pub rear_hitch: Option<Vector3<f64>>,
-    /// The implement's tool line: centre and working width.
-    pub tool: Option<(Vector3<f64>, f64)>,
-    /// Ackermann ratio of a tractor's front axle (0 for trailers).
-    pub mu: f64,
+    /// The unit, for its wheels' steer angles.
+    model: UnitModel,
 }
 
 impl UnitGeom {
     pub fn new(entry: &UnitEntry, index: usize) -> Self {
         let model = &entry.model;
-        let chassis = model.chassis();
+        let outline = model.outline();
         let path = format!("world/train/{}", entry.name);
-        let wheels: Vec<WheelGeom> = chassis
+        let wheels = model
+            .chassis()
             .wheels
             .iter()
-            .map(|w| WheelGeom {
+            .zip(&outline.wheels)
+            .map(|(w, o)| WheelGeom {
                 name: w.name.clone(),
                 path: format!("{path}/wheel{}", w.name),
-                centre: w.centre,
-                radius: w.radius,
-                width: TYRE_WIDTH_PER_RADIUS * w.radius,
-                steer: w.steer,
+                centre: o.centre,
+                radius: o.radius,
+                width: o.width,
+                steered: w.steer != Steer::None,
             })
             .collect();
-        // The body spans the wheels lengthwise, sits between them and is centred on the
-        // CM in height, from the lowest wheel centre up; a trailer's reaches 60 % of the
-        // way from its axle to its hitch, the rest is drawn as a drawbar.
-        let (mut x0, mut x1, mut y, mut z0) = (f64::MAX, f64::MIN, 0.0_f64, f64::MAX);
-        for w in &wheels {
-            x0 = x0.min(w.centre.x - w.radius);
-            x1 = x1.max(w.centre.x + w.radius);
-            y = y.max(w.centre.y.abs() - 0.5 * w.width);
-            z0 = z0.min(w.centre.z);
-        }
-        let (front_hitch, mu, tool) = match model {
-            UnitModel::Tractor(t) => (None, t.ackermann_ratio(), None),
-            UnitModel::Trailer(t) => {
-                let reach = t.axle.x + 0.6 * (t.front_hitch.x - t.axle.x);
-                x0 = x0.min(reach);
-                x1 = x1.max(reach);
-                let tool = t.draft.as_ref().map(|d| (d.tool, d.width));
-                (Some(t.front_hitch), 0.0, tool)
-            }
-        };
-        let z1 = (-z0).max(z0 + 0.3);
-        let y = y.max(0.3);
         Self {
             name: entry.name.clone(),
             path,
             colour: UNIT_COLOURS[index.min(UNIT_COLOURS.len() - 1)],
-            body_centre: Vector3::new(0.5 * (x0 + x1), 0.0, 0.5 * (z0 + z1)),
-            body_half: Vector3::new(0.5 * (x1 - x0), y, 0.5 * (z1 - z0)),
+            outline,
             wheels,
-            front_hitch,
-            rear_hitch: model.rear_hitch(),
-            tool,
-            mu,
+            model: model.clone(),
         }
+    }
+
+    /// Steer angle of wheel `w` at time `t` [rad] (zero for unsteered wheels).
+    pub fn wheel_steer(&self, w: usize, t: f64) -> f64 {
+        self.model.wheel_steer(w, t)
     }
 }
 
@@ -105,7 +80,7 @@ pub(super) enum Value {
     /// Total energy change E − E(0).
     EnergyChange(Col),
     Sum(Vec<Col>),
-    /// A tractor wheel's steer angle from ψ.
+    /// A wheel's steer angle.
     Steer {
         unit: usize,
         wheel: usize,
@@ -205,7 +180,7 @@ fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
     }
     let mut steering: Entries = vec![("psi".into(), "ψ [rad]".into(), Value::Column(columns.psi))];
     for (w, g) in units[0].wheels.iter().enumerate() {
-        if g.steer != Steer::None {
+        if g.steered {
             let n = &g.name;
             let name = format!("ψ{n} (Ackermann) [rad]");
             steering.push((format!("psi{n}"), name, Value::Steer { unit: 0, wheel: w }));
