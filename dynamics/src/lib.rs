@@ -21,7 +21,6 @@ mod chain;
 mod error;
 mod forces;
 mod krylov;
-mod power;
 pub mod presets;
 mod sample;
 mod scalar;
@@ -35,10 +34,11 @@ pub use unit::{
     WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
 };
 // A unit's state vector and what crosses its hitches.
-pub use unit::{HitchLoad, HitchMotion, Layout};
+pub use solve::Layout;
+pub use unit::{HitchLoad, HitchMotion};
 // Force laws and their powers.
 pub use forces::{ForceSwitches, GRAVITY};
-pub use power::{PowerChannel, Powers};
+pub use forces::{PowerChannel, Powers};
 // The chain: one unit's passes, a member, the choreography, the train.
 pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train};
 // Integration, schedule and start.

@@ -1,7 +1,7 @@
 //! What a unit reports at an output instant: the columns of `timeseries.csv`.
 
+use crate::forces::Powers;
 use crate::krylov;
-use crate::power::Powers;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 

@@ -18,7 +18,8 @@ pub use lockstep::Lockstep;
 pub use net::NetOptions;
 
 use crate::scenario::Scenario;
-use crate::sinks::{csv::CsvSink, plots::PlotSink, rerun, summary::Summary, Columns, Sink};
+pub use crate::sinks::Extras;
+use crate::sinks::{rerun, Columns, Sinks};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -34,28 +35,6 @@ pub struct RunOptions {
     pub distributed: lockstep::Options,
     /// Where the rerun recording goes (`recording.rrd` in the run folder by default).
     pub rerun: rerun::RerunTarget,
-}
-
-/// What a run writes besides `timeseries.csv` and `summary.json`.
-#[derive(Debug, Clone, Default)]
-pub struct Extras {
-    /// The rerun recording and live viewer.
-    pub rerun: rerun::RerunTarget,
-    /// The figures as PNG (fig6-wheel-speeds.png, fig7-cm-velocities.png, hitch-forces.png).
-    pub plots: bool,
-    /// No progress bar and no closing line.
-    pub quiet: bool,
-}
-
-impl Extras {
-    /// Only the CSV and the summary, silently (tests).
-    pub fn none() -> Self {
-        Extras {
-            rerun: rerun::RerunTarget::Off,
-            plots: false,
-            quiet: true,
-        }
-    }
 }
 
 /// Outcome of a run: where the files are, and how it went.
@@ -107,31 +86,21 @@ pub fn run_with(
 ) -> anyhow::Result<RunOutcome> {
     let quiet = extras.quiet;
     let columns = Arc::new(Columns::new(scenario));
-    let mut csv = CsvSink::create(&dir.join("timeseries.csv"), &columns)?;
-    let mut summary = Summary::new(&dir.join("summary.json"), scenario, &columns);
-    let mut plots = extras.plots.then(|| PlotSink::new(scenario, &columns, dir));
-    let mut rerun = rerun::RerunSink::new(&extras.rerun, scenario, &columns, dir)?;
+    let mut sinks = Sinks::open(scenario, &columns, dir, extras)?;
     let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
     let began = std::time::Instant::now();
     let result = {
-        let mut sinks: Vec<&mut dyn Sink> = vec![&mut csv, &mut summary];
-        if let Some(p) = plots.as_mut() {
-            sinks.push(p);
-        }
-        if let Some(r) = rerun.as_mut() {
-            sinks.push(r);
-        }
         drive::drive(
             engine,
             scenario.schedule,
             &columns,
-            &mut sinks,
+            &mut sinks.all(),
             |t, steps| progress.update(t, steps),
         )
     };
     progress.finish();
     let wall = began.elapsed().as_secs_f64();
-    summary.stats = serde_json::json!({
+    sinks.summary.stats = serde_json::json!({
         "scenario": scenario.name,
         "integrator": scenario.schedule.method,
         "step": scenario.schedule.step,
@@ -139,7 +108,7 @@ pub fn run_with(
         "real_time_factor": scenario.schedule.duration / wall,
         "completed": result.is_ok(),
     });
-    summary.save()?;
+    sinks.summary.save()?;
     let report = result?;
     if !quiet {
         println!(

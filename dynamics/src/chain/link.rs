@@ -18,11 +18,12 @@
 
 use crate::error::DynamicsError;
 use crate::forces::{self, Applied, Context, ForceSwitches};
+use crate::forces::{PowerChannel, Powers};
 use crate::krylov;
-use crate::power::{PowerChannel, Powers};
 use crate::sample::{UnitSample, WheelSample};
+use crate::solve::Layout;
 use crate::unit::{
-    channels, HitchLoad, HitchMotion, Layout, Motion, MotionInput, Unit, UnitModel, DIRECTIONS,
+    channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, DIRECTIONS,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Derivative, DualSVec64};
@@ -228,8 +229,8 @@ impl Link {
         let cx = Context {
             unit: &self.unit,
             motion: m,
-            y,
-            layout: &self.layout,
+            speed: y[self.layout.u().start],
+            integral: self.layout.governor().map(|g| y[g]),
             switches: &self.forces,
         };
         forces::apply(&cx, &mut self.ev.applied);

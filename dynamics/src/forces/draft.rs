@@ -1,8 +1,8 @@
 //! The implement's draft at its tool line, against the unit's heading:
 //! D = w (A_d + B_d s²) (docs/model.md §4); its power D · v.
 
+use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
-use crate::power::PowerChannel;
 use crate::unit::{Draft, Unit, SIGN_SMOOTHING_SPEED};
 
 impl Draft {
@@ -25,7 +25,9 @@ impl ForceLaw for ToolDraft {
             let v = tool.velocity.dot(&tool.heading);
             let force = -tool.heading * draft.force(v);
             out.powers[PowerChannel::Draft] = force.dot(&tool.velocity);
-            out.phi[cx.layout.channels - 1] = force;
+            // The tool point is the last velocity channel (unit/channels.rs).
+            let last = out.phi.len() - 1;
+            out.phi[last] = force;
         }
     }
 }

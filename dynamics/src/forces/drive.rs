@@ -2,8 +2,8 @@
 //! driven wheels as torques about their axles and reacted on the chassis, with the
 //! governor's anti-windup.
 
+use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
-use crate::power::PowerChannel;
 use crate::unit::{channels, Drive, Unit};
 
 /// Speed below which the power limit P_max / v is taken at this speed [m/s].
@@ -30,16 +30,16 @@ impl ForceLaw for DriveTorque {
         out.drive_force = 0.0;
         out.governor_rate = 0.0;
         out.torques.fill(0.0);
-        if let (Some(drive), Some(g)) = (cx.unit.drive(), cx.layout.governor()) {
+        if let (Some(drive), Some(xi)) = (cx.unit.drive(), cx.integral) {
             let driven: Vec<usize> = (0..chassis.wheels.len())
                 .filter(|&i| chassis.wheels[i].driven)
                 .collect();
             let radius =
                 driven.iter().map(|&i| m.wheels[i].centre.z).sum::<f64>() / driven.len() as f64;
-            let speed = cx.y[cx.layout.u().start];
+            let speed = cx.speed;
             let error = drive.set_speed - speed;
             if cx.switches.drive {
-                let (force, saturated) = drive.force(speed, cx.y[g], radius);
+                let (force, saturated) = drive.force(speed, xi, radius);
                 out.drive_force = force;
                 // Anti-windup: stop integrating while saturated in the error's direction.
                 out.governor_rate = if saturated && error * force > 0.0 {

@@ -8,12 +8,13 @@
 mod draft;
 mod drive;
 mod gravity;
+mod power;
 mod resistance;
 mod tyre;
 
-use crate::power::Powers;
-use crate::unit::{Layout, Motion, Unit, UnitModel, Wheel, WheelMotion};
+use crate::unit::{Motion, Unit, UnitModel, Wheel, WheelMotion};
 use nalgebra::Vector3;
+pub use power::{PowerChannel, Powers};
 use serde::{Deserialize, Serialize};
 
 /// Gravitational acceleration [m/s²] along −Z (docs/model.md §1).
@@ -66,9 +67,10 @@ impl ForceSwitches {
 pub(crate) struct Context<'a> {
     pub unit: &'a UnitModel,
     pub motion: &'a Motion<f64>,
-    /// The unit's state vector, parts located by `layout`.
-    pub y: &'a [f64],
-    pub layout: &'a Layout,
+    /// The governed forward speed (the unit's first independent speed) [m/s] and the
+    /// governor's integral ξ, if the unit drives.
+    pub speed: f64,
+    pub integral: Option<f64>,
     pub switches: &'a ForceSwitches,
 }
 

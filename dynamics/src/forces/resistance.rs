@@ -1,8 +1,8 @@
 //! Rolling resistance at each wheel centre: f N against the motion along the wheel's
 //! heading, its sign smoothed near standstill (docs/model.md §4).
 
+use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
-use crate::power::PowerChannel;
 use crate::unit::channels;
 
 /// Rolling resistance on every wheel, from the tyre load of this evaluation.

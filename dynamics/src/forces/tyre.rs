@@ -1,8 +1,8 @@
 //! The tyre's vertical load at each wheel centre: spring and damping,
 //! N = max(0, c (r0 − Z) − k Ż) (docs/model.md §4); the damping power (N − N_el) Ż.
 
+use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
-use crate::power::PowerChannel;
 use crate::unit::channels;
 use nalgebra::Vector3;
 

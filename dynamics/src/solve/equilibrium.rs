@@ -7,11 +7,12 @@
 //! trailer α, β) with the plan position and headings held, found by Newton's method
 //! with exact gradient and Hessian from hyper-dual numbers.
 
+use super::layout::Layout;
 use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::unit::{HitchMotion, Layout, MotionInput, Unit, UnitModel, SIGN_SMOOTHING_SPEED};
+use crate::unit::{HitchMotion, MotionInput, Unit, UnitModel, SIGN_SMOOTHING_SPEED};
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};

@@ -7,7 +7,7 @@
 //! global error norm, combined from each unit's [`ErrorSum`] in chain order, so a
 //! distributed run decides exactly as the single-process run does.
 
-use crate::unit::Layout;
+use super::layout::Layout;
 use serde::{Deserialize, Serialize};
 
 /// Integration method.

@@ -1,12 +1,14 @@
 //! Integration in time: the Runge–Kutta methods and their step-size control
-//! ([`integrator`]), the schedule of steps and outputs ([`schedule`]), and the state
+//! ([`integrator`]), where each part of a unit's state sits ([`layout`]), the schedule of steps and outputs ([`schedule`]), and the state
 //! the integration starts from ([`equilibrium`]).
 
 mod equilibrium;
 mod integrator;
+mod layout;
 mod schedule;
 
 pub use equilibrium::{start_states, Start};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, ErrorSum, Method, Tableau, Tolerance};
+pub use layout::Layout;
 pub use schedule::{Planner, Progress, Schedule};

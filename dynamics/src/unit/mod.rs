@@ -9,7 +9,6 @@
 pub(crate) mod channels;
 mod chassis;
 mod hitch;
-mod layout;
 mod motion;
 mod outline;
 mod spec;
@@ -20,7 +19,6 @@ mod wheel;
 
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
-pub use layout::Layout;
 pub(crate) use motion::{assemble, ChassisMotion};
 pub use motion::{Motion, MotionInput, ToolMotion, WheelMotion};
 pub use outline::{Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};

@@ -2,9 +2,8 @@
 //! integral, wheel spin angles (dependent, integrated for display) and the work done
 //! by each non-conservative force channel (integrated powers for the energy audit).
 
-use super::channels;
-use super::{Unit, UnitModel};
-use crate::power::Powers;
+use crate::forces::Powers;
+use crate::unit::{channels, Unit, UnitModel};
 use std::ops::Range;
 
 /// Where each part of a unit's state sits in its flat state vector.
