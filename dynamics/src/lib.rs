@@ -29,9 +29,9 @@ mod unit;
 
 // The model of a unit: kinds, parameters, kinematics, drawing geometry.
 pub use unit::{
-    Chassis, Draft, DraftSpec, Drive, DriveSpec, Motion, MotionInput, Outline, Steer, Steering,
-    ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit, UnitModel, Wheel,
-    WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
+    Chassis, Draft, DraftSpec, Drive, DriveSpec, Motion, MotionInput, Outline, Placement, Steer,
+    Steering, ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit, UnitModel,
+    UnitSpec, Wheel, WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
 };
 // A unit's state vector and what crosses its hitches.
 pub use solve::Layout;

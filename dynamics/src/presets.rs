@@ -4,7 +4,9 @@
 use crate::chain::Train;
 use crate::forces::ForceSwitches;
 use crate::solve::{start_states, Method, Start};
-use crate::unit::{DraftSpec, DriveSpec, Steering, TractorSpec, TrailerSpec, TyreSpec, UnitModel};
+use crate::unit::{
+    DraftSpec, DriveSpec, Steering, TractorSpec, TrailerSpec, TyreSpec, UnitModel, UnitSpec,
+};
 
 /// Tyre of the given values, I_t = I_w / 2.
 const fn tyre(radius: f64, stiffness: f64, damping: f64, f: f64, iw: f64) -> TyreSpec {
@@ -15,6 +17,19 @@ const fn tyre(radius: f64, stiffness: f64, damping: f64, f: f64, iw: f64) -> Tyr
         rolling_resistance: f,
         axial_inertia: iw,
         transverse_inertia: None,
+    }
+}
+
+/// The presets a scenario may name (`preset = "…"`).
+pub const NAMES: [&str; 3] = ["jd-8345r", "jd-1910", "jd-1840"];
+
+/// A preset by name, with its kind.
+pub fn spec(name: &str) -> Option<UnitSpec> {
+    match name {
+        "jd-8345r" => Some(UnitSpec::Tractor(jd_8345r())),
+        "jd-1910" => Some(UnitSpec::Trailer(jd_1910())),
+        "jd-1840" => Some(UnitSpec::Trailer(jd_1840())),
+        _ => None,
     }
 }
 

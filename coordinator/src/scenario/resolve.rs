@@ -4,33 +4,9 @@
 use super::error::UnitProblem;
 use super::file::File;
 use super::UnitEntry;
-use dynamics::{presets, Steering, TractorSpec, TrailerSpec, Unit, UnitModel};
+use dynamics::{presets, Placement, Steering, Unit, UnitModel, UnitSpec};
 use proto::Role;
 use std::collections::BTreeMap;
-
-/// What a `[[unit]]` is (`kind = "tractor" | "trailer"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Tractor,
-    Trailer,
-}
-
-impl Kind {
-    fn parse(s: &str) -> Option<Kind> {
-        match s {
-            "tractor" => Some(Kind::Tractor),
-            "trailer" => Some(Kind::Trailer),
-            _ => None,
-        }
-    }
-
-    fn as_str(self) -> &'static str {
-        match self {
-            Kind::Tractor => "tractor",
-            Kind::Trailer => "trailer",
-        }
-    }
-}
 
 /// The node that runs a unit unless the file names one (`node = …`): the tractor-node
 /// for the leader, the seeder-node for a unit with a draft (an implement), the
@@ -55,24 +31,12 @@ fn default_name(index: usize) -> String {
     }
 }
 
-/// Preset parameter tables by name (docs/model.md §7).
-fn preset(name: &str) -> Option<(Kind, toml::Table)> {
-    let table = |v: toml::Value| v.as_table().cloned().expect("preset is a table");
-    match name {
-        "jd-8345r" => Some((
-            Kind::Tractor,
-            table(toml::Value::try_from(presets::jd_8345r()).ok()?),
-        )),
-        "jd-1910" => Some((
-            Kind::Trailer,
-            table(toml::Value::try_from(presets::jd_1910()).ok()?),
-        )),
-        "jd-1840" => Some((
-            Kind::Trailer,
-            table(toml::Value::try_from(presets::jd_1840()).ok()?),
-        )),
-        _ => None,
-    }
+/// A preset's parameter table and kind (docs/model.md §7).
+fn preset(name: &str) -> Option<(&'static str, toml::Table)> {
+    let spec = presets::spec(name)?;
+    let mut table = toml::Value::try_from(&spec).ok()?.as_table()?.clone();
+    table.remove("kind");
+    Some((spec.kind(), table))
 }
 
 /// Overlay `over` on `base`, table by table.
@@ -165,28 +129,30 @@ pub(super) fn resolve_units(
                 .try_into::<BTreeMap<String, String>>()
                 .map_err(|e| at.problem("source", e.to_string()))?,
         };
-        let mut kind = match kind {
-            None => None,
-            Some(k) => Some(Kind::parse(&k).ok_or_else(|| {
-                at.problem("kind", format!("unknown kind `{k}` (tractor or trailer)"))
-            })?),
-        };
+        let kinds = UnitSpec::KINDS.join(" or ");
+        if let Some(k) = kind.as_deref().filter(|k| !UnitSpec::KINDS.contains(k)) {
+            return Err(at.problem("kind", format!("unknown kind `{k}` ({kinds})")));
+        }
+        let mut kind = kind;
         let mut params = toml::Table::new();
         if let Some(p) = &preset_name {
             let (pkind, table) = preset(p).ok_or_else(|| {
                 at.problem(
                     "preset",
-                    format!("unknown preset `{p}` (known: jd-8345r, jd-1910, jd-1840)"),
+                    format!(
+                        "unknown preset `{p}` (known: {})",
+                        presets::NAMES.join(", ")
+                    ),
                 )
             })?;
-            if kind.is_some_and(|k| k != pkind) {
-                return Err(at.problem("kind", format!("preset `{p}` is a {}", pkind.as_str())));
+            if kind.as_deref().is_some_and(|k| k != pkind) {
+                return Err(at.problem("kind", format!("preset `{p}` is a {pkind}")));
             }
-            kind = Some(pkind);
+            kind = Some(pkind.to_string());
             params = table;
         }
         merge(&mut params, raw);
-        let kind = kind.ok_or_else(|| at.problem("kind", "missing: `tractor` or `trailer`"))?;
+        let kind = kind.ok_or_else(|| at.problem("kind", format!("missing: {kinds}")))?;
         let name = name.unwrap_or_else(|| default_name(index));
         at.name = Some(name.clone());
         for key in sources.keys() {
@@ -194,39 +160,32 @@ pub(super) fn resolve_units(
                 return Err(at.problem(format!("source.{key}"), "names no parameter of this unit"));
             }
         }
-        let (model, rear_height) = match (index, kind) {
-            (0, Kind::Tractor) => {
-                let spec: TractorSpec = toml::Value::Table(params)
-                    .try_into()
-                    .map_err(|e| at.toml(e))?;
-                let h = spec.hitch_height;
-                (spec.build(steering.clone(), set_speed), Some(h))
-            }
-            (0, k) => {
-                return Err(at.problem(
-                    "kind",
-                    format!("the first unit must be a tractor, not `{}`", k.as_str()),
-                ))
-            }
-            (_, Kind::Trailer) => {
-                let spec: TrailerSpec = toml::Value::Table(params)
-                    .try_into()
-                    .map_err(|e| at.toml(e))?;
-                let front = hitch_height
-                    .ok_or_else(|| at.problem("", "the unit ahead has no rear hitch"))?;
-                let rear = spec.rear_hitch_height;
-                if spec.rear_hitch_behind_axle.is_some() != rear.is_some() {
-                    return Err(at.problem(
-                        "rear_hitch_height",
-                        "rear_hitch_behind_axle and rear_hitch_height go together",
-                    ));
-                }
-                (spec.build(front, index), rear)
-            }
-            (_, Kind::Tractor) => {
-                return Err(at.problem("kind", "only the first unit may be a tractor"))
-            }
-        };
+        params.insert("kind".into(), toml::Value::String(kind));
+        let spec: UnitSpec = toml::Value::Table(params)
+            .try_into()
+            .map_err(|e| at.toml(e))?;
+        if spec.leads() != (index == 0) {
+            return Err(at.problem(
+                "kind",
+                if index == 0 {
+                    format!(
+                        "the first unit must lead the train, not be a `{}`",
+                        spec.kind()
+                    )
+                } else {
+                    format!("only the first unit may be a `{}`", spec.kind())
+                },
+            ));
+        }
+        let model = spec
+            .build(&Placement {
+                index,
+                steering,
+                set_speed,
+                front_hitch_height: hitch_height,
+            })
+            .map_err(|e| at.problem(e.key, e.reason))?;
+        let rear_height = spec.rear_hitch_height();
         model.validate().map_err(|e| at.problem(e.key, e.reason))?;
         let role = match role {
             None => default_role(&model),

@@ -9,6 +9,7 @@
 pub(crate) mod channels;
 mod chassis;
 mod hitch;
+mod kind;
 mod motion;
 mod outline;
 mod spec;
@@ -19,6 +20,7 @@ mod wheel;
 
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
+pub use kind::{Placement, UnitSpec};
 pub(crate) use motion::{assemble, ChassisMotion};
 pub use motion::{Motion, MotionInput, ToolMotion, WheelMotion};
 pub use outline::{Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};

@@ -1,0 +1,73 @@
+//! A unit as a scenario names it: its kind (the `kind` key of a `[[unit]]`) with the
+//! measured description of that kind ([`TractorSpec`], [`TrailerSpec`]). A new kind of
+//! unit is a variant here, so the scenario reader needs no change.
+
+use super::spec::{TractorSpec, TrailerSpec};
+use super::steering::Steering;
+use super::UnitModel;
+use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
+
+/// A unit's description, tagged by its kind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum UnitSpec {
+    Tractor(TractorSpec),
+    Trailer(TrailerSpec),
+}
+
+/// What a unit is built against: its place, the tractor's steering and set speed, and
+/// the height of the hitch of the unit ahead [m].
+#[derive(Clone, Copy, Debug)]
+pub struct Placement<'a> {
+    pub index: usize,
+    pub steering: &'a Steering,
+    pub set_speed: f64,
+    pub front_hitch_height: Option<f64>,
+}
+
+impl UnitSpec {
+    /// Every kind a scenario may name.
+    pub const KINDS: [&'static str; 2] = ["tractor", "trailer"];
+
+    /// Its kind, as a scenario names it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            UnitSpec::Tractor(_) => "tractor",
+            UnitSpec::Trailer(_) => "trailer",
+        }
+    }
+
+    /// Whether this kind leads a train (the first unit must, no other may).
+    pub fn leads(&self) -> bool {
+        matches!(self, UnitSpec::Tractor(_))
+    }
+
+    /// Height above the ground of the hitch the next unit hangs on [m], if any.
+    pub fn rear_hitch_height(&self) -> Option<f64> {
+        match self {
+            UnitSpec::Tractor(t) => Some(t.hitch_height),
+            UnitSpec::Trailer(t) => t.rear_hitch_height,
+        }
+    }
+
+    /// The body-frame model at its place in the train. Checks what the model itself
+    /// cannot tell (keys that go together, a hitch to hang on).
+    pub fn build(&self, at: &Placement) -> Result<UnitModel, ParamError> {
+        match self {
+            UnitSpec::Tractor(t) => Ok(t.build(at.steering.clone(), at.set_speed)),
+            UnitSpec::Trailer(t) => {
+                let front = at
+                    .front_hitch_height
+                    .ok_or_else(|| ParamError::new("", "the unit ahead has no rear hitch"))?;
+                if t.rear_hitch_behind_axle.is_some() != t.rear_hitch_height.is_some() {
+                    return Err(ParamError::new(
+                        "rear_hitch_height",
+                        "rear_hitch_behind_axle and rear_hitch_height go together",
+                    ));
+                }
+                Ok(t.build(front, at.index))
+            }
+        }
+    }
+}
