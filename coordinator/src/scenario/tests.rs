@@ -45,6 +45,12 @@ fn presets_resolve_to_the_paper_train() {
     assert_eq!(s.models(), presets::paper_train(Steering::STRAIGHT, 3.0, 0));
 }
 
+/// The error of the base scenario with `extra` lines added to the seeder's table.
+fn seeder_error(extra: &str) -> ScenarioError {
+    let seeder = "[[unit]]\npreset = \"jd-1840\"";
+    error_of(&BASE.replace(seeder, &format!("{seeder}\n{extra}")))
+}
+
 fn error_of(text: &str) -> ScenarioError {
     parse(text).expect_err("must be rejected")
 }
@@ -73,10 +79,7 @@ fn bad_input_names_file_key_and_reason() {
         "{e}"
     );
 
-    let e = error_of(&BASE.replace(
-        "[[unit]]\npreset = \"jd-1840\"",
-        "[[unit]]\npreset = \"jd-1840\"\nmas = 5.0",
-    ));
+    let e = seeder_error("mas = 5.0");
     assert!(
         e.key.ends_with("mas") && e.reason.contains("unknown field"),
         "{e}"
@@ -104,10 +107,7 @@ fn bad_input_names_file_key_and_reason() {
     assert_eq!(e.line, line_of(&text, "speed"), "{e}");
     assert_eq!(e.key, "start.speed", "{e}");
 
-    let e = error_of(&BASE.replace(
-        "[[unit]]\npreset = \"jd-1840\"",
-        "[[unit]]\npreset = \"jd-1840\"\nhitch_to_axle = 0.0",
-    ));
+    let e = seeder_error("hitch_to_axle = 0.0");
     assert!(e.reason.contains("axle sits at the hitch"), "{e}");
 
     let e = error_of(&BASE.replace(
@@ -119,16 +119,10 @@ fn bad_input_names_file_key_and_reason() {
     let e = error_of(&BASE.replace("step = 0.01", "step = 0.03"));
     assert_eq!(e.key, "run.duration", "{e}");
 
-    let e = error_of(&BASE.replace(
-        "[[unit]]\npreset = \"jd-1840\"",
-        "[[unit]]\npreset = \"jd-1840\"\nsource.colour = \"x\"",
-    ));
+    let e = seeder_error("source.colour = \"x\"");
     assert!(e.key.ends_with("source.colour"), "{e}");
 
-    let e = error_of(&BASE.replace(
-        "[[unit]]\npreset = \"jd-1840\"",
-        "[[unit]]\npreset = \"jd-1840\"\nnode = \"planter\"",
-    ));
+    let e = seeder_error("node = \"planter\"");
     assert_eq!(e.key, "unit[2] (seeder).node", "{e}");
     let e = error_of(&BASE.replace(
         "[[unit]]\npreset = \"jd-1910\"",
