@@ -6,8 +6,8 @@ use super::columns::{Col, Columns};
 use dynamics::{Powers, UnitSample};
 use std::sync::Arc;
 
-/// Power channels, in [`Powers::NAMES`] order.
-const CHANNELS: usize = Powers::NAMES.len();
+/// Power channels, in [`dynamics::PowerChannel`] order.
+const CHANNELS: usize = Powers::COUNT;
 
 /// A wheel speed ω [rad/s] in revolutions per minute.
 pub fn rpm(omega: f64) -> f64 {
