@@ -31,7 +31,8 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
-        /// Zenoh endpoint to listen on (default tcp/127.0.0.1:0 when starting the nodes here).
+        /// Zenoh endpoint to listen on (default: a unix socket in a private folder when
+        /// starting the nodes here, tcp/0.0.0.0:7447 with --no-spawn).
         #[arg(long, value_name = "ENDPOINT")]
         listen: Vec<String>,
         /// Zenoh endpoint to connect to (a router, or another peer).
@@ -49,6 +50,11 @@ enum Command {
         /// How long to wait for every node's answer to one step [s].
         #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
         step_timeout: f64,
+        /// With --no-spawn: a file holding the run token (64 hex digits) that the nodes
+        /// were started with (`--token-file`); only nodes that prove they hold it are
+        /// taken. Spawned nodes get a fresh token.
+        #[arg(long, value_name = "FILE")]
+        token_file: Option<PathBuf>,
         /// Rerun: `spawn` (start the viewer), `connect [URL]`, `save FILE.rrd`, `off`.
         /// By default the run saves recording.rrd in its output folder.
         #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
@@ -70,6 +76,7 @@ fn main() -> ExitCode {
             zenoh_config,
             node_timeout,
             step_timeout,
+            token_file,
             rerun,
         } => {
             let rerun = match rerun.split_first() {
@@ -96,16 +103,21 @@ fn main() -> ExitCode {
                 }
             };
             let listen =
-                if listen.is_empty() && zenoh_config.is_none() && (!no_spawn || connect.is_empty())
-                {
-                    vec![if no_spawn {
-                        "tcp/0.0.0.0:7447".to_string()
-                    } else {
-                        "tcp/127.0.0.1:0".to_string()
-                    }]
+                if listen.is_empty() && zenoh_config.is_none() && no_spawn && connect.is_empty() {
+                    vec!["tcp/0.0.0.0:7447".to_string()]
                 } else {
                     listen
                 };
+            let token = match &token_file {
+                Some(f) => match net::RunToken::load(f) {
+                    Ok(t) => t,
+                    Err(e) => {
+                        eprintln!("error: {e:#}");
+                        return ExitCode::from(2);
+                    }
+                },
+                None => net::RunToken::none(),
+            };
             let opts = coordinator::RunOptions {
                 scenario,
                 out,
@@ -120,6 +132,7 @@ fn main() -> ExitCode {
                     spawn: !no_spawn,
                     node_timeout,
                     step_timeout,
+                    token,
                 },
                 rerun,
             };

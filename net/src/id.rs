@@ -2,8 +2,13 @@
 
 use proto::RunId;
 
-/// A random id from the clock and the process id (splitmix64 of both).
+/// A random id from the OS's generator (or, if it fails, from the clock and the process
+/// id through splitmix64).
 pub fn random_id() -> u64 {
+    let mut b = [0; 8];
+    if getrandom::fill(&mut b).is_ok() {
+        return u64::from_le_bytes(b);
+    }
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);

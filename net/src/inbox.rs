@@ -1,11 +1,12 @@
 //! One queue for everything a participant receives: messages from its subscriptions
 //! and liveliness changes, so that a single wait with a deadline covers them all.
-//! Messages that are not for this run or not of this protocol are dropped, counted and
-//! warned about once.
+//! Messages that are not for this run or not of this protocol are dropped and counted
+//! ([`Drops`]).
 
+use crate::drops::{DropKind, Drops};
 use proto::{decode, DecodeError, Envelope, RunId};
-use std::collections::{BTreeMap, BTreeSet};
 use std::sync::mpsc;
+use std::time::Duration;
 use std::time::Instant;
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
@@ -27,33 +28,6 @@ pub struct Inbox {
     drops: Drops,
 }
 
-/// Counts of dropped messages by reason; each reason is warned about once.
-#[derive(Debug, Default)]
-pub struct Drops {
-    counts: BTreeMap<String, u64>,
-    warned: BTreeSet<String>,
-    /// Who is counting, for the warnings.
-    pub owner: String,
-}
-
-impl Drops {
-    /// Count a dropped message, warning on the first of its kind.
-    pub fn drop_message(&mut self, reason: String, key: &str) {
-        *self.counts.entry(reason.clone()).or_default() += 1;
-        if self.warned.insert(reason.clone()) {
-            eprintln!("warning: {}: dropped a message on {key}: {reason} (further ones are counted silently)", self.owner);
-        }
-    }
-
-    pub fn total(&self) -> u64 {
-        self.counts.values().sum()
-    }
-
-    pub fn counts(&self) -> &BTreeMap<String, u64> {
-        &self.counts
-    }
-}
-
 impl Inbox {
     pub fn new(owner: &str) -> Self {
         let (tx, rx) = mpsc::channel();
@@ -61,10 +35,7 @@ impl Inbox {
             tx,
             rx,
             subscriptions: Vec::new(),
-            drops: Drops {
-                owner: owner.to_string(),
-                ..Drops::default()
-            },
+            drops: Drops::new(owner),
         }
     }
 
@@ -116,23 +87,40 @@ impl Inbox {
 
     /// Decode a message for `run` (any run if `None`); drop and count anything else.
     pub fn accept(&mut self, key: &str, bytes: &[u8], run: Option<RunId>) -> Option<Envelope> {
-        match decode(bytes) {
-            Ok(env) if run.is_none_or(|r| r == env.run) => Some(env),
-            Ok(env) => {
-                self.drops
-                    .drop_message(format!("message of another run ({})", env.run), key);
-                None
-            }
-            Err(
-                e @ (DecodeError::Foreign | DecodeError::Version(_) | DecodeError::Malformed(_)),
-            ) => {
-                let reason = match e {
-                    DecodeError::Malformed(_) => "malformed message".to_string(),
-                    other => other.to_string(),
+        let (kind, detail) = match decode(bytes) {
+            Ok(env) if run.is_none_or(|r| r == env.run) => return Some(env),
+            Ok(env) => (
+                DropKind::OtherRun,
+                format!("{} of run {}", env.body.kind(), env.run),
+            ),
+            Err(e) => {
+                let kind = match e {
+                    DecodeError::Foreign => DropKind::Foreign,
+                    DecodeError::Version(_) => DropKind::Version,
+                    DecodeError::Malformed(_) => DropKind::Malformed,
                 };
-                self.drops.drop_message(reason, key);
-                None
+                (kind, e.to_string())
             }
+        };
+        self.drops.drop(kind, key, &detail);
+        None
+    }
+}
+
+/// Whether a liveliness token on `key` is alive now: asked of the network, with an
+/// answer within `within`. A token that an outsider declared and withdrew on a
+/// participant's key must not be taken for the participant's departure.
+pub fn still_alive(session: &Session, key: &str, within: Duration) -> bool {
+    let Ok(replies) = session.liveliness().get(key).timeout(within).wait() else {
+        return false;
+    };
+    let deadline = std::time::Instant::now() + within + Duration::from_millis(50);
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        match replies.recv_timeout(left) {
+            Ok(Some(r)) if r.result().is_ok_and(|s| s.key_expr().as_str() == key) => return true,
+            Ok(Some(_)) => {}
+            Ok(None) | Err(_) => return false,
         }
     }
 }

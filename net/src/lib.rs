@@ -6,16 +6,22 @@
 //! and their `proto` wire forms ([`Wire`], [`UnitConfig`]): converted at the edge, one
 //! place each. See `docs/protocol.md`.
 
+pub mod claim;
 mod config;
+mod drops;
 mod edge;
 mod id;
 mod inbox;
 mod publish;
 mod session;
+mod stream;
 
+pub use claim::RunToken;
 pub use config::UnitConfig;
+pub use drops::{DropKind, Drops};
 pub use edge::{Wire, WireError};
 pub use id::{new_run_id, random_id};
-pub use inbox::{Drops, Event, Inbox};
+pub use inbox::{still_alive, Event, Inbox};
 pub use publish::{publisher, send, wait_matching};
 pub use session::{locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS, LEASE_MS};
+pub use stream::{Stream, Verdict};

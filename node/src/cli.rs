@@ -1,7 +1,7 @@
 //! The command line shared by the node binaries.
 
 use clap::Parser;
-use net::NetOptions;
+use net::{NetOptions, RunToken};
 use proto::Role;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,6 +29,10 @@ struct Args {
     /// Node id (hex) announced in the lobby; random by default.
     #[arg(long, value_name = "HEX", value_parser = parse_hex)]
     id: Option<u64>,
+    /// A file holding the run token (64 hex digits) that the coordinator must prove it
+    /// holds; spawned nodes get it in AGRITRAIN_RUN_TOKEN instead.
+    #[arg(long, value_name = "FILE")]
+    token_file: Option<PathBuf>,
     /// How long to wait for a coordinator to configure this node [s].
     #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
     wait: f64,
@@ -41,10 +45,28 @@ fn parse_hex(s: &str) -> Result<u64, String> {
 /// `main` of a node binary.
 pub fn main(role: Role) -> ExitCode {
     let args = Args::parse();
-    if !(args.wait.is_finite() && args.wait > 0.0) {
-        eprintln!("error: --wait must be a positive number of seconds");
+    let Some(wait) = (args.wait.is_finite() && args.wait > 0.0)
+        .then(|| Duration::try_from_secs_f64(args.wait).ok())
+        .flatten()
+    else {
+        eprintln!(
+            "error: --wait must be a positive number of seconds, not {}",
+            args.wait
+        );
         return ExitCode::from(2);
-    }
+    };
+    let token = match (&args.token_file, RunToken::from_env()) {
+        (Some(f), _) => RunToken::load(f),
+        (None, Ok(t)) => Ok(t.unwrap_or_else(RunToken::none)),
+        (None, Err(e)) => Err(e),
+    };
+    let token = match token {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = NetOptions {
         listen: args.listen,
         connect: args.connect,
@@ -52,7 +74,7 @@ pub fn main(role: Role) -> ExitCode {
     };
     let id = args.id.unwrap_or_else(net::random_id);
     let result = net::open(&opts).and_then(|session| {
-        let r = crate::runtime::serve(&session, role, id, Duration::from_secs_f64(args.wait));
+        let r = crate::runtime::serve(&session, role, id, wait, &token);
         let _ = zenoh::Wait::wait(session.close());
         r
     });

@@ -6,6 +6,7 @@
 //! `hopper-node` and `seeder-node` binaries are [`cli::main`] with their role.
 
 pub mod cli;
+pub mod lobby;
 pub mod runtime;
 
 pub use proto::Role;

@@ -1,75 +1,116 @@
-//! The node's state machine (docs/protocol.md): **lobby** (announce, wait for a
-//! configuration) → **configure** (declare keys, match the neighbours, report Ready) →
-//! **run** (Step, Observe, Commit from the coordinator; the three passes with the
-//! neighbours in every stage) → **stop**. Any error sends `Failed` and ends the node.
+//! The node's state machine (docs/protocol.md): **lobby** (announce, answer one claim,
+//! take its configuration: [`crate::lobby`]) → **configure** (declare keys, match the
+//! neighbours, report Ready) → **run** (Step, Observe, Commit from the coordinator; the
+//! three passes with the neighbours in every stage) → **stop** (Bye, exit 0). Every
+//! message is judged by its sender's [`Stream`]: only the one awaited next is taken.
+//! Any error sends `Failed` and ends the node.
 
+use crate::lobby::Lobby;
 use dynamics::{Exchange, HitchLoad, HitchMotion, Member, Pass, PassStage, Side};
 use nalgebra::Vector3;
-use net::{Event, Inbox, UnitConfig, Wire};
-use proto::{keys, Body, Configure, Envelope, Evaluation, Keys, Phase, Role, RunId, Sender, Stage};
-use std::collections::VecDeque;
+use net::{DropKind, Event, Inbox, RunToken, Stream, UnitConfig, Verdict, Wire};
+use proto::{
+    Body, Configure, DropCount, Envelope, Evaluation, Keys, Phase, Place, Role, RunId, Sender,
+    Slot, Stage,
+};
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
 
-/// Serve one unit on an open session: wait up to `wait` to be configured, then run
-/// until the coordinator stops the run. Returns when the run ends.
-pub fn serve(session: &Session, role: Role, id: u64, wait: Duration) -> anyhow::Result<()> {
+/// How long a node asks the network whether a vanished coordinator token is really gone.
+const LIVELINESS_CHECK: Duration = Duration::from_millis(300);
+
+/// Serve one unit on an open session: wait up to `wait` to be claimed and configured
+/// by a coordinator holding `token`, then run until it stops the run.
+pub fn serve(
+    session: &Session,
+    role: Role,
+    id: u64,
+    wait: Duration,
+    token: &RunToken,
+) -> anyhow::Result<()> {
+    let lobby = Lobby {
+        session,
+        role,
+        id,
+        token,
+    };
     let mut inbox = Inbox::new(&format!("{}-node {id:016x}", role.as_str()));
-    inbox.subscribe(session, &keys::configure(role, id))?;
-    let lobby = session
+    inbox.subscribe(session, &lobby.key())?;
+    let announced = session
         .liveliness()
-        .declare_token(keys::lobby_token(role, id))
+        .declare_token(proto::keys::lobby_token(role, id))
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let deadline = Instant::now() + wait;
-    let (run, cfg) = loop {
-        match inbox.next(deadline) {
-            None => anyhow::bail!(
-                "no coordinator configured this {}-node within {:.0} s",
-                role.as_str(),
-                wait.as_secs_f64()
-            ),
-            Some(Event::Message { key, bytes }) => {
-                if let Some(env) = inbox.accept(&key, &bytes, None) {
-                    match env.body {
-                        Body::Configure(cfg) if cfg.node == id => break (env.run, *cfg),
-                        other => inbox.drops().drop_message(
-                            format!("unexpected {} in the lobby", other.kind()),
-                            &key,
-                        ),
-                    }
-                }
-            }
-            Some(Event::Liveliness { .. }) => {}
+    let (run, cfg) = lobby
+        .wait(&mut inbox, Instant::now() + wait)
+        .map_err(|e| anyhow::anyhow!("{e} (waited {:.0} s)", wait.as_secs_f64()))?;
+    let index = cfg.index;
+    let mut node = match Node::configure(session, inbox, &lobby, run, cfg) {
+        Ok(n) => n,
+        Err(e) => {
+            let failed = Envelope::new(
+                run,
+                Sender::Unit(index),
+                0,
+                Body::Failed {
+                    reason: format!("{e:#}"),
+                },
+            );
+            let _ = session
+                .put(Keys::new(run).up(index), proto::encode(&failed))
+                .wait();
+            return Err(e);
         }
     };
-    let mut node = Node::configure(session, inbox, run, cfg)?;
-    drop(lobby);
+    drop(announced);
     let result = node.run();
-    if let Err(e) = &result {
-        node.send_up(
-            0,
+    match &result {
+        Ok(()) => {
+            let drops = node.inbox.drops().counts();
+            let drops = drops
+                .into_iter()
+                .map(|(kind, count)| DropCount { kind, count })
+                .collect();
+            node.send_up(node.step, Body::Bye { drops });
+        }
+        Err(e) => node.send_up(
+            node.step,
             Body::Failed {
                 reason: format!("{e:#}"),
             },
-        );
+        ),
+    }
+    if let Some(line) = node.inbox.drops().closing_line() {
+        eprintln!("{line}");
     }
     result
 }
 
-/// Who a hitch message comes from.
+/// Who a message comes from: one stream each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum From {
-    Ahead,
-    Behind,
-    Coordinator,
+    Coordinator = 0,
+    Ahead = 1,
+    Behind = 2,
+}
+
+/// Why waiting ended without the message awaited.
+#[derive(Debug, thiserror::Error)]
+enum Interrupt {
+    /// The coordinator stopped the run: a normal end.
+    #[error("stopped by the coordinator: {0}")]
+    Stopped(String),
 }
 
 /// A configured node.
 struct Node {
+    session: Session,
     inbox: Inbox,
     run: RunId,
     keys: Keys,
+    /// The lobby key, where later claims of other runs are refused, and the node's id.
+    lobby_key: String,
+    id: u64,
     index: u32,
     units: u32,
     member: Member,
@@ -81,21 +122,28 @@ struct Node {
     to_behind: Option<zenoh::pubsub::Publisher<'static>>,
     to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
     _token: zenoh::liveliness::LivelinessToken,
-    /// Valid messages that arrived before they were awaited.
-    pending: VecDeque<(From, Envelope)>,
+    /// The streams of the coordinator and the two neighbours, by [`From`].
+    streams: [Stream; 3],
     /// Steps completed.
     step: u64,
+    /// The step number of the latest `Step` taken (ahead of `step` until it commits).
+    latest: u64,
 }
 
 impl Node {
     fn configure(
         session: &Session,
         mut inbox: Inbox,
+        lobby: &Lobby,
         run: RunId,
         cfg: Configure,
     ) -> anyhow::Result<Node> {
         let keys = Keys::new(run);
         let (index, units) = (cfg.index, cfg.units);
+        anyhow::ensure!(
+            index < units && units <= 4096,
+            "configured as unit {index} of a train of {units}"
+        );
         let unit = UnitConfig::from_document(&cfg.unit)?;
         let member = Member::new(unit.unit, unit.forces, cfg.state, unit.method, cfg.t0)?;
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
@@ -137,9 +185,12 @@ impl Node {
             }
         }
         let node = Node {
+            session: session.clone(),
             inbox,
             run,
             keys,
+            lobby_key: lobby.key(),
+            id: lobby.id,
             index,
             units,
             tolerance_adaptive: member.tableau().e.is_some(),
@@ -150,8 +201,9 @@ impl Node {
             to_behind,
             to_ahead,
             _token: token,
-            pending: VecDeque::new(),
+            streams: Default::default(),
             step: 0,
+            latest: 0,
         };
         node.send_up(0, Body::Ready);
         Ok(node)
@@ -173,12 +225,14 @@ impl Node {
         let _ = self.send(&self.up, step, body);
     }
 
-    /// Where an envelope on `key` comes from, if it is a sender we listen to there.
+    /// The stream a message on `key` belongs to, if its sender is the one that
+    /// publishes there.
     fn source(&self, key: &str, env: &Envelope) -> Option<From> {
         if key == self.keys.control() && env.sender == Sender::Coordinator {
             Some(From::Coordinator)
-        } else if key == self.keys.forward(self.index)
-            && env.sender == Sender::Unit(self.index.wrapping_sub(1))
+        } else if self.index > 0
+            && key == self.keys.forward(self.index)
+            && env.sender == Sender::Unit(self.index - 1)
         {
             Some(From::Ahead)
         } else if key == self.keys.backward(self.index + 1)
@@ -190,96 +244,148 @@ impl Node {
         }
     }
 
-    /// The next valid message of this run from a sender we listen to, or `None` at the
-    /// deadline. Anything else is dropped and counted; the coordinator's disappearance
-    /// is an error.
-    fn next_valid(&mut self, deadline: Instant) -> anyhow::Result<Option<(From, Envelope)>> {
-        loop {
-            match self.inbox.next(deadline) {
-                None => return Ok(None),
-                Some(Event::Liveliness { alive: false, .. }) => {
-                    anyhow::bail!("the coordinator went away")
-                }
-                Some(Event::Liveliness { .. }) => {}
-                Some(Event::Message { key, bytes }) => {
-                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
-                        continue;
-                    };
-                    match self.source(&key, &env) {
-                        Some(f) => return Ok(Some((f, env))),
-                        None => {
-                            let reason = format!(
-                                "{} from an unexpected sender {:?}",
-                                env.body.kind(),
-                                env.sender
-                            );
-                            self.inbox.drops().drop_message(reason, &key);
-                        }
-                    }
-                }
-            }
+    /// The places that may come from `from` before they are awaited: only the first
+    /// pass of the next evaluation (a step, or an observation at the committed state),
+    /// which can overtake its command.
+    fn early(&self, from: From) -> Vec<Slot> {
+        if from != From::Ahead {
+            return Vec::new();
         }
-    }
-
-    /// Keep a message that arrived before it is awaited (bounded), or drop a stale one.
-    fn keep_for_later(&mut self, from: From, env: Envelope, current: u64) {
-        if env.step >= current && self.pending.len() < 64 {
-            self.pending.push_back((from, env));
-        } else {
-            self.inbox.drops().drop_message(
-                format!("stale or unexpected {}", env.body.kind()),
-                "a run key",
-            );
-        }
-    }
-
-    /// Wait for the next message from `from` for (step, stage); a Stop from the
-    /// coordinator ends the wait with an error.
-    fn wait(
-        &mut self,
-        from: From,
-        step: u64,
-        stage: Option<Stage>,
-        limit_ms: u64,
-    ) -> anyhow::Result<Envelope> {
-        let matches = |f: From, e: &Envelope| {
-            f == from && e.step == step && stage.is_none_or(|s| e.body.stage() == Some(s))
+        let pass = |step, evaluation, k| {
+            Slot::new(step, Place::Pass(Stage::new(evaluation, Phase::Stage(k))))
         };
-        if let Some(i) = self.pending.iter().position(|(f, e)| matches(*f, e)) {
-            return Ok(self.pending.remove(i).expect("index in range").1);
+        vec![
+            pass(self.latest + 1, Evaluation::Step, 0),
+            pass(self.latest + 1, Evaluation::Step, 1),
+            pass(self.latest, Evaluation::Observe, 0),
+        ]
+    }
+
+    /// Wait up to `limit_ms` for a message from `from` at one of the `awaited` places.
+    /// Everything else is judged by its stream: held, dropped and counted, or, if it
+    /// conflicts with what was taken, an error. A Stop ends the wait ([`Interrupt`]).
+    fn receive(&mut self, from: From, awaited: &[Slot], limit_ms: u64) -> anyhow::Result<Envelope> {
+        let key = self.keys.control();
+        if let Some(env) = self.streams[from as usize].take_held(awaited, self.inbox.drops(), &key)
+        {
+            return Ok(env);
         }
         let deadline = Instant::now() + Duration::from_millis(limit_ms);
         loop {
-            let Some((f, env)) = self.next_valid(deadline)? else {
+            let Some(event) = self.inbox.next(deadline) else {
                 anyhow::bail!(
-                    "no message from {from:?} for step {step} stage {stage:?} within {limit_ms} ms"
+                    "no message from {} for {} within {limit_ms} ms",
+                    self.describe(from),
+                    describe_places(awaited)
                 );
             };
-            if let (From::Coordinator, Body::Stop { reason }) = (f, &env.body) {
-                anyhow::bail!("stopped by the coordinator: {reason}");
+            let (key, bytes) = match event {
+                Event::Liveliness { key, alive: false } => {
+                    if net::still_alive(&self.session, &key, LIVELINESS_CHECK) {
+                        self.inbox.drops().drop(DropKind::Liveliness, &key, "a token on the coordinator's key went away, the coordinator's is alive");
+                        continue;
+                    }
+                    anyhow::bail!("the coordinator went away");
+                }
+                Event::Liveliness { .. } => continue,
+                Event::Message { key, bytes } => (key, bytes),
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            if key == self.lobby_key {
+                self.lobby_message(&key, env);
+                continue;
             }
-            if matches(f, &env) {
-                return Ok(env);
+            let Some(source) = self.source(&key, &env) else {
+                let detail = format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
+                self.inbox.drops().drop(DropKind::Sender, &key, &detail);
+                continue;
+            };
+            if let (From::Coordinator, Body::Stop { reason }) = (source, &env.body) {
+                return Err(Interrupt::Stopped(reason.clone()).into());
             }
-            self.keep_for_later(f, env, step);
+            let here: &[Slot] = if source == from { awaited } else { &[] };
+            let early = self.early(source);
+            let (kind, step) = (env.body.kind(), env.step);
+            match self.streams[source as usize].judge(env, &bytes, here, &early) {
+                Verdict::Take(env) => return Ok(env),
+                Verdict::Held => {}
+                Verdict::Dropped(why) => {
+                    let detail = format!("{kind} for step {step}");
+                    self.inbox.drops().drop(why, &key, &detail);
+                }
+                Verdict::Conflict { what } => anyhow::bail!(
+                    "{what} on {key}, both claiming to come from {}: someone outside the run publishes on its keys (docs/security.md); stopping rather than choosing one",
+                    self.describe(source)
+                ),
+            }
+        }
+    }
+
+    /// A message on the lobby key after this node was claimed: another run's claim is
+    /// refused, anything else dropped.
+    fn lobby_message(&mut self, key: &str, env: Envelope) {
+        match env.body {
+            Body::Claim { index, .. } if env.run != self.run => {
+                let reason = format!("this node serves run {} already", self.run);
+                let refusal = Envelope::new(
+                    env.run,
+                    Sender::Unit(index),
+                    0,
+                    Body::Refused {
+                        node: self.id,
+                        reason,
+                    },
+                );
+                let _ = self
+                    .session
+                    .put(Keys::new(env.run).up(index), proto::encode(&refusal))
+                    .wait();
+            }
+            other => {
+                self.inbox
+                    .drops()
+                    .drop(DropKind::Unexpected, key, other.kind());
+            }
+        }
+    }
+
+    fn describe(&self, from: From) -> String {
+        match from {
+            From::Coordinator => "the coordinator".into(),
+            From::Ahead => format!("unit {} (ahead)", self.index.wrapping_sub(1)),
+            From::Behind => format!("unit {} (behind)", self.index + 1),
         }
     }
 
     fn run(&mut self) -> anyhow::Result<()> {
+        match self.run_steps() {
+            Err(e) if e.downcast_ref::<Interrupt>().is_some() => Ok(()),
+            other => other,
+        }
+    }
+
+    fn run_steps(&mut self) -> anyhow::Result<()> {
         loop {
             let next = self.step + 1;
-            // The next command is for the next step (Step) or the current one (Observe, Stop).
-            let env = self.wait_command()?;
+            let awaited = [
+                Slot::new(next, Place::Step),
+                Slot::new(self.step, Place::Observe),
+            ];
+            let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
-                Body::Step { t, h } if env.step == next => {
+                Body::Step { t, h } => {
+                    self.latest = next;
                     self.member.set_time(t);
                     let stages = self.member.step_stages();
                     self.exchange(next, stages, h, Evaluation::Step)?;
                     if self.tolerance_adaptive {
                         let error = self.member.error(&self.tol).to_wire();
                         self.send_up(next, Body::Done { error: Some(error) });
+                        let commit = [Slot::new(next, Place::Commit)];
                         let verdict =
-                            self.wait(From::Coordinator, next, None, self.deadlines.command_ms)?;
+                            self.receive(From::Coordinator, &commit, self.deadlines.command_ms)?;
                         match verdict.body {
                             Body::Commit { accept } => self.member.commit(accept),
                             other => anyhow::bail!(
@@ -293,7 +399,7 @@ impl Node {
                     }
                     self.step = next;
                 }
-                Body::Observe { t } if env.step == self.step => {
+                Body::Observe { t } => {
                     self.member.set_time(t);
                     if self.member.needs_evaluation() {
                         self.exchange(self.step, 0..1, 0.0, Evaluation::Observe)?;
@@ -301,39 +407,8 @@ impl Node {
                     let sample = self.member.observe().to_wire();
                     self.send_up(self.step, Body::Sample(Box::new(sample)));
                 }
-                Body::Stop { .. } => return Ok(()),
-                other => anyhow::bail!(
-                    "unexpected {} for step {} at step {}",
-                    other.kind(),
-                    env.step,
-                    self.step
-                ),
+                other => anyhow::bail!("unexpected {} at step {}", other.kind(), self.step),
             }
-        }
-    }
-
-    /// The coordinator's next command. Hitch messages of that command can overtake it;
-    /// they are kept for the exchange.
-    fn wait_command(&mut self) -> anyhow::Result<Envelope> {
-        if let Some(i) = self
-            .pending
-            .iter()
-            .position(|(f, _)| *f == From::Coordinator)
-        {
-            return Ok(self.pending.remove(i).expect("index in range").1);
-        }
-        let deadline = Instant::now() + Duration::from_millis(self.deadlines.command_ms);
-        loop {
-            let Some((f, env)) = self.next_valid(deadline)? else {
-                anyhow::bail!(
-                    "no command from the coordinator within {} ms",
-                    self.deadlines.command_ms
-                );
-            };
-            if f == From::Coordinator {
-                return Ok(env);
-            }
-            self.keep_for_later(f, env, self.step);
         }
     }
 
@@ -364,7 +439,8 @@ impl Node {
                 Side::Behind => From::Behind,
             };
             let wire = wire_stage(evaluation, stage)?;
-            let env = self.wait(from, step, Some(wire), self.deadlines.neighbour_ms)?;
+            let awaited = [Slot::new(step, Place::Pass(wire))];
+            let env = self.receive(from, &awaited, self.deadlines.neighbour_ms)?;
             let pass = pass_of(env.body)?;
             x.take(&mut self.member, side, stage, pass, &mut |s, st, p| {
                 outbox.push((s, st, p))
@@ -423,4 +499,16 @@ fn pass_of(body: Body) -> anyhow::Result<Pass> {
         Body::Backward { load, .. } => Pass::Backward(HitchLoad::from_wire(load)?),
         other => anyhow::bail!("expected a hitch pass, got {}", other.kind()),
     })
+}
+
+/// The awaited places, for an error message.
+fn describe_places(awaited: &[Slot]) -> String {
+    let v: Vec<String> = awaited
+        .iter()
+        .map(|s| match s.place {
+            Place::Pass(st) => format!("step {} {:?} {:?}", s.step, st.evaluation, st.phase),
+            p => format!("{p:?} of step {}", s.step),
+        })
+        .collect();
+    v.join(" or ")
 }

@@ -78,6 +78,7 @@ mod tests {
                 neighbour_ms: 1,
                 command_ms: 2,
             },
+            proof: [0xa5; 32],
         }
     }
 
@@ -186,6 +187,42 @@ mod tests {
                 Sender::Coordinator,
                 0,
                 Body::Configure(Box::new(configure())),
+            ),
+            env(
+                Sender::Coordinator,
+                0,
+                Body::Claim {
+                    node: 7,
+                    index: 2,
+                    nonce: [3; 16],
+                },
+            ),
+            env(
+                unit(2),
+                0,
+                Body::Claimed {
+                    node: 7,
+                    nonce: [9; 16],
+                    proof: [0x5a; 32],
+                },
+            ),
+            env(
+                unit(2),
+                0,
+                Body::Refused {
+                    node: 7,
+                    reason: "serving run 00000000000000ab".into(),
+                },
+            ),
+            env(
+                unit(1),
+                9,
+                Body::Bye {
+                    drops: vec![DropCount {
+                        kind: "duplicate".into(),
+                        count: 4,
+                    }],
+                },
             ),
         ]
     }

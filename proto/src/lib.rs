@@ -10,6 +10,7 @@ pub mod hitch;
 pub mod keys;
 pub mod message;
 pub mod report;
+pub mod slot;
 pub mod stage;
 
 pub use codec::{decode, encode, DecodeError};
@@ -17,8 +18,10 @@ pub use hitch::{HitchLoad, HitchMotion};
 pub use keys::Keys;
 pub use message::*;
 pub use report::{ErrorSum, Sample, WheelSample, POWER_CHANNELS};
+pub use slot::{Place, Slot};
 pub use stage::{Evaluation, Phase, Stage};
 
 /// Version of the protocol; a message of another version is dropped.
 /// 2: wire types of proto's own, the stage an enum in hitch messages, `Done` without state.
-pub const PROTOCOL_VERSION: u16 = 2;
+/// 3: the claim step (`Claim`, `Claimed`, `Refused`, `Configure.proof`) and `Bye`.
+pub const PROTOCOL_VERSION: u16 = 3;

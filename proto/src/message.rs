@@ -92,12 +92,30 @@ pub struct Configure {
     pub state: Vec<f64>,
     pub t0: f64,
     pub deadlines: Deadlines,
+    /// The coordinator's half of the claim: its proof that it holds the run token, over
+    /// the node's nonce of its `Claimed` (`net::claim`).
+    pub proof: [u8; 32],
+}
+
+/// A count of dropped messages of one kind (`net::DropKind` names).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DropCount {
+    pub kind: String,
+    pub count: u64,
 }
 
 /// Message bodies.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     // coordinator → node (lobby key)
+    /// Ask a free node to serve unit `index` of this run; `nonce` is the coordinator's
+    /// challenge (docs/protocol.md, "Claim").
+    Claim {
+        node: u64,
+        index: u32,
+        nonce: [u8; 16],
+    },
+    /// The unit's configuration, once the node has answered the claim.
     Configure(Box<Configure>),
     // coordinator → all nodes (control key)
     /// Take one step of size h [s] from the committed state at time t [s].
@@ -118,6 +136,18 @@ pub enum Body {
         reason: String,
     },
     // node → coordinator (up key)
+    /// The node takes the claim: its nonce, and its proof that it holds the run token
+    /// (over the coordinator's nonce and its own).
+    Claimed {
+        node: u64,
+        nonce: [u8; 16],
+        proof: [u8; 32],
+    },
+    /// The node does not take the claim (it serves another run already).
+    Refused {
+        node: u64,
+        reason: String,
+    },
     /// Configured, subscribed, and matched with its neighbours.
     Ready,
     /// The step is computed. Adaptive methods send the unit's part of the error norm;
@@ -129,6 +159,10 @@ pub enum Body {
     /// The node cannot go on.
     Failed {
         reason: String,
+    },
+    /// The node stops on the coordinator's `Stop`: what it dropped, by kind.
+    Bye {
+        drops: Vec<DropCount>,
     },
     // node → node (hitch keys)
     /// Forward pass: the previous stage's rear-hitch acceleration [m/s²] (pass 3) and
@@ -149,6 +183,10 @@ impl Body {
     /// Short name for logs and drop counters.
     pub fn kind(&self) -> &'static str {
         match self {
+            Body::Claim { .. } => "claim",
+            Body::Claimed { .. } => "claimed",
+            Body::Refused { .. } => "refused",
+            Body::Bye { .. } => "bye",
             Body::Configure(_) => "configure",
             Body::Step { .. } => "step",
             Body::Observe { .. } => "observe",

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The evaluation a hitch message belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Evaluation {
     /// The stages of the step named by the envelope's step number.
     Step,
@@ -15,7 +15,7 @@ pub enum Evaluation {
 }
 
 /// The pass within an evaluation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Phase {
     /// The forward and backward passes of integrator stage k (0 = first).
     Stage(u8),
@@ -24,7 +24,7 @@ pub enum Phase {
 }
 
 /// Where a hitch message stands in a step: evaluation and pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Stage {
     pub evaluation: Evaluation,
     pub phase: Phase,

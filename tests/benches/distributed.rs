@@ -104,7 +104,14 @@ fn main() {
                     config_file: None,
                 })
                 .unwrap();
-                node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30)).unwrap();
+                node::runtime::serve(
+                    &s,
+                    role,
+                    net::random_id(),
+                    Duration::from_secs(30),
+                    &net::RunToken::none(),
+                )
+                .unwrap();
                 let _ = s.close().wait();
             })
         })

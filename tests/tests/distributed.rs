@@ -33,7 +33,13 @@ fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<
                     connect: vec![ep],
                     config_file: None,
                 })?;
-                let r = node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30));
+                let r = node::runtime::serve(
+                    &s,
+                    role,
+                    net::random_id(),
+                    Duration::from_secs(30),
+                    &net::RunToken::none(),
+                );
                 let _ = s.close().wait();
                 r
             })

@@ -15,6 +15,12 @@ pub trait Engine {
     fn set_time(&mut self, t: f64) -> anyhow::Result<()>;
     /// Every unit's observables at the committed state.
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>>;
+    /// End the run (a distributed engine stops its nodes) and report what its network
+    /// dropped, by participant and kind, for `summary.json`.
+    fn close(&mut self, completed: bool) -> serde_json::Value {
+        let _ = completed;
+        serde_json::Value::Null
+    }
 }
 
 /// How a run went.

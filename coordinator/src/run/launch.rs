@@ -1,9 +1,44 @@
 //! Starting node processes for a local run: the coordinator launches one node binary
-//! per unit, as zenoh peers on loopback, and stops them at the end.
+//! per unit and stops them at the end. They link over unix sockets in a folder only
+//! this user can enter ([`PrivateDir`]), never an open TCP port, and get the run token
+//! in their environment (docs/security.md).
 
+use net::claim::{RunToken, TOKEN_ENV};
 use proto::Role;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+
+/// A folder of mode 0700 for the sockets of a local run, removed when dropped.
+#[derive(Debug)]
+pub struct PrivateDir {
+    path: PathBuf,
+}
+
+impl PrivateDir {
+    pub fn new() -> anyhow::Result<Self> {
+        use std::os::unix::fs::DirBuilderExt;
+        let path = std::env::temp_dir().join(format!("agritrain-{:016x}", net::random_id()));
+        std::fs::DirBuilder::new()
+            .mode(0o700)
+            .create(&path)
+            .map_err(|e| anyhow::anyhow!("creating the private folder {}: {e}", path.display()))?;
+        Ok(Self { path })
+    }
+
+    /// The zenoh endpoint of a unix socket named `name` in this folder.
+    pub fn endpoint(&self, name: &str) -> String {
+        format!(
+            "unixsock-stream/{}",
+            self.path.join(format!("{name}.sock")).display()
+        )
+    }
+}
+
+impl Drop for PrivateDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
 
 /// Node processes started by this coordinator; killed when dropped.
 #[derive(Default)]
@@ -28,7 +63,9 @@ pub fn bin_dir() -> PathBuf {
 }
 
 impl Children {
-    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`.
+    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`
+    /// and holding `token`. A node listens beside the coordinator: on a unix socket in
+    /// the same private folder, or on a loopback port if the coordinator uses TCP.
     pub fn spawn(
         &mut self,
         dir: &Path,
@@ -36,6 +73,7 @@ impl Children {
         id: u64,
         endpoints: &[String],
         name: &str,
+        token: &RunToken,
     ) -> anyhow::Result<()> {
         let exe = dir.join(role.binary());
         anyhow::ensure!(
@@ -48,9 +86,23 @@ impl Children {
         for e in endpoints {
             cmd.arg("--connect").arg(e);
         }
+        let listen = match endpoints
+            .iter()
+            .find_map(|e| e.strip_prefix("unixsock-stream/"))
+        {
+            Some(sock) => {
+                let folder = Path::new(sock).parent().unwrap_or(Path::new("/tmp"));
+                format!(
+                    "unixsock-stream/{}",
+                    folder.join(format!("{id:016x}.sock")).display()
+                )
+            }
+            None => "tcp/127.0.0.1:0".to_string(),
+        };
+        cmd.env(TOKEN_ENV, token.to_hex());
         cmd.args([
             "--listen",
-            "tcp/127.0.0.1:0",
+            &listen,
             "--id",
             &format!("{id:016x}"),
             "--wait",

@@ -3,16 +3,23 @@
 //! acknowledged it; a node that dies (liveliness) or stays silent (deadline) ends the
 //! run with an error naming it.
 
+use super::discovery::{self, Wanted};
 use super::drive::Engine;
 use super::launch::{self, Children};
 use crate::scenario::Scenario;
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
 use dynamics::{Planner, UnitSample};
-use net::{Event, Inbox, NetOptions, UnitConfig, Wire};
-use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Role, RunId, Sender};
+use net::{DropKind, Event, Inbox, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire};
+use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Place, Role, RunId, Sender, Slot};
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
+
+/// How long the coordinator asks the network whether a vanished node token is really gone.
+const LIVELINESS_CHECK: Duration = Duration::from_millis(300);
+/// How long the coordinator waits for the nodes' `Bye` after its `Stop`.
+const BYE_WAIT: Duration = Duration::from_secs(1);
 
 /// Options of a distributed run.
 #[derive(Clone, Debug)]
@@ -24,6 +31,8 @@ pub struct Options {
     pub node_timeout: Duration,
     /// Longest wait for every node's answer to one command.
     pub step_timeout: Duration,
+    /// The run token the nodes must prove they hold (spawned nodes get a fresh one).
+    pub token: RunToken,
 }
 
 impl Default for Options {
@@ -36,6 +45,7 @@ impl Default for Options {
             spawn: true,
             node_timeout: Duration::from_secs(30),
             step_timeout: Duration::from_secs(10),
+            token: RunToken::none(),
         }
     }
 }
@@ -62,6 +72,13 @@ pub struct Lockstep {
     children: Children,
     _token: zenoh::liveliness::LivelinessToken,
     stopped: bool,
+    /// Each node's stream on its `up` key.
+    streams: Vec<Stream>,
+    /// The commands this coordinator sent, to tell its own from forged ones on the
+    /// control key.
+    sent: Stream,
+    /// Drop counts the nodes reported in their `Bye`, by unit name.
+    node_drops: BTreeMap<String, BTreeMap<String, u64>>,
 }
 
 fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
@@ -86,17 +103,25 @@ impl Lockstep {
         inbox.subscribe(&session, &keys.up_all())?;
         inbox.watch(&session, &keys.alive_all())?;
         inbox.watch(&session, &keys::lobby_all())?;
-        let token = session
+        let alive = session
             .liveliness()
             .declare_token(keys.coordinator_alive())
             .wait()
             .map_err(zerr)?;
         let control = net::publisher(&session, keys.control())?;
+        // Our own commands come back here; anyone else's is a forgery.
+        inbox.subscribe(&session, &keys.control())?;
         let mut children = Children::default();
+        let token = if opts.spawn {
+            RunToken::random()?
+        } else {
+            opts.token.clone()
+        };
 
-        // Discovery: free nodes announce themselves in the lobby.
+        // Discovery: free nodes announce themselves in the lobby and are claimed.
         let roles: Vec<Role> = scenario.units.iter().map(|u| u.role).collect();
-        let wanted: Vec<Option<u64>> = if opts.spawn {
+        let names: Vec<String> = scenario.units.iter().map(|u| u.name.clone()).collect();
+        let ids: Vec<Option<u64>> = if opts.spawn {
             let endpoints = net::locators(&session);
             anyhow::ensure!(
                 !endpoints.is_empty(),
@@ -109,7 +134,7 @@ impl Lockstep {
                 .map(|(&role, u)| {
                     let id = net::random_id();
                     children
-                        .spawn(&dir, role, id, &endpoints, &u.name)
+                        .spawn(&dir, role, id, &endpoints, &u.name, &token)
                         .map(|_| Some(id))
                 })
                 .collect::<anyhow::Result<_>>()?
@@ -117,72 +142,29 @@ impl Lockstep {
             vec![None; roles.len()]
         };
         let deadline = Instant::now() + opts.node_timeout;
-        let mut free: Vec<(Role, u64)> = Vec::new();
-        let mut assigned: Vec<Option<u64>> = vec![None; roles.len()];
-        loop {
-            // Assign free nodes to units in train order.
-            for (i, role) in roles.iter().enumerate() {
-                if assigned[i].is_some() {
-                    continue;
-                }
-                if let Some(pos) = free
-                    .iter()
-                    .position(|&(r, id)| r == *role && wanted[i].is_none_or(|w| w == id))
-                {
-                    assigned[i] = Some(free.remove(pos).1);
-                }
-            }
-            if assigned.iter().all(Option::is_some) {
-                break;
-            }
-            if let Some((name, status)) = children.exited() {
-                anyhow::bail!("the node process for unit {name} exited during start-up ({status})");
-            }
-            let wait_until = deadline.min(Instant::now() + Duration::from_millis(100));
-            match inbox.next(wait_until) {
-                Some(Event::Liveliness { key, alive }) => {
-                    if let Some((role, id)) = keys::parse_lobby_token(&key) {
-                        if alive {
-                            free.push((role, id));
-                        } else {
-                            free.retain(|&(_, x)| x != id);
-                        }
-                    }
-                }
-                Some(Event::Message { key, bytes }) => {
-                    let _ = inbox.accept(&key, &bytes, Some(run));
-                }
-                None if Instant::now() >= deadline => {
-                    let missing: Vec<String> = assigned
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, a)| a.is_none())
-                        .map(|(i, _)| {
-                            format!(
-                                "unit {i} ({}, a {})",
-                                scenario.units[i].name,
-                                roles[i].binary()
-                            )
-                        })
-                        .collect();
-                    anyhow::bail!(
-                        "no node appeared within {:.0} s for {}",
-                        opts.node_timeout.as_secs_f64(),
-                        missing.join(", ")
-                    );
-                }
-                None => {}
-            }
-        }
-        let peers: Vec<Peer> = scenario
-            .units
+        let wanted = Wanted {
+            roles: &roles,
+            names: &names,
+            ids: &ids,
+        };
+        let claimed = discovery::claim_nodes(
+            &session,
+            &mut inbox,
+            run,
+            &token,
+            &wanted,
+            deadline,
+            opts.node_timeout,
+            &mut children,
+        )?;
+        let peers: Vec<Peer> = names
             .iter()
             .zip(&roles)
-            .zip(&assigned)
-            .map(|((u, &role), id)| Peer {
-                name: u.name.clone(),
+            .zip(&claimed)
+            .map(|((name, &role), c)| Peer {
+                name: name.clone(),
                 role,
-                node: id.expect("assigned"),
+                node: c.node,
             })
             .collect();
 
@@ -215,6 +197,7 @@ impl Lockstep {
                 state,
                 t0: 0.0,
                 deadlines,
+                proof: token.coordinator_proof(run, p.node, i as u32, &claimed[i].nonce),
             };
             let body = Body::Configure(Box::new(cfg));
             net::send(
@@ -222,6 +205,7 @@ impl Lockstep {
                 &Envelope::new(run, Sender::Coordinator, 0, body),
             )?;
         }
+        let n = peers.len();
         let mut me = Lockstep {
             session,
             run,
@@ -233,10 +217,14 @@ impl Lockstep {
             adaptive: scenario.schedule.method.tableau().e.is_some(),
             step_timeout: opts.node_timeout.max(opts.step_timeout),
             children,
-            _token: token,
+            _token: alive,
             stopped: false,
+            streams: (0..n).map(|_| Stream::default()).collect(),
+            sent: Stream::default(),
+            node_drops: BTreeMap::new(),
         };
-        me.collect(0, "ready").context("configuring the nodes")?;
+        me.collect(Slot::new(0, Place::Ready))
+            .context("configuring the nodes")?;
         me.step_timeout = opts.step_timeout;
         Ok(me)
     }
@@ -250,14 +238,24 @@ impl Lockstep {
         self.children.pids()
     }
 
-    /// Messages dropped so far by reason.
-    pub fn drops(&mut self) -> std::collections::BTreeMap<String, u64> {
-        self.inbox.drops().counts().clone()
+    /// Messages the coordinator dropped so far, by kind.
+    pub fn drops(&mut self) -> BTreeMap<String, u64> {
+        self.inbox.drops().counts()
     }
 
-    fn command(&self, body: Body) -> anyhow::Result<()> {
+    /// Messages each node dropped, by unit name, as reported in their `Bye`.
+    pub fn node_drops(&self) -> &BTreeMap<String, BTreeMap<String, u64>> {
+        &self.node_drops
+    }
+
+    fn command(&mut self, body: Body) -> anyhow::Result<()> {
         let env = Envelope::new(self.run, Sender::Coordinator, self.step, body);
-        net::send(&self.control, &env)
+        let bytes = proto::encode(&env);
+        self.sent.record(env.slot(), bytes.clone());
+        self.control
+            .put(bytes)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", self.control.key_expr()))
     }
 
     fn who(&self, i: usize) -> String {
@@ -268,15 +266,18 @@ impl Lockstep {
         )
     }
 
-    /// Wait for one answer of `kind` for the current step from every node.
-    fn collect(&mut self, step: u64, kind: &'static str) -> anyhow::Result<Vec<Body>> {
+    /// Wait for the answer at `slot` (step and kind) from every node. Each node's
+    /// stream takes only that; a node's `Failed`, a node that goes away or stays
+    /// silent, a conflicting message and a forged command end the run with an error.
+    fn collect(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
         let keys = Keys::new(self.run);
         let n = self.peers.len();
         let mut got: Vec<Option<Body>> = vec![None; n];
         let deadline = Instant::now() + self.step_timeout;
+        let step = slot.step;
         while got.iter().any(Option::is_none) {
             let wait_until = deadline.min(Instant::now() + Duration::from_millis(200));
-            match self.inbox.next(wait_until) {
+            let (key, bytes) = match self.inbox.next(wait_until) {
                 None => {
                     if let Some((name, status)) = self.children.exited() {
                         anyhow::bail!(
@@ -289,48 +290,105 @@ impl Lockstep {
                             .map(|i| self.who(i))
                             .collect();
                         anyhow::bail!(
-                            "no {kind} for step {step} within {:.1} s from {} (frozen or unreachable)",
+                            "no {:?} for step {step} within {:.1} s from {} (frozen or unreachable)",
+                            slot.place,
                             self.step_timeout.as_secs_f64(),
                             silent.join(", ")
                         );
                     }
+                    continue;
                 }
                 Some(Event::Liveliness { key, alive: false }) => {
-                    if let Some(i) = keys.index_of(&key) {
-                        anyhow::bail!("the {} went away during step {step}", self.who(i as usize));
-                    }
-                }
-                Some(Event::Liveliness { .. }) => {}
-                Some(Event::Message { key, bytes }) => {
-                    let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
-                        continue;
-                    };
-                    let from = keys.index_of(&key);
-                    let i = match (env.sender, from) {
-                        (Sender::Unit(s), Some(k)) if s == k && (s as usize) < n => s as usize,
-                        _ => {
-                            self.inbox.drops().drop_message(
-                                format!("{} from an unexpected sender", env.body.kind()),
-                                &key,
-                            );
-                            continue;
+                    match keys.index_of(&key).map(|i| i as usize) {
+                        Some(i) if i < n && key == keys.alive(i as u32) => {
+                            if net::still_alive(&self.session, &key, LIVELINESS_CHECK) {
+                                self.inbox.drops().drop(
+                                    DropKind::Liveliness,
+                                    &key,
+                                    "a token on a node's key went away, the node's is alive",
+                                );
+                            } else {
+                                anyhow::bail!("the {} went away during step {step}", self.who(i));
+                            }
                         }
-                    };
-                    if let Body::Failed { reason } = &env.body {
-                        anyhow::bail!("the {} failed: {reason}", self.who(i));
+                        Some(_) => {
+                            self.inbox
+                                .drops()
+                                .drop(DropKind::Liveliness, &key, "no such unit")
+                        }
+                        None => {}
                     }
-                    if env.step != step || env.body.kind() != kind || got[i].is_some() {
-                        self.inbox.drops().drop_message(
-                            format!("unexpected {} (step {})", env.body.kind(), env.step),
-                            &key,
-                        );
-                        continue;
-                    }
-                    got[i] = Some(env.body);
+                    continue;
                 }
+                Some(Event::Liveliness { .. }) => continue,
+                Some(Event::Message { key, bytes }) => (key, bytes),
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            if key == keys.control() {
+                self.check_command(&key, env, &bytes)?;
+                continue;
+            }
+            let i = match (env.sender, keys.index_of(&key)) {
+                (Sender::Unit(s), Some(k)) if s == k && (s as usize) < n && key == keys.up(k) => {
+                    s as usize
+                }
+                _ => {
+                    let detail =
+                        format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
+                    self.inbox.drops().drop(DropKind::Sender, &key, &detail);
+                    continue;
+                }
+            };
+            if let Body::Failed { reason } = &env.body {
+                anyhow::bail!("the {} failed: {reason}", self.who(i));
+            }
+            let (kind, at) = (env.body.kind(), env.step);
+            let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
+            match self.streams[i].judge(env, &bytes, awaited, &[]) {
+                Verdict::Take(env) => got[i] = Some(env.body),
+                Verdict::Held => {}
+                Verdict::Dropped(why) => {
+                    let detail = format!("{kind} for step {at}");
+                    self.inbox.drops().drop(why, &key, &detail);
+                }
+                Verdict::Conflict { what } => anyhow::bail!(
+                    "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md)",
+                    self.who(i)
+                ),
             }
         }
-        Ok(got.into_iter().map(|b| b.expect("all answered")).collect())
+        Ok(got.into_iter().flatten().collect())
+    }
+
+    /// A message on the control key: our own command coming back, an old copy, or a
+    /// forgery that the nodes may act on, which ends the run.
+    fn check_command(&mut self, key: &str, env: Envelope, bytes: &[u8]) -> anyhow::Result<()> {
+        let (kind, at) = (env.body.kind(), env.step);
+        let forged = |what: String| {
+            anyhow::anyhow!(
+                "{what} on the control key {key} that this coordinator did not send: someone outside the run publishes on its keys (docs/security.md)"
+            )
+        };
+        if let Body::Stop { reason } = &env.body {
+            if self.sent.contains(env.slot(), bytes) {
+                return Ok(());
+            }
+            return Err(forged(format!("a stop (reason {reason:?}) for step {at}")));
+        }
+        match self.sent.judge(env, bytes, &[], &[]) {
+            Verdict::Dropped(DropKind::Duplicate) => Ok(()),
+            Verdict::Dropped(DropKind::Stale) => {
+                self.inbox
+                    .drops()
+                    .drop(DropKind::Stale, key, &format!("{kind} for step {at}"));
+                Ok(())
+            }
+            Verdict::Conflict { .. } | Verdict::Dropped(_) | Verdict::Held | Verdict::Take(_) => {
+                Err(forged(format!("a {kind} for step {at}")))
+            }
+        }
     }
 
     /// Stop the nodes and wait for spawned processes to exit.
@@ -340,7 +398,48 @@ impl Lockstep {
             let _ = self.command(Body::Stop {
                 reason: reason.to_string(),
             });
+            self.collect_byes();
             self.children.shutdown(Duration::from_secs(5));
+            if let Some(line) = self.inbox.drops().closing_line() {
+                eprintln!("{line}");
+            }
+        }
+    }
+
+    /// The nodes' `Bye`s after a Stop, for up to [`BYE_WAIT`]: their drop counts.
+    fn collect_byes(&mut self) {
+        let keys = Keys::new(self.run);
+        let deadline = Instant::now() + BYE_WAIT;
+        let n = self.peers.len();
+        let mut heard = vec![false; n];
+        while heard.iter().any(|h| !h) {
+            let Some(Event::Message { key, bytes }) = self.inbox.next(deadline) else {
+                if Instant::now() >= deadline {
+                    return;
+                }
+                continue;
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            match (env.sender, keys.index_of(&key), env.body) {
+                (Sender::Unit(s), Some(k), Body::Bye { drops })
+                    if s == k && (s as usize) < n && !heard[s as usize] =>
+                {
+                    heard[s as usize] = true;
+                    let counts = drops
+                        .into_iter()
+                        .take(16)
+                        .map(|d| (d.kind, d.count))
+                        .collect();
+                    self.node_drops
+                        .insert(self.peers[s as usize].name.clone(), counts);
+                }
+                (Sender::Unit(s), Some(k), Body::Failed { .. }) if s == k && (s as usize) < n => {
+                    heard[s as usize] = true;
+                }
+                _ => {}
+            }
         }
     }
 
@@ -359,7 +458,7 @@ impl Engine for Lockstep {
     fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
         self.step += 1;
         self.command(Body::Step { t: self.t, h })?;
-        let done = self.collect(self.step, "done")?;
+        let done = self.collect(Slot::new(self.step, Place::Done))?;
         if !self.adaptive {
             return Ok(Decision {
                 accept: true,
@@ -388,6 +487,18 @@ impl Engine for Lockstep {
         Ok(decision)
     }
 
+    fn close(&mut self, completed: bool) -> serde_json::Value {
+        self.stop(if completed {
+            "run complete"
+        } else {
+            "run failed"
+        });
+        serde_json::json!({
+            "coordinator": self.drops(),
+            "nodes": self.node_drops,
+        })
+    }
+
     fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
         self.t = t;
         Ok(())
@@ -395,7 +506,7 @@ impl Engine for Lockstep {
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         self.command(Body::Observe { t: self.t })?;
-        self.collect(self.step, "sample")?
+        self.collect(Slot::new(self.step, Place::Sample))?
             .into_iter()
             .map(|b| match b {
                 Body::Sample(s) => Ok(UnitSample::from_wire(*s)?),

@@ -3,6 +3,7 @@
 //! ([`lockstep`], which starts the nodes with [`launch`]) — and hands every output
 //! instant to the sinks.
 
+pub mod discovery;
 pub mod drive;
 pub mod folder;
 pub mod inprocess;
@@ -59,7 +60,17 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         let mut engine = InProcess::new(&scenario)?;
         return run_with(&scenario, &dir, &mut engine, &extras);
     }
-    let session = net::open(&opts.distributed.net)?;
+    // Spawned nodes link over unix sockets in a private folder unless told otherwise.
+    let mut net_opts = opts.distributed.net.clone();
+    let private =
+        if opts.distributed.spawn && net_opts.listen.is_empty() && net_opts.config_file.is_none() {
+            let dir = launch::PrivateDir::new()?;
+            net_opts.listen = vec![dir.endpoint("coordinator")];
+            Some(dir)
+        } else {
+            None
+        };
+    let session = net::open(&net_opts)?;
     if !opts.distributed.spawn && !opts.quiet {
         println!(
             "waiting up to {:.0} s for nodes; start them with --connect {}",
@@ -74,6 +85,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     } else {
         "run failed"
     });
+    drop(engine);
+    drop(private);
     outcome
 }
 
@@ -100,6 +113,7 @@ pub fn run_with(
     };
     progress.finish();
     let wall = began.elapsed().as_secs_f64();
+    let dropped = engine.close(result.is_ok());
     sinks.summary.stats = serde_json::json!({
         "scenario": scenario.name,
         "integrator": scenario.schedule.method,
@@ -107,6 +121,7 @@ pub fn run_with(
         "wall_seconds": wall,
         "real_time_factor": scenario.schedule.duration / wall,
         "completed": result.is_ok(),
+        "dropped_messages": dropped,
     });
     sinks.summary.save()?;
     let report = result?;
