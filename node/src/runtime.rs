@@ -290,13 +290,15 @@ impl Node {
                 Event::Liveliness { .. } => continue,
                 Event::Message { key, bytes } => (key, bytes),
             };
+            if key == self.lobby_key {
+                if let Some(env) = self.inbox.accept(&key, &bytes, None) {
+                    self.lobby_message(&key, env);
+                }
+                continue;
+            }
             let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
                 continue;
             };
-            if key == self.lobby_key {
-                self.lobby_message(&key, env);
-                continue;
-            }
             let Some(source) = self.source(&key, &env) else {
                 let detail = format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
                 self.inbox.drops().drop(DropKind::Sender, &key, &detail);
@@ -327,7 +329,7 @@ impl Node {
     /// refused, anything else dropped.
     fn lobby_message(&mut self, key: &str, env: Envelope) {
         match env.body {
-            Body::Claim { index, .. } if env.run != self.run => {
+            Body::Claim { node, index, .. } if node == self.id && env.run != self.run => {
                 let reason = format!("this node serves run {} already", self.run);
                 let refusal = Envelope::new(
                     env.run,

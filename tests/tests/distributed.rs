@@ -21,12 +21,25 @@ fn coordinator_session() -> (zenoh::Session, String) {
     (s, ep)
 }
 
+#[path = "security/attacks.rs"]
+mod attacks;
+
 /// Node threads, each with its own session, serving the given roles.
 fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
+    start_nodes_with(endpoint, roles, &net::RunToken::none())
+}
+
+/// Node threads holding `token`.
+fn start_nodes_with(
+    endpoint: &str,
+    roles: &[Role],
+    token: &net::RunToken,
+) -> Vec<JoinHandle<anyhow::Result<()>>> {
     roles
         .iter()
         .map(|&role| {
             let ep = endpoint.to_string();
+            let token = token.clone();
             std::thread::spawn(move || {
                 let s = net::open(&NetOptions {
                     listen: vec!["tcp/127.0.0.1:0".into()],
@@ -38,7 +51,7 @@ fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<
                     role,
                     net::random_id(),
                     Duration::from_secs(30),
-                    &net::RunToken::none(),
+                    &token,
                 );
                 let _ = s.close().wait();
                 r

@@ -233,6 +233,11 @@ impl Lockstep {
         self.run
     }
 
+    /// The node id serving each unit, in train order.
+    pub fn node_ids(&self) -> Vec<u64> {
+        self.peers.iter().map(|p| p.node).collect()
+    }
+
     /// Process ids of spawned nodes by unit name.
     pub fn node_pids(&self) -> Vec<(String, u32)> {
         self.children.pids()
@@ -375,7 +380,9 @@ impl Lockstep {
             if self.sent.contains(env.slot(), bytes) {
                 return Ok(());
             }
-            return Err(forged(format!("a stop (reason {reason:?}) for step {at}")));
+            return Err(forged(format!(
+                "a message (stop, reason {reason:?}, step {at})"
+            )));
         }
         match self.sent.judge(env, bytes, &[], &[]) {
             Verdict::Dropped(DropKind::Duplicate) => Ok(()),
@@ -386,7 +393,7 @@ impl Lockstep {
                 Ok(())
             }
             Verdict::Conflict { .. } | Verdict::Dropped(_) | Verdict::Held | Verdict::Take(_) => {
-                Err(forged(format!("a {kind} for step {at}")))
+                Err(forged(format!("a message ({kind}, step {at})")))
             }
         }
     }
