@@ -155,5 +155,11 @@ fn seconds(option: &str, v: f64) -> Result<Duration, String> {
             "{option} must be a positive number of seconds, not {v}"
         ));
     }
-    Duration::try_from_secs_f64(v).map_err(|_| format!("{option} {v} s is too long a time"))
+    match Duration::try_from_secs_f64(v) {
+        Ok(d) if d <= net::MAX_WAIT => Ok(d),
+        _ => Err(format!(
+            "{option} {v} s is too long a time (at most {} s)",
+            net::MAX_WAIT.as_secs()
+        )),
+    }
 }

@@ -23,3 +23,12 @@ pub fn random_id() -> u64 {
 pub fn new_run_id() -> RunId {
     RunId(random_id())
 }
+
+/// The longest wait any option or message may ask for: 30 days.
+pub const MAX_WAIT: std::time::Duration = std::time::Duration::from_secs(30 * 24 * 3600);
+
+/// The instant `after` from now, with `after` capped at [`MAX_WAIT`] (a value off the
+/// wire or the command line can never overflow the clock).
+pub fn deadline(after: std::time::Duration) -> std::time::Instant {
+    std::time::Instant::now() + after.min(MAX_WAIT)
+}

@@ -20,7 +20,7 @@ pub use claim::RunToken;
 pub use config::UnitConfig;
 pub use drops::{DropKind, Drops};
 pub use edge::{Wire, WireError};
-pub use id::{new_run_id, random_id};
+pub use id::{deadline, new_run_id, random_id, MAX_WAIT};
 pub use inbox::{still_alive, Event, Inbox};
 pub use publish::{publisher, send, wait_matching};
 pub use session::{locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS, LEASE_MS};

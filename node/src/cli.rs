@@ -48,6 +48,7 @@ pub fn main(role: Role) -> ExitCode {
     let Some(wait) = (args.wait.is_finite() && args.wait > 0.0)
         .then(|| Duration::try_from_secs_f64(args.wait).ok())
         .flatten()
+        .filter(|d| *d <= net::MAX_WAIT)
     else {
         eprintln!(
             "error: --wait must be a positive number of seconds, not {}",

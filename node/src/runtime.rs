@@ -13,7 +13,7 @@ use proto::{
     Body, Configure, DropCount, Envelope, Evaluation, Keys, Phase, Place, Role, RunId, Sender,
     Slot, Stage,
 };
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use zenoh::{Session, Wait};
 
 /// How long a node asks the network whether a vanished coordinator token is really gone.
@@ -42,7 +42,7 @@ pub fn serve(
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let (run, cfg) = lobby
-        .wait(&mut inbox, Instant::now() + wait)
+        .wait(&mut inbox, net::deadline(wait))
         .map_err(|e| anyhow::anyhow!("{e} (waited {:.0} s)", wait.as_secs_f64()))?;
     let index = cfg.index;
     let mut node = match Node::configure(session, inbox, &lobby, run, cfg) {
@@ -169,7 +169,7 @@ impl Node {
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         // Declarations propagate asynchronously: wait until the coordinator and both
         // neighbours subscribe to what this node publishes before reporting Ready.
-        let deadline = Instant::now() + Duration::from_millis(cfg.deadlines.command_ms);
+        let deadline = net::deadline(Duration::from_millis(cfg.deadlines.command_ms));
         for (what, p) in [
             ("the coordinator", Some(&up)),
             ("the unit behind", to_behind.as_ref()),
@@ -270,7 +270,7 @@ impl Node {
         {
             return Ok(env);
         }
-        let deadline = Instant::now() + Duration::from_millis(limit_ms);
+        let deadline = net::deadline(Duration::from_millis(limit_ms));
         loop {
             let Some(event) = self.inbox.next(deadline) else {
                 anyhow::bail!(

@@ -463,4 +463,73 @@ fn binaries_answer_help_and_reject_bad_arguments() {
             "{b}"
         );
     }
+    // Values that parse but cannot be used: an error naming the option, never a panic.
+    let scenario = scenario("straight");
+    let scenario = scenario.to_str().unwrap();
+    let cases: &[(&str, &[&str], &str)] = &[
+        (
+            "coordinator",
+            &["run", scenario, "--step-timeout", "1e300"],
+            "--step-timeout",
+        ),
+        (
+            "coordinator",
+            &["run", scenario, "--step-timeout", "1e19"],
+            "--step-timeout",
+        ),
+        (
+            "coordinator",
+            &["run", scenario, "--node-timeout", "1e20"],
+            "--node-timeout",
+        ),
+        (
+            "coordinator",
+            &["run", scenario, "--step-timeout", "NaN"],
+            "--step-timeout",
+        ),
+        (
+            "coordinator",
+            &[
+                "run",
+                scenario,
+                "--no-spawn",
+                "--token-file",
+                "/nonexistent",
+            ],
+            "/nonexistent",
+        ),
+        (
+            "tractor-node",
+            &["--connect", "tcp/127.0.0.1:1", "--wait", "1e300"],
+            "--wait",
+        ),
+        (
+            "hopper-node",
+            &["--connect", "tcp/127.0.0.1:1", "--wait=-1"],
+            "--wait",
+        ),
+        (
+            "seeder-node",
+            &[
+                "--connect",
+                "tcp/127.0.0.1:1",
+                "--token-file",
+                "/nonexistent",
+            ],
+            "/nonexistent",
+        ),
+    ];
+    for (b, args, named) in cases {
+        let out = std::process::Command::new(bin.join(b))
+            .args(*args)
+            .env_remove(net::claim::TOKEN_ENV)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{b} {args:?}: {err}");
+        assert!(
+            err.contains(named) && !err.contains("panicked"),
+            "{b} {args:?}: {err}"
+        );
+    }
 }

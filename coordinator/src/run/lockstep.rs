@@ -141,7 +141,7 @@ impl Lockstep {
         } else {
             vec![None; roles.len()]
         };
-        let deadline = Instant::now() + opts.node_timeout;
+        let deadline = net::deadline(opts.node_timeout);
         let wanted = Wanted {
             roles: &roles,
             names: &names,
@@ -171,9 +171,10 @@ impl Lockstep {
         // Configure every node with its unit and initial state.
         let models = scenario.models();
         let states = dynamics::start_states(&models, &scenario.start, &scenario.forces)?;
+        let step_ms = opts.step_timeout.min(net::MAX_WAIT).as_millis() as u64;
         let deadlines = Deadlines {
-            neighbour_ms: opts.step_timeout.as_millis() as u64,
-            command_ms: (opts.step_timeout.as_millis() as u64).max(30_000) * 2,
+            neighbour_ms: step_ms,
+            command_ms: step_ms.max(30_000) * 2,
         };
         for (i, ((p, model), state)) in peers.iter().zip(models).zip(states).enumerate() {
             let publisher = net::publisher(&session, keys::configure(p.role, p.node))?;
@@ -278,7 +279,7 @@ impl Lockstep {
         let keys = Keys::new(self.run);
         let n = self.peers.len();
         let mut got: Vec<Option<Body>> = vec![None; n];
-        let deadline = Instant::now() + self.step_timeout;
+        let deadline = net::deadline(self.step_timeout);
         let step = slot.step;
         while got.iter().any(Option::is_none) {
             let wait_until = deadline.min(Instant::now() + Duration::from_millis(200));
