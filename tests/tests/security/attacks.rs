@@ -439,6 +439,24 @@ fn the_lobby_cannot_be_hijacked_with_a_token() {
             .wait()
             .unwrap();
     }
+    // A second coordinator on the same network takes none of the claimed nodes.
+    let second = Lockstep::start(
+        &s,
+        &Options {
+            node_timeout: Duration::from_secs(2),
+            token: token.clone(),
+            ..options()
+        },
+        Some(outsider_session(&ep)),
+    );
+    let err = format!(
+        "{:#}",
+        second.err().expect("the second coordinator found nodes")
+    );
+    assert!(
+        err.contains("no node appeared within 2 s for unit 0"),
+        "{err}"
+    );
     coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
     engine.stop("test done");
     for n in nodes {
