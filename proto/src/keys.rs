@@ -21,6 +21,11 @@ pub fn configure(role: Role, node: u64) -> String {
     format!("{}/configure", lobby_token(role, node))
 }
 
+/// Every free node's configure key (the pattern access control grants on).
+pub fn configure_all() -> String {
+    format!("{}/configure", lobby_all())
+}
+
 /// Parse a lobby token key into the node's role and id.
 pub fn parse_lobby_token(key: &str) -> Option<(Role, u64)> {
     let rest = key.strip_prefix(&format!("{ROOT}/lobby/"))?;
@@ -38,6 +43,14 @@ impl Keys {
     pub fn new(run: RunId) -> Self {
         Self {
             base: format!("{ROOT}/run/{run}"),
+        }
+    }
+
+    /// The keys of every run: each method gives the pattern with `*` for the run id
+    /// (what access control grants on, the same for every run of a set of certificates).
+    pub fn every_run() -> Self {
+        Self {
+            base: format!("{ROOT}/run/*"),
         }
     }
 
@@ -105,5 +118,7 @@ mod tests {
             Some((Role::Seeder, 77))
         );
         assert_eq!(parse_lobby_token("agritrain/lobby/plough/01"), None);
+        assert_eq!(Keys::every_run().up(1), "agritrain/run/*/node/1/up");
+        assert_eq!(configure_all(), "agritrain/lobby/*/*/configure");
     }
 }
