@@ -28,10 +28,11 @@ enum Command {
         /// Run the whole train in this process (the single-process reference).
         #[arg(long)]
         in_process: bool,
-        /// Print nothing but errors.
+        /// Print nothing but errors (and the warning of an insecure --no-spawn run).
         #[arg(long)]
         quiet: bool,
-        /// Zenoh endpoint to listen on (default tcp/127.0.0.1:0 when starting the nodes here).
+        /// Zenoh endpoint to listen on (default tcp/127.0.0.1:0 when starting the nodes
+        /// here, tcp/0.0.0.0:7447 with --no-spawn; tls/ with --secure).
         #[arg(long, value_name = "ENDPOINT")]
         listen: Vec<String>,
         /// Zenoh endpoint to connect to (a router, or another peer).
@@ -43,6 +44,11 @@ enum Command {
         /// A zenoh config file (JSON5) for routers, TLS and authentication.
         #[arg(long, value_name = "FILE")]
         zenoh_config: Option<PathBuf>,
+        /// The coordinator's identity folder made by `coordinator certs` (DIR/coordinator):
+        /// TLS with the run's CA and its access control, tls/ endpoints only. Nodes started
+        /// here get the unit folders beside it (DIR/unit-0 …). See docs/security.md.
+        #[arg(long, value_name = "DIR")]
+        secure: Option<PathBuf>,
         /// How long to wait for every node to appear [s] (default 30, or 300 with --no-spawn).
         #[arg(long, value_name = "SECONDS")]
         node_timeout: Option<f64>,
@@ -54,11 +60,24 @@ enum Command {
         #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
         rerun: Vec<String>,
     },
+    /// Make a run's private CA and one identity folder per participant (for --secure).
+    Certs {
+        /// Where: DIR/coordinator, DIR/unit-0 … DIR/unit-{N-1}, DIR/ca (the CA's key,
+        /// needed by no participant), DIR/README.txt.
+        dir: PathBuf,
+        /// Number of units in the train (N).
+        #[arg(long, value_name = "N", default_value_t = 3)]
+        units: u32,
+        /// Replace the certificates already in DIR.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Certs { dir, units, force } => certs(&dir, units, force),
         Command::Run {
             scenario,
             out,
@@ -68,6 +87,7 @@ fn main() -> ExitCode {
             connect,
             no_spawn,
             zenoh_config,
+            secure,
             node_timeout,
             step_timeout,
             rerun,
@@ -95,17 +115,31 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
+            let scheme = if secure.is_some() { "tls" } else { "tcp" };
             let listen =
                 if listen.is_empty() && zenoh_config.is_none() && (!no_spawn || connect.is_empty())
                 {
                     vec![if no_spawn {
-                        "tcp/0.0.0.0:7447".to_string()
+                        format!("{scheme}/0.0.0.0:7447")
                     } else {
-                        "tcp/127.0.0.1:0".to_string()
+                        format!("{scheme}/127.0.0.1:0")
                     }]
                 } else {
                     listen
                 };
+            if no_spawn && secure.is_none() && !in_process {
+                eprintln!(
+                    "warning: this run is not secured: anyone who can reach its listening port can \
+                     join the run, see every message and inject messages of their own{}. Make \
+                     certificates with `coordinator certs DIR` and run with --secure \
+                     DIR/coordinator (docs/security.md).",
+                    if zenoh_config.is_some() {
+                        " (unless your --zenoh-config sets up TLS and access control)"
+                    } else {
+                        ""
+                    }
+                );
+            }
             let opts = coordinator::RunOptions {
                 scenario,
                 out,
@@ -116,6 +150,7 @@ fn main() -> ExitCode {
                         listen,
                         connect,
                         config_file: zenoh_config,
+                        secure,
                     },
                     spawn: !no_spawn,
                     node_timeout,
@@ -130,6 +165,27 @@ fn main() -> ExitCode {
                     ExitCode::FAILURE
                 }
             }
+        }
+    }
+}
+
+/// `coordinator certs`: make the folders and say what they are for.
+fn certs(dir: &std::path::Path, units: u32, force: bool) -> ExitCode {
+    match net::secure::issue(dir, units, force) {
+        Ok(issued) => {
+            for (who, folder) in &issued.folders {
+                println!("{}: {}", folder.display(), who.common_name());
+            }
+            println!(
+                "{}: the CA's private key, needed by no participant (see {})",
+                issued.ca_key.display(),
+                dir.join("README.txt").display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
         }
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! The zenoh plumbing that nodes and the coordinator share, in one place: session set-up
 //! ([`open`]), the one receive queue ([`Inbox`]), ids ([`random_id`]), lockstep
-//! publishers ([`publisher`], [`send`]), and the conversions between `dynamics` values
+//! publishers ([`publisher`], [`send`]), wire security ([`secure`]: TLS with the
+//! run's own CA, access control), and the conversions between `dynamics` values
 //! and their `proto` wire forms ([`Wire`], [`UnitConfig`]): converted at the edge, one
 //! place each. See `docs/protocol.md`.
 
@@ -11,6 +12,7 @@ mod edge;
 mod id;
 mod inbox;
 mod publish;
+pub mod secure;
 mod session;
 
 pub use config::UnitConfig;

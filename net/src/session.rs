@@ -1,6 +1,6 @@
 //! Zenoh sessions as agritrain uses them: peers on explicit endpoints, no multicast
 //! scouting, gossip so that peers link directly, and a short lease so a frozen peer is
-//! noticed.
+//! noticed; with an identity, TLS and access control (`net::secure`).
 
 use anyhow::Context;
 use std::path::PathBuf;
@@ -14,6 +14,10 @@ pub struct NetOptions {
     /// A zenoh config file (JSON5) for routers, TLS, authentication; the options above
     /// are applied on top of it.
     pub config_file: Option<PathBuf>,
+    /// An identity folder made by `coordinator certs`: TLS with mutual authentication
+    /// against the run's CA and the run's access control (`net::secure`); every
+    /// endpoint must then be `tls/`.
+    pub secure: Option<PathBuf>,
 }
 
 /// Transport lease [ms]: a peer silent this long is taken for dead.
@@ -55,6 +59,9 @@ pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
             "connect/timeout_ms",
             &CONNECT_TIMEOUT_MS.to_string(),
         )?;
+    }
+    if let Some(dir) = &opts.secure {
+        crate::secure::apply(&mut c, dir, &opts.listen, &opts.connect)?;
     }
     Ok(c)
 }

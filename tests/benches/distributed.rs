@@ -25,7 +25,7 @@ fn round_trip() -> (f64, f64) {
     let b = net::open(&NetOptions {
         listen: vec!["tcp/127.0.0.1:0".into()],
         connect: vec![ep],
-        config_file: None,
+        ..Default::default()
     })
     .unwrap();
     let (ping, pong) = ("bench/ping", "bench/pong");
@@ -101,7 +101,7 @@ fn main() {
                 let s = net::open(&NetOptions {
                     listen: vec!["tcp/127.0.0.1:0".into()],
                     connect: vec![ep],
-                    config_file: None,
+                    ..Default::default()
                 })
                 .unwrap();
                 node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30)).unwrap();

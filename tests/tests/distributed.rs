@@ -31,7 +31,7 @@ fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<
                 let s = net::open(&NetOptions {
                     listen: vec!["tcp/127.0.0.1:0".into()],
                     connect: vec![ep],
-                    config_file: None,
+                    ..Default::default()
                 })?;
                 let r = node::runtime::serve(&s, role, net::random_id(), Duration::from_secs(30));
                 let _ = s.close().wait();
@@ -200,7 +200,7 @@ fn garbage_and_foreign_messages_change_nothing() {
         let s = net::open(&NetOptions {
             listen: vec!["tcp/127.0.0.1:0".into()],
             connect: vec![ep2],
-            config_file: None,
+            ..Default::default()
         })
         .unwrap();
         let foreign = proto::RunId(engine_run_other());

@@ -28,7 +28,8 @@ pub fn bin_dir() -> PathBuf {
 }
 
 impl Children {
-    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`.
+    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`,
+    /// with the identity folder `secure` if given.
     pub fn spawn(
         &mut self,
         dir: &Path,
@@ -36,6 +37,7 @@ impl Children {
         id: u64,
         endpoints: &[String],
         name: &str,
+        secure: Option<&Path>,
     ) -> anyhow::Result<()> {
         let exe = dir.join(role.binary());
         anyhow::ensure!(
@@ -48,9 +50,17 @@ impl Children {
         for e in endpoints {
             cmd.arg("--connect").arg(e);
         }
+        if let Some(identity) = secure {
+            cmd.arg("--secure").arg(identity);
+        }
+        let listen = if secure.is_some() {
+            "tls/127.0.0.1:0"
+        } else {
+            "tcp/127.0.0.1:0"
+        };
         cmd.args([
             "--listen",
-            "tcp/127.0.0.1:0",
+            listen,
             "--id",
             &format!("{id:016x}"),
             "--wait",

@@ -80,6 +80,20 @@ impl Lockstep {
             Some(s) => s,
             None => net::open(&opts.net)?,
         };
+        let identities = match &opts.net.secure {
+            Some(dir) => {
+                let me = super::secure::coordinator(dir, scenario.units.len())?;
+                if opts.spawn {
+                    super::secure::unit_folders(&me, scenario.units.len())?
+                        .into_iter()
+                        .map(Some)
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            }
+            None => vec![None; scenario.units.len()],
+        };
         let run = net::new_run_id();
         let keys = Keys::new(run);
         let mut inbox = Inbox::new("coordinator");
@@ -106,10 +120,11 @@ impl Lockstep {
             roles
                 .iter()
                 .zip(&scenario.units)
-                .map(|(&role, u)| {
+                .zip(&identities)
+                .map(|((&role, u), identity)| {
                     let id = net::random_id();
                     children
-                        .spawn(&dir, role, id, &endpoints, &u.name)
+                        .spawn(&dir, role, id, &endpoints, &u.name, identity.as_deref())
                         .map(|_| Some(id))
                 })
                 .collect::<anyhow::Result<_>>()?

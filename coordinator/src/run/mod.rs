@@ -1,7 +1,7 @@
 //! Running a scenario: the drive loop ([`drive`]) steps an [`Engine`] — the whole train
 //! in this process ([`inprocess`]) or one node per unit over zenoh in lockstep
-//! ([`lockstep`], which starts the nodes with [`launch`]) — and hands every output
-//! instant to the sinks.
+//! ([`lockstep`], which starts the nodes with [`launch`], secured by the identities of
+//! [`secure`]) — and hands every output instant to the sinks.
 
 pub mod drive;
 pub mod folder;
@@ -9,6 +9,7 @@ pub mod inprocess;
 pub mod launch;
 pub mod lockstep;
 pub mod progress;
+pub mod secure;
 
 pub use drive::{Engine, Report};
 pub use folder::run_dir;
