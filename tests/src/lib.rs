@@ -1,5 +1,7 @@
 //! Shared helpers of the integration tests.
 
+pub mod netns;
+
 use std::path::{Path, PathBuf};
 
 /// The workspace root.

@@ -445,3 +445,271 @@ fn binaries_answer_help_and_reject_bad_arguments() {
         );
     }
 }
+
+// ---- wire security (docs/security.md) -------------------------------------------------
+
+/// `coordinator certs DIR --units 3` with the real binary.
+fn make_certs(dir: &Path) {
+    let out = std::process::Command::new(binaries().join("coordinator"))
+        .arg("certs")
+        .arg(dir)
+        .args(["--units", "3"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "coordinator certs: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Stdout and stderr of a process into `log`.out and `log`.err.
+fn logged(mut c: std::process::Command, log: &Path) -> std::process::Command {
+    let file = |ext: &str| std::fs::File::create(log.with_extension(ext)).unwrap();
+    c.stdin(std::process::Stdio::null())
+        .stdout(file("out"))
+        .stderr(file("err"));
+    c
+}
+
+/// Everything the processes of a test wrote, for a failure message.
+fn logs(dir: &Path) -> String {
+    let mut all = String::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if matches!(p.extension().and_then(|x| x.to_str()), Some("out" | "err")) {
+            all.push_str(&format!("--- {}\n{}\n", p.display(), text(&p)));
+        }
+    }
+    all
+}
+
+/// Wait up to `limit` for a process to exit; kill it and fail past that.
+fn wait_exit(
+    child: &mut std::process::Child,
+    limit: Duration,
+    what: &str,
+) -> std::process::ExitStatus {
+    let deadline = std::time::Instant::now() + limit;
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if std::time::Instant::now() >= deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Wait up to `limit` until the file `path` contains `needle`.
+fn wait_for_text(path: &Path, needle: &str, limit: Duration) -> bool {
+    let deadline = std::time::Instant::now() + limit;
+    while std::time::Instant::now() < deadline {
+        if std::fs::read_to_string(path).is_ok_and(|t| t.contains(needle)) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
+}
+
+/// A golden scenario (a few seconds simulated) copied into `dir`.
+fn golden_scenario(dir: &Path) -> PathBuf {
+    let path = dir.join("straight.toml");
+    std::fs::copy(root().join("tests/golden/straight.toml"), &path).unwrap();
+    path
+}
+
+/// `coordinator run --in-process` with the real binary.
+fn reference_run(scenario: &Path, out: &Path) {
+    let status = coordinator_cmd(scenario, out)
+        .args(["--in-process", "--rerun", "off"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+const NODES: [&str; 3] = ["tractor-node", "hopper-node", "seeder-node"];
+
+/// The secure coordinator in namespace side 0, waiting for nodes; returns its number in
+/// the pair once it listens.
+fn start_secure_coordinator(
+    pair: &mut netns::Pair,
+    scenario: &Path,
+    out: &Path,
+    identity: &Path,
+    node_timeout: &str,
+    dir: &Path,
+) -> usize {
+    let mut c = pair.command(0, &binaries().join("coordinator"));
+    c.arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .arg("--secure")
+        .arg(identity)
+        .args([
+            "--no-spawn",
+            "--rerun",
+            "off",
+            "--node-timeout",
+            node_timeout,
+        ])
+        .arg("--listen")
+        .arg(format!("tls/{}:7447", netns::ADDRESSES[0]));
+    let log = dir.join("coordinator");
+    let n = pair.adopt(logged(c, &log).spawn().unwrap());
+    assert!(
+        wait_for_text(
+            &log.with_extension("out"),
+            "waiting up to",
+            Duration::from_secs(30)
+        ),
+        "the coordinator did not start listening:\n{}",
+        logs(dir)
+    );
+    n
+}
+
+/// A node binary in namespace side 1 with the identity folder `identity`.
+fn start_secure_node(pair: &mut netns::Pair, binary: &str, identity: &Path, dir: &Path) -> usize {
+    let mut c = pair.command(1, &binaries().join(binary));
+    c.arg("--secure")
+        .arg(identity)
+        .arg("--connect")
+        .arg(format!("tls/{}:7447", netns::ADDRESSES[0]))
+        .arg("--listen")
+        .arg(format!("tls/{}:0", netns::ADDRESSES[1]))
+        .args(["--wait", "60"]);
+    pair.adopt(logged(c, &dir.join(binary)).spawn().unwrap())
+}
+
+/// A pair of network namespaces, or `None` (with the reason printed) where they cannot
+/// be made.
+fn namespaces() -> Option<netns::Pair> {
+    match netns::Pair::new() {
+        Ok(p) => Some(p),
+        Err(why) => {
+            eprintln!("skipped: {why}");
+            None
+        }
+    }
+}
+
+#[test]
+fn secure_run_across_two_network_namespaces_matches_the_reference() {
+    let Some(mut pair) = namespaces() else {
+        return;
+    };
+    let dir = scratch("netns-secure");
+    let certs = dir.join("certs");
+    make_certs(&certs);
+    let scenario = golden_scenario(&dir);
+    let reference = dir.join("ref");
+    reference_run(&scenario, &reference);
+    let out = dir.join("dist");
+    let identity = certs.join("coordinator");
+    let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "60", &dir);
+    let nodes: Vec<usize> = NODES
+        .iter()
+        .enumerate()
+        .map(|(i, b)| start_secure_node(&mut pair, b, &certs.join(format!("unit-{i}")), &dir))
+        .collect();
+    let status = wait_exit(pair.child(c), Duration::from_secs(120), "the coordinator");
+    assert!(status.success(), "coordinator: {status}\n{}", logs(&dir));
+    for (n, name) in nodes.into_iter().zip(NODES) {
+        let status = wait_exit(pair.child(n), Duration::from_secs(20), name);
+        assert!(status.success(), "{name}: {status}\n{}", logs(&dir));
+    }
+    assert_same(&reference, &out);
+    // Secure and not: the coordinator warned of nothing.
+    assert!(!text(&dir.join("coordinator.err")).contains("not secured"));
+}
+
+#[test]
+fn a_node_of_another_ca_cannot_join_across_network_namespaces() {
+    let Some(mut pair) = namespaces() else {
+        return;
+    };
+    let dir = scratch("netns-foreign");
+    let (certs, foreign) = (dir.join("certs"), dir.join("foreign"));
+    make_certs(&certs);
+    make_certs(&foreign);
+    let scenario = golden_scenario(&dir);
+    let identity = certs.join("coordinator");
+    let out = dir.join("dist");
+    let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "5", &dir);
+    // The tractor's identity comes from another run's CA; the others are this run's.
+    let tractor = start_secure_node(&mut pair, NODES[0], &foreign.join("unit-0"), &dir);
+    for (i, b) in NODES.iter().enumerate().skip(1) {
+        start_secure_node(&mut pair, b, &certs.join(format!("unit-{i}")), &dir);
+    }
+    let status = wait_exit(pair.child(c), Duration::from_secs(60), "the coordinator");
+    assert!(!status.success());
+    let err = text(&dir.join("coordinator.err"));
+    assert!(
+        err.contains("no node appeared within 5 s for unit 0 (tractor, a tractor-node)")
+            && !err.contains("unit 1"),
+        "{}",
+        logs(&dir)
+    );
+    let status = wait_exit(pair.child(tractor), Duration::from_secs(30), "the tractor");
+    assert!(!status.success(), "the foreign tractor-node: {status}");
+}
+
+#[test]
+fn secure_local_run_matches_the_reference() {
+    let dir = scratch("secure-local");
+    let certs = dir.join("certs");
+    make_certs(&certs);
+    let scenario = golden_scenario(&dir);
+    let reference = dir.join("ref");
+    reference_run(&scenario, &reference);
+    // The coordinator starts the nodes with the unit folders beside its own.
+    let out = dir.join("dist");
+    let status = coordinator_cmd(&scenario, &out)
+        .arg("--secure")
+        .arg(certs.join("coordinator"))
+        .args(["--rerun", "off"])
+        .status()
+        .unwrap();
+    assert!(status.success(), "coordinator exited with {status}");
+    assert_same(&reference, &out);
+    // A unit's identity is not the coordinator's.
+    let out = coordinator_cmd(&scenario, &dir.join("wrong"))
+        .arg("--secure")
+        .arg(certs.join("unit-0"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not the coordinator's"));
+}
+
+#[test]
+fn an_open_no_spawn_run_warns_and_a_secure_one_does_not() {
+    let dir = scratch("warning");
+    let certs = dir.join("certs");
+    make_certs(&certs);
+    let scenario = golden_scenario(&dir);
+    for (secure, listen) in [(false, "tcp/127.0.0.1:0"), (true, "tls/127.0.0.1:0")] {
+        let mut c = coordinator_cmd(&scenario, &dir.join("run"));
+        c.args(["--no-spawn", "--node-timeout", "0.5", "--listen", listen]);
+        if secure {
+            c.arg("--secure").arg(certs.join("coordinator"));
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains("no node appeared"),
+            "{err}"
+        );
+        assert_eq!(
+            err.contains("anyone who can reach its listening port can join the run"),
+            !secure,
+            "{err}"
+        );
+    }
+}
