@@ -96,7 +96,8 @@ impl Identity {
             "{} is not a folder (give an identity folder made by `coordinator certs`, e.g. certs/unit-0)",
             dir.display()
         );
-        let dir = std::path::absolute(dir)?;
+        let dir =
+            std::path::absolute(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
         let ca_pem = files::read(&dir, CA)?;
         let cert_pem = files::read(&dir, CERT)?;
         let key_pem = files::read_text(&dir, KEY, true)?;

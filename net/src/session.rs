@@ -61,7 +61,7 @@ pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
         )?;
     }
     if let Some(dir) = &opts.secure {
-        crate::secure::apply(&mut c, dir, &opts.listen, &opts.connect)?;
+        crate::secure::apply(&mut c, dir)?;
     }
     Ok(c)
 }

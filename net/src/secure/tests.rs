@@ -194,6 +194,44 @@ fn the_table_allows_the_protocol_and_nothing_across_it() {
     }
 }
 
+#[test]
+fn secure_configs_take_tls_endpoints_only() {
+    let dir = certs("endpoints", 1);
+    let secure = Some(dir.join("unit-0"));
+    let opts = |listen: &str, connect: &[&str]| NetOptions {
+        listen: vec![listen.into()],
+        connect: connect.iter().map(|c| c.to_string()).collect(),
+        secure: secure.clone(),
+        ..NetOptions::default()
+    };
+    assert!(zenoh_config(&opts("tls/127.0.0.1:0", &["tls/10.0.0.1:7447"])).is_ok());
+    let err = zenoh_config(&opts("tls/127.0.0.1:0", &["tcp/10.0.0.1:7447"]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("\"tcp/10.0.0.1:7447\"") && err.contains("tls/10.0.0.1:7447"),
+        "{err}"
+    );
+    // Endpoints from a config file count too.
+    let file = dir.join("zenoh.json5");
+    std::fs::write(
+        &file,
+        r#"{ mode: "peer", listen: { endpoints: ["tcp/127.0.0.1:0"] } }"#,
+    )
+    .unwrap();
+    let from_file = NetOptions {
+        config_file: Some(file),
+        secure: secure.clone(),
+        ..NetOptions::default()
+    };
+    let err = zenoh_config(&from_file).unwrap_err().to_string();
+    assert!(
+        err.contains("tcp/127.0.0.1:0") && err.contains("listen/endpoints"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 // ---- zenoh sessions on loopback -------------------------------------------------------
 
 const RUN: &str = "agritrain/run/00000000000000ab";
