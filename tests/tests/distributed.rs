@@ -523,13 +523,24 @@ fn golden_scenario(dir: &Path) -> PathBuf {
     path
 }
 
-/// `coordinator run --in-process` with the real binary.
-fn reference_run(scenario: &Path, out: &Path) {
-    let status = coordinator_cmd(scenario, out)
+/// `coordinator run --in-process` with the real binary; returns `out`.
+fn reference_run(scenario: &Path, out: PathBuf) -> PathBuf {
+    let status = coordinator_cmd(scenario, &out)
         .args(["--in-process", "--rerun", "off"])
         .status()
         .unwrap();
     assert!(status.success());
+    out
+}
+
+/// A scratch folder for a secure test, a run's certificates in it and a golden
+/// scenario: (folder, certificates, scenario).
+fn secure_case(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let certs = dir.join("certs");
+    make_certs(&certs);
+    let scenario = golden_scenario(&dir);
+    (dir, certs, scenario)
 }
 
 const NODES: [&str; 3] = ["tractor-node", "hopper-node", "seeder-node"];
@@ -604,12 +615,8 @@ fn secure_run_across_two_network_namespaces_matches_the_reference() {
     let Some(mut pair) = namespaces() else {
         return;
     };
-    let dir = scratch("netns-secure");
-    let certs = dir.join("certs");
-    make_certs(&certs);
-    let scenario = golden_scenario(&dir);
-    let reference = dir.join("ref");
-    reference_run(&scenario, &reference);
+    let (dir, certs, scenario) = secure_case("netns-secure");
+    let reference = reference_run(&scenario, dir.join("ref"));
     let out = dir.join("dist");
     let identity = certs.join("coordinator");
     let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "60", &dir);
@@ -634,11 +641,9 @@ fn a_node_of_another_ca_cannot_join_across_network_namespaces() {
     let Some(mut pair) = namespaces() else {
         return;
     };
-    let dir = scratch("netns-foreign");
-    let (certs, foreign) = (dir.join("certs"), dir.join("foreign"));
-    make_certs(&certs);
+    let (dir, certs, scenario) = secure_case("netns-foreign");
+    let foreign = dir.join("foreign");
     make_certs(&foreign);
-    let scenario = golden_scenario(&dir);
     let identity = certs.join("coordinator");
     let out = dir.join("dist");
     let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "5", &dir);
@@ -662,12 +667,8 @@ fn a_node_of_another_ca_cannot_join_across_network_namespaces() {
 
 #[test]
 fn secure_local_run_matches_the_reference() {
-    let dir = scratch("secure-local");
-    let certs = dir.join("certs");
-    make_certs(&certs);
-    let scenario = golden_scenario(&dir);
-    let reference = dir.join("ref");
-    reference_run(&scenario, &reference);
+    let (dir, certs, scenario) = secure_case("secure-local");
+    let reference = reference_run(&scenario, dir.join("ref"));
     // The coordinator starts the nodes with the unit folders beside its own.
     let out = dir.join("dist");
     let status = coordinator_cmd(&scenario, &out)
@@ -690,10 +691,7 @@ fn secure_local_run_matches_the_reference() {
 
 #[test]
 fn an_open_no_spawn_run_warns_and_a_secure_one_does_not() {
-    let dir = scratch("warning");
-    let certs = dir.join("certs");
-    make_certs(&certs);
-    let scenario = golden_scenario(&dir);
+    let (dir, certs, scenario) = secure_case("warning");
     for (secure, listen) in [(false, "tcp/127.0.0.1:0"), (true, "tls/127.0.0.1:0")] {
         let mut c = coordinator_cmd(&scenario, &dir.join("run"));
         c.args(["--no-spawn", "--node-timeout", "0.5", "--listen", listen]);
