@@ -13,19 +13,25 @@ use std::time::Duration;
     about = "An agritrain unit node: integrates one unit of the train in lockstep with the others"
 )]
 struct Args {
-    /// Zenoh endpoint of the coordinator (or a router) to connect to, e.g. tcp/10.0.0.5:7447.
+    /// Zenoh endpoint of the coordinator (or a router) to connect to, e.g. tcp/10.0.0.5:7447
+    /// (tls/10.0.0.5:7447 with --secure).
     #[arg(
         long,
         value_name = "ENDPOINT",
         required_unless_present = "zenoh_config"
     )]
     connect: Vec<String>,
-    /// Endpoint this node listens on, so that its neighbours link to it directly.
-    #[arg(long, value_name = "ENDPOINT", default_value = "tcp/127.0.0.1:0")]
+    /// Endpoint this node listens on, so that its neighbours link to it directly
+    /// (default tcp/127.0.0.1:0, tls/127.0.0.1:0 with --secure).
+    #[arg(long, value_name = "ENDPOINT")]
     listen: Vec<String>,
     /// A zenoh config file (JSON5): routers, TLS, authentication.
     #[arg(long, value_name = "FILE")]
     zenoh_config: Option<PathBuf>,
+    /// This unit's identity folder made by `coordinator certs` (e.g. certs/unit-1): TLS
+    /// with the run's CA and its access control; endpoints must be tls/ (docs/security.md).
+    #[arg(long, value_name = "DIR")]
+    secure: Option<PathBuf>,
     /// Node id (hex) announced in the lobby; random by default.
     #[arg(long, value_name = "HEX", value_parser = parse_hex)]
     id: Option<u64>,
@@ -36,6 +42,18 @@ struct Args {
     /// How long to wait for a coordinator to configure this node [s].
     #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
     wait: f64,
+}
+
+/// A node's identity must be a unit's (which unit it may serve is the claim's business).
+fn check_identity(dir: &std::path::Path) -> anyhow::Result<net::secure::Identity> {
+    let identity = net::secure::Identity::load(dir)?;
+    anyhow::ensure!(
+        matches!(identity.who(), net::secure::Who::Unit(_)),
+        "--secure {}: this is {}'s identity; a node needs a unit's (unit-<i>)",
+        dir.display(),
+        identity.who()
+    );
+    Ok(identity)
 }
 
 fn parse_hex(s: &str) -> Result<u64, String> {
@@ -56,9 +74,21 @@ pub fn main(role: Role) -> ExitCode {
         );
         return ExitCode::from(2);
     };
+    let identity = match args.secure.as_deref().map(check_identity).transpose() {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: {}-node: {e:#}", role.as_str());
+            return ExitCode::from(2);
+        }
+    };
+    // The run token: a token file, else the one a spawning coordinator handed over,
+    // else the --secure identity's.
     let token = match (&args.token_file, RunToken::from_env()) {
         (Some(f), _) => RunToken::load(f),
-        (None, Ok(t)) => Ok(t.unwrap_or_else(RunToken::none)),
+        (None, Ok(Some(t))) => Ok(t),
+        (None, Ok(None)) => Ok(identity
+            .as_ref()
+            .map_or_else(RunToken::none, |i| RunToken::from_bytes(i.token()))),
         (None, Err(e)) => Err(e),
     };
     let token = match token {
@@ -68,14 +98,32 @@ pub fn main(role: Role) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // A secure node announces itself by its unit: the coordinator asks unit i of the
+    // node whose certificate is unit i's.
+    let id = args
+        .id
+        .unwrap_or_else(|| match identity.as_ref().map(|i| i.who()) {
+            Some(net::secure::Who::Unit(i)) => u64::from(i),
+            _ => net::random_id(),
+        });
+    let listen = if args.listen.is_empty() {
+        let scheme = if args.secure.is_some() { "tls" } else { "tcp" };
+        vec![format!("{scheme}/127.0.0.1:0")]
+    } else {
+        args.listen
+    };
     let opts = NetOptions {
-        listen: args.listen,
+        listen,
         connect: args.connect,
         config_file: args.zenoh_config,
+        secure: args.secure,
     };
-    let id = args.id.unwrap_or_else(net::random_id);
     let result = net::open(&opts).and_then(|session| {
-        let r = crate::runtime::serve(&session, role, id, wait, &token);
+        let unit = match identity.as_ref().map(|i| i.who()) {
+            Some(net::secure::Who::Unit(i)) => Some(i),
+            _ => None,
+        };
+        let r = crate::runtime::serve_as(&session, role, id, wait, &token, unit);
         let _ = zenoh::Wait::wait(session.close());
         r
     });

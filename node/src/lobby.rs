@@ -18,6 +18,8 @@ pub struct Lobby<'a> {
     pub role: Role,
     pub id: u64,
     pub token: &'a RunToken,
+    /// The only unit this node may serve (its certificate's), if any.
+    pub unit: Option<u32>,
 }
 
 /// A claim this node answered, waiting for its configuration.

@@ -28,11 +28,25 @@ pub fn serve(
     wait: Duration,
     token: &RunToken,
 ) -> anyhow::Result<()> {
+    serve_as(session, role, id, wait, token, None)
+}
+
+/// [`serve`], taking only a claim for unit `unit` if given (a `--secure` node holds
+/// that unit's certificate, and the access control lets it speak for no other).
+pub fn serve_as(
+    session: &Session,
+    role: Role,
+    id: u64,
+    wait: Duration,
+    token: &RunToken,
+    unit: Option<u32>,
+) -> anyhow::Result<()> {
     let lobby = Lobby {
         session,
         role,
         id,
         token,
+        unit,
     };
     let mut inbox = Inbox::new(&format!("{}-node {id:016x}", role.as_str()));
     inbox.subscribe(session, &lobby.key())?;

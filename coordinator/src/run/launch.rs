@@ -8,6 +8,14 @@ use proto::Role;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
+/// What a spawned node proves itself with: the run token, and its `--secure` identity
+/// folder if the run is secure.
+#[derive(Clone, Copy)]
+pub struct Credentials<'a> {
+    pub token: &'a RunToken,
+    pub secure: Option<&'a Path>,
+}
+
 /// A folder of mode 0700 for the sockets of a local run, removed when dropped.
 #[derive(Debug)]
 pub struct PrivateDir {
@@ -63,9 +71,10 @@ pub fn bin_dir() -> PathBuf {
 }
 
 impl Children {
-    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`
-    /// and holding `token`. A node listens beside the coordinator: on a unix socket in
-    /// the same private folder, or on a loopback port if the coordinator uses TCP.
+    /// Start the node binary for `role` with node id `id`, connecting to `endpoints`,
+    /// holding `token`, with the identity folder `secure` if given. A node listens
+    /// beside the coordinator: on a unix socket in the same private folder, or on a
+    /// loopback port (TLS with `secure`).
     pub fn spawn(
         &mut self,
         dir: &Path,
@@ -73,8 +82,9 @@ impl Children {
         id: u64,
         endpoints: &[String],
         name: &str,
-        token: &RunToken,
+        credentials: Credentials,
     ) -> anyhow::Result<()> {
+        let Credentials { token, secure } = credentials;
         let exe = dir.join(role.binary());
         anyhow::ensure!(
             exe.exists(),
@@ -86,18 +96,22 @@ impl Children {
         for e in endpoints {
             cmd.arg("--connect").arg(e);
         }
+        if let Some(identity) = secure {
+            cmd.arg("--secure").arg(identity);
+        }
         let listen = match endpoints
             .iter()
             .find_map(|e| e.strip_prefix("unixsock-stream/"))
         {
-            Some(sock) => {
+            Some(sock) if secure.is_none() => {
                 let folder = Path::new(sock).parent().unwrap_or(Path::new("/tmp"));
                 format!(
                     "unixsock-stream/{}",
                     folder.join(format!("{id:016x}.sock")).display()
                 )
             }
-            None => "tcp/127.0.0.1:0".to_string(),
+            _ if secure.is_some() => "tls/127.0.0.1:0".to_string(),
+            _ => "tcp/127.0.0.1:0".to_string(),
         };
         cmd.env(TOKEN_ENV, token.to_hex());
         cmd.args([

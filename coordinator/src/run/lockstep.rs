@@ -97,6 +97,22 @@ impl Lockstep {
             Some(s) => s,
             None => net::open(&opts.net)?,
         };
+        let mut secure_token = None;
+        let identities = match &opts.net.secure {
+            Some(dir) => {
+                let me = super::secure::coordinator(dir, scenario.units.len())?;
+                secure_token = Some(RunToken::from_bytes(me.token()));
+                if opts.spawn {
+                    super::secure::unit_folders(&me, scenario.units.len())?
+                        .into_iter()
+                        .map(Some)
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            }
+            None => vec![None; scenario.units.len()],
+        };
         let run = net::new_run_id();
         let keys = Keys::new(run);
         let mut inbox = Inbox::new("coordinator");
@@ -112,10 +128,12 @@ impl Lockstep {
         // Our own commands come back here; anyone else's is a forgery.
         inbox.subscribe(&session, &keys.control())?;
         let mut children = Children::default();
-        let token = if opts.spawn {
-            RunToken::random()?
-        } else {
-            opts.token.clone()
+        // Spawned nodes get a fresh token; others must hold the one given, or the
+        // --secure identity's.
+        let token = match secure_token {
+            _ if opts.spawn => RunToken::random()?,
+            Some(t) if opts.token.is_none() => t,
+            _ => opts.token.clone(),
         };
 
         // Discovery: free nodes announce themselves in the lobby and are claimed.
@@ -131,13 +149,27 @@ impl Lockstep {
             roles
                 .iter()
                 .zip(&scenario.units)
-                .map(|(&role, u)| {
+                .zip(&identities)
+                .map(|((&role, u), identity)| {
                     let id = net::random_id();
                     children
-                        .spawn(&dir, role, id, &endpoints, &u.name, &token)
+                        .spawn(
+                            &dir,
+                            role,
+                            id,
+                            &endpoints,
+                            &u.name,
+                            launch::Credentials {
+                                token: &token,
+                                secure: identity.as_deref(),
+                            },
+                        )
                         .map(|_| Some(id))
                 })
                 .collect::<anyhow::Result<_>>()?
+        } else if opts.net.secure.is_some() {
+            // A secure node announces itself by the unit of its certificate.
+            (0..roles.len() as u64).map(Some).collect()
         } else {
             vec![None; roles.len()]
         };
@@ -313,6 +345,8 @@ impl Lockstep {
                                     &key,
                                     "a token on a node's key went away, the node's is alive",
                                 );
+                            } else if let Some(reason) = self.last_words(i) {
+                                anyhow::bail!("the {} failed: {reason}", self.who(i));
                             } else {
                                 anyhow::bail!("the {} went away during step {step}", self.who(i));
                             }
@@ -366,6 +400,32 @@ impl Lockstep {
             }
         }
         Ok(got.into_iter().flatten().collect())
+    }
+
+    /// The `Failed` that node `i` sent before it went away, if it is still in the queue
+    /// (its token's withdrawal can overtake its last message).
+    fn last_words(&mut self, i: usize) -> Option<String> {
+        let keys = Keys::new(self.run);
+        let until = Instant::now() + Duration::from_millis(100);
+        while let Some(event) = self.inbox.next(until) {
+            let Event::Message { key, bytes } = event else {
+                continue;
+            };
+            if key != keys.up(i as u32) {
+                continue;
+            }
+            if let Some(Envelope {
+                sender: Sender::Unit(s),
+                body: Body::Failed { reason },
+                ..
+            }) = self.inbox.accept(&key, &bytes, Some(self.run))
+            {
+                if s as usize == i {
+                    return Some(reason);
+                }
+            }
+        }
+        None
     }
 
     /// A message on the control key: our own command coming back, an old copy, or a
