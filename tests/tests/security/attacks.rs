@@ -20,6 +20,8 @@ struct Outsider {
     run: RunId,
     seen: Seen,
     done: Arc<AtomicBool>,
+    /// Behind the access control the outsider sees nothing of the run: it guesses.
+    blind: bool,
 }
 
 impl Outsider {
@@ -36,6 +38,10 @@ impl Outsider {
 
     /// Wait until the run has gone `steps` steps (seen on the control key).
     fn wait_for_step(&self, steps: u64) -> Option<u64> {
+        if self.blind {
+            std::thread::sleep(Duration::from_millis(300));
+            return Some(steps);
+        }
         let began = std::time::Instant::now();
         while began.elapsed() < Duration::from_secs(60) && !self.done.load(Ordering::Relaxed) {
             let last = self.seen.lock().unwrap().iter().rev().find_map(|(k, b)| {
@@ -53,14 +59,102 @@ impl Outsider {
         None
     }
 
-    /// The last message seen on `key`, decoded, with its bytes.
+    /// The last message seen on `key`, decoded, with its bytes; a blind outsider makes
+    /// up a plausible one.
     fn last_on(&self, key: &str) -> Option<(Envelope, Vec<u8>)> {
         let seen = self.seen.lock().unwrap();
-        seen.iter()
+        let found = seen
+            .iter()
             .rev()
             .find(|(k, _)| k == key)
-            .map(|(_, b)| (proto::decode(b).unwrap(), b.clone()))
+            .map(|(_, b)| (proto::decode(b).unwrap(), b.clone()));
+        found.or_else(|| self.blind.then(|| self.guess(key)))
     }
+
+    /// A well-formed message for `key` at step 30.
+    fn guess(&self, key: &str) -> (Envelope, Vec<u8>) {
+        let stage = proto::Stage::new(proto::Evaluation::Step, proto::Phase::Stage(1));
+        let unit = |k: &str| -> u32 {
+            k.split('/')
+                .nth(4)
+                .and_then(|x| x.parse().ok())
+                .unwrap_or(1)
+        };
+        let (sender, body) = if key.ends_with("/forward") {
+            let motion = proto::HitchMotion {
+                position: [1.0; 3],
+                velocity: [2.0; 3],
+            };
+            let body = Body::Forward {
+                stage,
+                accel: Some([0.1; 3]),
+                motion: Some(motion),
+            };
+            (Sender::Unit(unit(key) - 1), body)
+        } else {
+            let load = proto::HitchLoad {
+                f0: [38804.0, 1.0, 2.0],
+                k: [[100.0; 3]; 3],
+            };
+            (Sender::Unit(unit(key)), Body::Backward { stage, load })
+        };
+        let env = Envelope::new(self.run, sender, 30, body);
+        let bytes = proto::encode(&env);
+        (env, bytes)
+    }
+}
+
+/// How the run's peers link: in the open, or `--secure` with a certificates folder
+/// made for one unit more than the train has (the outsider holds that extra unit's
+/// valid certificate of the run's CA, with its own access control switched off).
+#[derive(Clone)]
+enum Net {
+    Open,
+    Secure(PathBuf),
+}
+
+impl Net {
+    fn options(&self, who: net::secure::Who, connect: Vec<String>) -> NetOptions {
+        match self {
+            Net::Open => NetOptions {
+                listen: vec!["tcp/127.0.0.1:0".into()],
+                connect,
+                ..Default::default()
+            },
+            Net::Secure(certs) => NetOptions {
+                listen: vec!["tls/127.0.0.1:0".into()],
+                connect,
+                secure: Some(certs.join(who.folder())),
+                ..Default::default()
+            },
+        }
+    }
+}
+
+/// Node threads of a secure run, each with its unit's identity.
+fn start_secure_nodes(net: &Net, ep: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
+    roles
+        .iter()
+        .enumerate()
+        .map(|(i, &role)| {
+            let o = net.options(net::secure::Who::Unit(i as u32), vec![ep.to_string()]);
+            std::thread::spawn(move || {
+                let me = net::secure::Identity::load(o.secure.as_ref().unwrap())?;
+                let token = net::RunToken::from_bytes(me.token());
+                let s = net::open(&o)?;
+                let r = node::runtime::serve_as(
+                    &s,
+                    role,
+                    i as u64,
+                    Duration::from_secs(30),
+                    &token,
+                    Some(i as u32),
+                );
+                let _ = s.close().wait();
+                r
+            })
+        })
+        .collect()
 }
 
 /// How an attacked run ended: its error, or its output folder.
@@ -70,16 +164,42 @@ fn attacked_run(
     token: &net::RunToken,
     attack: impl FnOnce(&Outsider) + Send + 'static,
 ) -> Result<PathBuf, String> {
+    attacked_run_on(&Net::Open, path, out, token, attack)
+}
+
+fn attacked_run_on(
+    net: &Net,
+    path: &Path,
+    out: PathBuf,
+    token: &net::RunToken,
+    attack: impl FnOnce(&Outsider) + Send + 'static,
+) -> Result<PathBuf, String> {
+    use net::secure::Who;
     let s = Scenario::load(path).unwrap();
-    let (session, ep) = coordinator_session();
-    let nodes = start_nodes_with(&ep, &roles(&s), token);
     let opts = Options {
+        net: net.options(Who::Coordinator, vec![]),
         token: token.clone(),
         ..options()
     };
+    let session = net::open(&opts.net).unwrap();
+    let ep = net::locators(&session)[0].clone();
+    let nodes = match net {
+        Net::Open => start_nodes_with(&ep, &roles(&s), token),
+        Net::Secure(_) => start_secure_nodes(net, &ep, &roles(&s)),
+    };
     let mut engine = Lockstep::start(&s, &opts, Some(session)).map_err(|e| format!("{e:#}"))?;
+    let outsider_session = match net {
+        Net::Open => outsider_session(&ep),
+        Net::Secure(_) => {
+            let extra = Who::Unit(s.units.len() as u32);
+            let mut c = net::zenoh_config(&net.options(extra, vec![ep.clone()])).unwrap();
+            c.insert_json5("access_control/enabled", "false").unwrap();
+            zenoh::open(c).wait().unwrap()
+        }
+    };
     let outsider = Outsider {
-        session: outsider_session(&ep),
+        blind: matches!(net, Net::Secure(_)),
+        session: outsider_session,
         keys: Keys::new(engine.run_id()),
         run: engine.run_id(),
         seen: Arc::default(),
@@ -148,15 +268,40 @@ fn check(name: &str, reference: &Path, got: Result<PathBuf, String>, expect: Exp
     }
 }
 
+type Attack = Box<dyn FnOnce(&Outsider) + Send>;
+
 #[test]
 fn outsiders_cannot_change_results_silently() {
     let dir = scratch("attacks");
     let path = shortened("harmonic-steer", 4.0, &dir);
     let reference = run_in_process(&path, dir.join("ref"));
     let none = net::RunToken::none();
-    type Attack = Box<dyn FnOnce(&Outsider) + Send>;
-    let forged_run: &[&str] = &["did not send", "outside the run"];
-    let attacks: Vec<(&str, Attack, Expect)> = vec![
+    for (i, (name, attack, expect)) in attacks().into_iter().enumerate() {
+        let got = attacked_run(&path, dir.join(format!("attack-{i}")), &none, attack);
+        check(name, &reference, got, expect);
+    }
+}
+
+/// With --secure, none of the attacks reaches the run: every CSV is the undisturbed one.
+#[test]
+fn with_secure_no_attack_reaches_the_run() {
+    let dir = scratch("attacks-secure");
+    let path = shortened("harmonic-steer", 4.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let certs = dir.join("certs");
+    net::secure::issue(&certs, 4, false).unwrap();
+    let net = Net::Secure(certs);
+    let none = net::RunToken::none();
+    for (i, (name, attack, _)) in attacks().into_iter().enumerate() {
+        let got = attacked_run_on(&net, &path, dir.join(format!("attack-{i}")), &none, attack);
+        check(name, &reference, got, Expect::Unchanged);
+    }
+}
+
+/// The attacks of issue #13, each with what it may do to an open run.
+fn attacks() -> Vec<(&'static str, Attack, Expect)> {
+    let forged_run: &'static [&'static str] = &["did not send", "outside the run"];
+    vec![
         (
             "random bytes and foreign runs on every key",
             Box::new(|o: &Outsider| {
@@ -342,11 +487,7 @@ fn outsiders_cannot_change_results_silently() {
             }),
             Expect::Unchanged,
         ),
-    ];
-    for (i, (name, attack, expect)) in attacks.into_iter().enumerate() {
-        let got = attacked_run(&path, dir.join(format!("attack-{i}")), &none, attack);
-        check(name, &reference, got, expect);
-    }
+    ]
 }
 
 #[test]
