@@ -264,6 +264,13 @@ fn garbage_and_foreign_messages_change_nothing() {
         n.join().unwrap().unwrap();
     }
     assert!(sent > 100, "jammer sent {sent}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&text(&out.join("summary.json"))).unwrap();
+    let counted = &summary["run"]["dropped_messages"]["coordinator"];
+    assert!(
+        counted["foreign"].as_u64() > Some(0) && counted["other-run"].as_u64() > Some(0),
+        "summary.json: {counted}"
+    );
     let dropped: u64 = drops.values().sum();
     assert!(
         dropped > 0,
@@ -375,6 +382,21 @@ fn fault_run(
         .into_iter()
         .find(|(_, c)| c.contains("hopper-node"))
         .expect("hopper-node running");
+    // A local run opens no TCP port: the node listens on a unix socket in a folder only
+    // this user may enter, and gets its run token in its environment, not its arguments.
+    let listen = hopper.1.split("--listen ").nth(1).unwrap_or("");
+    let sock = listen
+        .strip_prefix("unixsock-stream/")
+        .unwrap_or_else(|| panic!("the node listens on {listen}"));
+    let folder = Path::new(sock.split(' ').next().unwrap()).parent().unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    let mode = std::fs::metadata(folder).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o700, "{}", folder.display());
+    assert!(
+        !hopper.1.contains("TOKEN") && !hopper.1.contains("token"),
+        "{}",
+        hopper.1
+    );
     fault(hopper.0);
     let out = child.wait_with_output().unwrap();
     let _ = std::process::Command::new("kill")
