@@ -175,14 +175,19 @@ fn main() -> ExitCode {
                     node_timeout,
                     step_timeout,
                     token,
+                    node_logs: None,
                 },
                 rerun,
             };
+            coordinator::run::interrupt::install();
             match coordinator::run(&opts) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e:#}");
-                    ExitCode::FAILURE
+                    match coordinator::run::interrupt::received() {
+                        Some(s) => ExitCode::from(coordinator::run::interrupt::exit_code(s)),
+                        None => ExitCode::FAILURE,
+                    }
                 }
             }
         }

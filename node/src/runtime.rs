@@ -68,6 +68,7 @@ pub fn serve_as(
                 0,
                 Body::Failed {
                     reason: format!("{e:#}"),
+                    waiting_on: None,
                 },
             );
             let _ = session
@@ -77,7 +78,16 @@ pub fn serve_as(
         }
     };
     drop(announced);
-    let result = node.run();
+    // A panic in the physics is a failure like any other: the coordinator hears why.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| node.run()))
+        .unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(anyhow::anyhow!("internal error (panic): {what}"))
+        });
     match &result {
         Ok(()) => {
             let drops = node.inbox.drops().counts();
@@ -91,6 +101,7 @@ pub fn serve_as(
             node.step,
             Body::Failed {
                 reason: format!("{e:#}"),
+                waiting_on: waiting_on(e),
             },
         ),
     }
@@ -114,6 +125,17 @@ enum Interrupt {
     /// The coordinator stopped the run: a normal end.
     #[error("stopped by the coordinator: {0}")]
     Stopped(String),
+    /// A neighbour stayed silent past the deadline.
+    #[error("{what}")]
+    Silent { unit: u32, what: String },
+}
+
+/// The unit a failed node waited for in vain, if that is why it failed.
+fn waiting_on(e: &anyhow::Error) -> Option<u32> {
+    match e.downcast_ref::<Interrupt>() {
+        Some(Interrupt::Silent { unit, .. }) => Some(*unit),
+        _ => None,
+    }
 }
 
 /// A configured node.
@@ -287,11 +309,17 @@ impl Node {
         let deadline = net::deadline(Duration::from_millis(limit_ms));
         loop {
             let Some(event) = self.inbox.next(deadline) else {
-                anyhow::bail!(
+                let what = format!(
                     "no message from {} for {} within {limit_ms} ms",
                     self.describe(from),
                     describe_places(awaited)
                 );
+                let unit = match from {
+                    From::Coordinator => anyhow::bail!(what),
+                    From::Ahead => self.index - 1,
+                    From::Behind => self.index + 1,
+                };
+                return Err(Interrupt::Silent { unit, what }.into());
             };
             let (key, bytes) = match event {
                 Event::Liveliness { key, alive: false } => {
@@ -377,7 +405,9 @@ impl Node {
 
     fn run(&mut self) -> anyhow::Result<()> {
         match self.run_steps() {
-            Err(e) if e.downcast_ref::<Interrupt>().is_some() => Ok(()),
+            Err(e) if matches!(e.downcast_ref::<Interrupt>(), Some(Interrupt::Stopped(_))) => {
+                Ok(())
+            }
             other => other,
         }
     }

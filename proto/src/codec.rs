@@ -181,6 +181,7 @@ mod tests {
                 3,
                 Body::Failed {
                     reason: "singular".into(),
+                    waiting_on: None,
                 },
             ),
             env(

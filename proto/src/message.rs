@@ -156,9 +156,11 @@ pub enum Body {
         error: Option<ErrorSum>,
     },
     Sample(Box<Sample>),
-    /// The node cannot go on.
+    /// The node cannot go on. `waiting_on`: the unit whose message it waited for in
+    /// vain, if that is why, so that the coordinator can blame the first to go silent.
     Failed {
         reason: String,
+        waiting_on: Option<u32>,
     },
     /// The node stops on the coordinator's `Stop`: what it dropped, by kind.
     Bye {

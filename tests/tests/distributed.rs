@@ -437,7 +437,7 @@ fn check_files_hold_completed_steps(stderr: &str, csv: &Path) {
 
 /// Send `signal` to the hopper's node mid-run: the run must stop, naming the node and
 /// the last completed step, with every completed output on disk.
-fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str) {
+fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str, blamed: &str) {
     let (status, stderr, csv) = fault_run(name, step_timeout, |pid| {
         std::process::Command::new("kill")
             .args([signal, &pid.to_string()])
@@ -446,7 +446,15 @@ fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str) {
     });
     assert!(!status.success());
     assert!(
-        stderr.contains("hopper") && stderr.contains("last completed step"),
+        stderr.contains(blamed) && stderr.contains("last completed step"),
+        "{stderr}"
+    );
+    // The healthy nodes are not the first to speak: the coordinator's error is the
+    // only error line.
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert!(
+        errors[0].starts_with("error: ") && errors[0].contains(blamed),
         "{stderr}"
     );
     check_files_hold_completed_steps(&stderr, &csv);
@@ -454,12 +462,86 @@ fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str) {
 
 #[test]
 fn a_killed_node_stops_the_run_with_its_name() {
-    fault_stops_the_run("killed", "10", "-9");
+    fault_stops_the_run("killed", "10", "-9", "node of unit 1 (hopper, hopper-node)");
 }
 
 #[test]
 fn a_frozen_node_is_caught_by_the_deadline() {
-    fault_stops_the_run("frozen", "1", "-STOP");
+    // The first to miss a deadline is named; its neighbours are described as waiting on it.
+    fault_stops_the_run(
+        "frozen",
+        "1",
+        "-STOP",
+        "the node of unit 1 (hopper, hopper-node) is frozen or unreachable",
+    );
+}
+
+/// SIGINT or SIGTERM to the coordinator: it stops the nodes, writes summary.json
+/// (completed = false, with the reason) and the figures, and exits 128 + the signal.
+#[test]
+fn a_signal_to_the_coordinator_ends_the_run_cleanly() {
+    for (signal, code) in [("-TERM", 143), ("-INT", 130)] {
+        let dir = scratch(&format!("signal{signal}"));
+        let path = shortened("harmonic-steer", 60.0, &dir);
+        let out = dir.join("run");
+        let child = coordinator_cmd(&path, &out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let csv = out.join("timeseries.csv");
+        let began = std::time::Instant::now();
+        while std::fs::read_to_string(&csv)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+            < 20
+        {
+            assert!(
+                began.elapsed() < Duration::from_secs(120),
+                "the run did not get going"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let nodes = children_of(child.id());
+        assert_eq!(nodes.len(), 3, "{nodes:?}");
+        std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        let stopped = std::time::Instant::now();
+        let result = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(code), "{stderr}");
+        assert!(stopped.elapsed() < Duration::from_secs(5), "{stderr}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&text(&out.join("summary.json"))).unwrap();
+        assert_eq!(summary["run"]["completed"], false, "{summary}");
+        let name = if signal == "-TERM" {
+            "SIGTERM"
+        } else {
+            "SIGINT"
+        };
+        assert!(
+            summary["run"]["stopped_by"]
+                .as_str()
+                .unwrap()
+                .contains(name),
+            "{summary}"
+        );
+        for figure in ["fig6-wheel-speeds.png", "fig7-cm-velocities.png"] {
+            assert!(out.join(figure).exists(), "{figure} missing");
+        }
+        // The nodes were stopped, not orphaned.
+        for (pid, _) in nodes {
+            assert!(
+                !Path::new(&format!("/proc/{pid}")).exists()
+                    || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                        .unwrap_or_default()
+                        .contains(") Z"),
+                "node {pid} outlived the coordinator"
+            );
+        }
+        check_files_hold_completed_steps(&stderr, &csv);
+    }
 }
 
 #[test]

@@ -132,6 +132,7 @@ pub fn claim_nodes(
         if let Some((name, status)) = children.exited() {
             anyhow::bail!("the node process for unit {name} exited during start-up ({status})");
         }
+        super::interrupt::check()?;
         let wait_until = deadline.min(Instant::now() + Duration::from_millis(100));
         match inbox.next(wait_until) {
             Some(Event::Liveliness { key, alive }) => match keys::parse_lobby_token(&key) {
@@ -184,7 +185,7 @@ pub fn claim_nodes(
                         passed_over.push(node);
                         units[i] = Unit::Open;
                     }
-                    Body::Failed { reason } => {
+                    Body::Failed { reason, .. } => {
                         note(&mut notes, format!("node {node:016x} failed: {reason}"));
                         passed_over.push(node);
                         units[i] = Unit::Open;

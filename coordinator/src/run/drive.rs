@@ -34,12 +34,25 @@ pub struct Report {
 
 /// A run that stopped early: the error, and what was completed and is on disk.
 #[derive(Debug, thiserror::Error)]
-#[error("{error:#} (last completed step {steps} at t = {last_time} s; {rows} rows on disk)")]
+#[error("{error:#} (last completed step {steps} at t = {} s; {rows} rows on disk)", seconds(*last_time, *step))]
 pub struct Failed {
     pub error: anyhow::Error,
     pub steps: u64,
     pub rows: u64,
     pub last_time: f64,
+    /// The schedule's step, which sets how many decimals a time is printed with.
+    pub step: f64,
+}
+
+/// A time printed to the precision of the step (0.01 s → "1.90", not 1.9000000000000001).
+pub fn seconds(t: f64, step: f64) -> String {
+    let decimals = (0..=9)
+        .find(|&d| {
+            let scaled = step * 10f64.powi(d);
+            (scaled - scaled.round()).abs() <= 1e-9 * scaled.abs().max(1.0)
+        })
+        .unwrap_or(9) as usize;
+    format!("{t:.decimals$}")
 }
 
 /// Run the schedule, making the rows of `columns`. Sinks are finished whatever
@@ -66,6 +79,7 @@ pub fn drive(
     let result = (|| -> anyhow::Result<()> {
         emit(engine, sinks)?;
         while let Some(h) = planner.next_step() {
+            super::interrupt::check()?;
             let decision = engine.step(h, &planner)?;
             let p = planner.record(decision);
             if decision.accept {
@@ -89,6 +103,7 @@ pub fn drive(
         steps: planner.steps(),
         rows,
         last_time: planner.time(),
+        step: schedule.step,
     };
     match (result, finish_error) {
         (Err(e), _) | (Ok(()), Some(e)) => Err(failed(e)),

@@ -52,6 +52,10 @@ impl Drop for PrivateDir {
 #[derive(Default)]
 pub struct Children {
     procs: Vec<(String, Child)>,
+    /// Where each node's stderr goes (`<name>.log`); the terminal if `None`. The
+    /// coordinator reports what matters: a node's own lines would come first and blame
+    /// the wrong party.
+    pub log_dir: Option<PathBuf>,
 }
 
 /// Where the node binaries are: beside the running executable (cargo puts every
@@ -123,6 +127,17 @@ impl Children {
             "60",
         ]);
         cmd.stdin(Stdio::null());
+        if let Some(dir) = &self.log_dir {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+            let log = dir.join(format!("{name}.log"));
+            let file = std::fs::File::create(&log)
+                .map_err(|e| anyhow::anyhow!("creating {}: {e}", log.display()))?;
+            cmd.stderr(file);
+        }
+        // Its own process group: a Ctrl-C at the terminal reaches the coordinator only,
+        // which stops the nodes through the protocol and writes what it has.
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
         let child = cmd
             .spawn()
             .map_err(|e| anyhow::anyhow!("starting {}: {e}", exe.display()))?;
@@ -132,9 +147,28 @@ impl Children {
 
     /// The first child that has exited, with its status.
     pub fn exited(&mut self) -> Option<(String, std::process::ExitStatus)> {
+        self.exited_but(|_| false)
+    }
+
+    /// The first child that has exited, of those that `known` does not already explain.
+    pub fn exited_but(
+        &mut self,
+        known: impl Fn(&str) -> bool,
+    ) -> Option<(String, std::process::ExitStatus)> {
         self.procs
             .iter_mut()
+            .filter(|(n, _)| !known(n))
             .find_map(|(n, c)| c.try_wait().ok().flatten().map(|s| (n.clone(), s)))
+    }
+
+    /// Kill the child of unit `name` now (it is frozen or unreachable).
+    pub fn kill(&mut self, name: &str) {
+        for (n, c) in &mut self.procs {
+            if n == name {
+                let _ = c.kill();
+                let _ = c.wait();
+            }
+        }
     }
 
     /// Wait up to `grace` for every child to exit by itself, then kill the rest.

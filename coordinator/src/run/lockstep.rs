@@ -18,8 +18,13 @@ use zenoh::{Session, Wait};
 
 /// How long the coordinator asks the network whether a vanished node token is really gone.
 const LIVELINESS_CHECK: Duration = Duration::from_millis(300);
+/// How much longer than a node the coordinator waits for an answer (the nodes' own
+/// deadline is the step timeout), so that a node's report of a silent neighbour comes first.
+const REPORT_MARGIN: Duration = Duration::from_millis(500);
+/// How long the coordinator gathers further reports after the first node failed waiting.
+const SETTLE: Duration = Duration::from_millis(300);
 /// How long the coordinator waits for the nodes' `Bye` after its `Stop`.
-const BYE_WAIT: Duration = Duration::from_secs(1);
+const BYE_WAIT: Duration = Duration::from_millis(500);
 
 /// Options of a distributed run.
 #[derive(Clone, Debug)]
@@ -33,6 +38,8 @@ pub struct Options {
     pub step_timeout: Duration,
     /// The run token the nodes must prove they hold (spawned nodes get a fresh one).
     pub token: RunToken,
+    /// Where spawned nodes write their stderr (`<unit>.log`); the terminal if `None`.
+    pub node_logs: Option<std::path::PathBuf>,
 }
 
 impl Default for Options {
@@ -46,6 +53,7 @@ impl Default for Options {
             node_timeout: Duration::from_secs(30),
             step_timeout: Duration::from_secs(10),
             token: RunToken::none(),
+            node_logs: None,
         }
     }
 }
@@ -128,6 +136,7 @@ impl Lockstep {
         // Our own commands come back here; anyone else's is a forgery.
         inbox.subscribe(&session, &keys.control())?;
         let mut children = Children::default();
+        children.log_dir = opts.node_logs.clone();
         // Spawned nodes get a fresh token; others must hold the one given, or the
         // --secure identity's.
         let token = match secure_token {
@@ -311,33 +320,39 @@ impl Lockstep {
         let keys = Keys::new(self.run);
         let n = self.peers.len();
         let mut got: Vec<Option<Body>> = vec![None; n];
-        let deadline = net::deadline(self.step_timeout);
+        // Nodes that failed waiting for a neighbour: whom, and what they said. The
+        // coordinator waits a little longer than the nodes do, so that their reports
+        // arrive first and the first to go silent is the one named.
+        let mut waiting: Vec<Option<(u32, String)>> = vec![None; n];
+        let mut settle: Option<Instant> = None;
+        let deadline = net::deadline(self.step_timeout + REPORT_MARGIN);
         let step = slot.step;
         while got.iter().any(Option::is_none) {
-            let wait_until = deadline.min(Instant::now() + Duration::from_millis(200));
+            let until = settle.map_or(deadline, |s| s.min(deadline));
+            if Instant::now() >= until {
+                return Err(self.blame(slot, &got, &waiting));
+            }
+            let wait_until = until.min(Instant::now() + Duration::from_millis(200));
             let (key, bytes) = match self.inbox.next(wait_until) {
                 None => {
-                    if let Some((name, status)) = self.children.exited() {
+                    let reported = |name: &str| {
+                        self.peers
+                            .iter()
+                            .zip(&waiting)
+                            .any(|(p, w)| p.name == name && w.is_some())
+                    };
+                    if let Some((name, status)) = self.children.exited_but(reported) {
                         anyhow::bail!(
                             "the node process of unit {name} exited ({status}) during step {step}"
                         );
                     }
-                    if Instant::now() >= deadline {
-                        let silent: Vec<String> = (0..n)
-                            .filter(|&i| got[i].is_none())
-                            .map(|i| self.who(i))
-                            .collect();
-                        anyhow::bail!(
-                            "no {:?} for step {step} within {:.1} s from {} (frozen or unreachable)",
-                            slot.place,
-                            self.step_timeout.as_secs_f64(),
-                            silent.join(", ")
-                        );
-                    }
+                    super::interrupt::check()?;
                     continue;
                 }
                 Some(Event::Liveliness { key, alive: false }) => {
                     match keys.index_of(&key).map(|i| i as usize) {
+                        // A node that reported why it failed goes away next: expected.
+                        Some(i) if i < n && waiting[i].is_some() => {}
                         Some(i) if i < n && key == keys.alive(i as u32) => {
                             if net::still_alive(&self.session, &key, LIVELINESS_CHECK) {
                                 self.inbox.drops().drop(
@@ -345,10 +360,20 @@ impl Lockstep {
                                     &key,
                                     "a token on a node's key went away, the node's is alive",
                                 );
-                            } else if let Some(reason) = self.last_words(i) {
-                                anyhow::bail!("the {} failed: {reason}", self.who(i));
                             } else {
-                                anyhow::bail!("the {} went away during step {step}", self.who(i));
+                                match self.last_words(i) {
+                                    Some((reason, Some(k))) if (k as usize) < n => {
+                                        waiting[i] = Some((k, reason));
+                                        settle.get_or_insert(Instant::now() + SETTLE);
+                                    }
+                                    Some((reason, _)) => {
+                                        anyhow::bail!("the {} failed: {reason}", self.who(i))
+                                    }
+                                    None => anyhow::bail!(
+                                        "the {} went away during step {step}",
+                                        self.who(i)
+                                    ),
+                                }
                             }
                         }
                         Some(_) => {
@@ -381,8 +406,19 @@ impl Lockstep {
                     continue;
                 }
             };
-            if let Body::Failed { reason } = &env.body {
-                anyhow::bail!("the {} failed: {reason}", self.who(i));
+            match &env.body {
+                Body::Failed {
+                    reason,
+                    waiting_on: Some(k),
+                } if (*k as usize) < n && got[i].is_none() => {
+                    waiting[i] = Some((*k, reason.clone()));
+                    settle.get_or_insert(Instant::now() + SETTLE);
+                    continue;
+                }
+                Body::Failed { reason, .. } => {
+                    anyhow::bail!("the {} failed: {reason}", self.who(i))
+                }
+                _ => {}
             }
             let (kind, at) = (env.body.kind(), env.step);
             let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
@@ -402,9 +438,62 @@ impl Lockstep {
         Ok(got.into_iter().flatten().collect())
     }
 
+    /// The error of a step that not every node answered: the first node to go silent is
+    /// named, and those that failed waiting for it are described as waiting on it.
+    fn blame(
+        &self,
+        slot: Slot,
+        got: &[Option<Body>],
+        waiting: &[Option<(u32, String)>],
+    ) -> anyhow::Error {
+        let n = got.len();
+        let silent: Vec<usize> = (0..n)
+            .filter(|&i| got[i].is_none() && waiting[i].is_none())
+            .collect();
+        // Follow who waits on whom to a node that is not itself waiting.
+        let root = |mut i: usize| {
+            for _ in 0..n {
+                match &waiting[i] {
+                    Some((k, _)) => i = *k as usize,
+                    None => break,
+                }
+            }
+            i
+        };
+        // The roots of the reported waits; with no report, every silent node.
+        let mut culprits: Vec<usize> = (0..n).filter(|&i| waiting[i].is_some()).map(root).collect();
+        if culprits.is_empty() {
+            culprits = silent;
+        }
+        culprits.sort_unstable();
+        culprits.dedup();
+        let names: Vec<String> = culprits.iter().map(|&i| self.who(i)).collect();
+        let waiters: Vec<String> = (0..n)
+            .filter_map(|i| {
+                let (k, _) = waiting[i].as_ref()?;
+                Some(format!(
+                    "unit {i} ({}) waited for unit {k} in vain",
+                    self.peers[i].name
+                ))
+            })
+            .collect();
+        let also = if waiters.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", waiters.join(", "))
+        };
+        anyhow::anyhow!(
+            "no {:?} for step {} within {:.1} s: the {} is frozen or unreachable{also}",
+            slot.place,
+            slot.step,
+            self.step_timeout.as_secs_f64(),
+            names.join(" and the ")
+        )
+    }
+
     /// The `Failed` that node `i` sent before it went away, if it is still in the queue
     /// (its token's withdrawal can overtake its last message).
-    fn last_words(&mut self, i: usize) -> Option<String> {
+    fn last_words(&mut self, i: usize) -> Option<(String, Option<u32>)> {
         let keys = Keys::new(self.run);
         let until = Instant::now() + Duration::from_millis(100);
         while let Some(event) = self.inbox.next(until) {
@@ -416,12 +505,12 @@ impl Lockstep {
             }
             if let Some(Envelope {
                 sender: Sender::Unit(s),
-                body: Body::Failed { reason },
+                body: Body::Failed { reason, waiting_on },
                 ..
             }) = self.inbox.accept(&key, &bytes, Some(self.run))
             {
                 if s as usize == i {
-                    return Some(reason);
+                    return Some((reason, waiting_on));
                 }
             }
         }
@@ -466,7 +555,13 @@ impl Lockstep {
             let _ = self.command(Body::Stop {
                 reason: reason.to_string(),
             });
-            self.collect_byes();
+            let heard = self.collect_byes();
+            // A node that said nothing to the Stop is frozen or cut off: no grace for it.
+            for (p, heard) in self.peers.iter().zip(heard) {
+                if !heard {
+                    self.children.kill(&p.name);
+                }
+            }
             self.children.shutdown(Duration::from_secs(5));
             if let Some(line) = self.inbox.drops().closing_line() {
                 eprintln!("{line}");
@@ -475,7 +570,8 @@ impl Lockstep {
     }
 
     /// The nodes' `Bye`s after a Stop, for up to [`BYE_WAIT`]: their drop counts.
-    fn collect_byes(&mut self) {
+    /// Returns which nodes answered.
+    fn collect_byes(&mut self) -> Vec<bool> {
         let keys = Keys::new(self.run);
         let deadline = Instant::now() + BYE_WAIT;
         let n = self.peers.len();
@@ -483,7 +579,7 @@ impl Lockstep {
         while heard.iter().any(|h| !h) {
             let Some(Event::Message { key, bytes }) = self.inbox.next(deadline) else {
                 if Instant::now() >= deadline {
-                    return;
+                    break;
                 }
                 continue;
             };
@@ -509,6 +605,7 @@ impl Lockstep {
                 _ => {}
             }
         }
+        heard
     }
 
     pub fn session(&self) -> &Session {

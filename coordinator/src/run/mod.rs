@@ -7,6 +7,7 @@ pub mod discovery;
 pub mod drive;
 pub mod folder;
 pub mod inprocess;
+pub mod interrupt;
 pub mod launch;
 pub mod lockstep;
 pub mod progress;
@@ -79,7 +80,11 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
             net::locators(&session).join(" --connect ")
         );
     }
-    let mut engine = Lockstep::start(&scenario, &opts.distributed, Some(session))?;
+    let distributed = lockstep::Options {
+        node_logs: Some(dir.join("nodes")),
+        ..opts.distributed.clone()
+    };
+    let mut engine = Lockstep::start(&scenario, &distributed, Some(session))?;
     let outcome = run_with(&scenario, &dir, &mut engine, &extras);
     engine.stop(if outcome.is_ok() {
         "run complete"
@@ -122,6 +127,7 @@ pub fn run_with(
         "wall_seconds": wall,
         "real_time_factor": scenario.schedule.duration / wall,
         "completed": result.is_ok(),
+        "stopped_by": result.as_ref().err().map(|e| format!("{:#}", e.error)),
         "dropped_messages": dropped,
     });
     sinks.summary.save()?;
@@ -132,7 +138,7 @@ pub fn run_with(
             scenario.name,
             report.steps,
             report.rows,
-            report.last_time,
+            drive::seconds(report.last_time, scenario.schedule.step),
             wall,
             scenario.schedule.duration / wall,
             dir.display()

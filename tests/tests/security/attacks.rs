@@ -466,6 +466,7 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
                     n,
                     Body::Failed {
                         reason: "forged".into(),
+                        waiting_on: None,
                     },
                 );
             }),
