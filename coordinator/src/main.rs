@@ -16,6 +16,8 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once per process: the size of the `run` variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario file (TOML).
@@ -53,6 +55,10 @@ enum Command {
         /// How long to wait for every node to appear [s] (default 30, or 300 with --no-spawn).
         #[arg(long, value_name = "SECONDS")]
         node_timeout: Option<f64>,
+        /// The transport lease [s]: a node silent this long is taken for dead (default
+        /// 3 across hosts, 0.8 when starting the nodes here).
+        #[arg(long, value_name = "SECONDS")]
+        lease: Option<f64>,
         /// How long to wait for every node's answer to one step [s].
         #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
         step_timeout: f64,
@@ -97,8 +103,16 @@ fn main() -> ExitCode {
             node_timeout,
             step_timeout,
             token_file,
+            lease,
             rerun,
         } => {
+            let lease = match lease.map(net::lease).transpose() {
+                Ok(l) => l,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
             let rerun = match rerun.split_first() {
                 None => coordinator::RerunTarget::default(),
                 Some((mode, arg)) => {
@@ -170,6 +184,7 @@ fn main() -> ExitCode {
                         connect,
                         config_file: zenoh_config,
                         secure,
+                        lease,
                     },
                     spawn: !no_spawn,
                     node_timeout,
@@ -181,12 +196,12 @@ fn main() -> ExitCode {
             };
             coordinator::run::interrupt::install();
             match coordinator::run(&opts) {
-                Ok(_) => ExitCode::SUCCESS,
+                Ok(_) => net::exit_now(0),
                 Err(e) => {
                     eprintln!("error: {e:#}");
                     match coordinator::run::interrupt::received() {
-                        Some(s) => ExitCode::from(coordinator::run::interrupt::exit_code(s)),
-                        None => ExitCode::FAILURE,
+                        Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
+                        None => net::exit_now(1),
                     }
                 }
             }

@@ -25,5 +25,8 @@ pub use edge::{Wire, WireError};
 pub use id::{deadline, new_run_id, random_id, MAX_WAIT};
 pub use inbox::{still_alive, Event, Inbox};
 pub use publish::{publisher, send, wait_matching};
-pub use session::{locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS, LEASE_MS};
+pub use session::{
+    close_within, exit_now, lease, locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS,
+    LEASE_MS, LOCAL_LEASE_MS,
+};
 pub use stream::{Stream, Verdict};

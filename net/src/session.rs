@@ -18,10 +18,29 @@ pub struct NetOptions {
     /// against the run's CA and the run's access control (`net::secure`); every
     /// endpoint must then be `tls/`.
     pub secure: Option<PathBuf>,
+    /// The transport lease: a peer silent this long is taken for dead and its links
+    /// and tokens are dropped ([`LEASE_MS`] if `None`; [`LOCAL_LEASE_MS`] for a local run).
+    pub lease: Option<std::time::Duration>,
 }
 
-/// Transport lease [ms]: a peer silent this long is taken for dead.
+/// Transport lease across hosts [ms], the default: long enough for a congested link.
 pub const LEASE_MS: u64 = 3000;
+/// Transport lease of a local run [ms] (unix sockets, one machine): a frozen node or
+/// coordinator is noticed within it.
+pub const LOCAL_LEASE_MS: u64 = 800;
+/// A lease of `v` seconds from the command line: between 0.1 s and 1 hour.
+pub fn lease(v: f64) -> Result<std::time::Duration, String> {
+    if v.is_finite() && (0.1..=3600.0).contains(&v) {
+        Ok(std::time::Duration::from_secs_f64(v))
+    } else {
+        Err(format!(
+            "--lease must be between 0.1 and 3600 seconds, not {v}"
+        ))
+    }
+}
+
+/// Keep-alive messages per lease (zenoh's default).
+const KEEP_ALIVES: u32 = 4;
 /// How long opening a session waits for its connect endpoints [ms].
 pub const CONNECT_TIMEOUT_MS: u64 = 10_000;
 
@@ -44,10 +63,18 @@ pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
             set(&mut c, "mode", r#""peer""#)?;
             set(&mut c, "scouting/multicast/enabled", "false")?;
             set(&mut c, "scouting/delay", "0")?;
-            set(&mut c, "transport/link/tx/lease", &LEASE_MS.to_string())?;
             c
         }
     };
+    if opts.config_file.is_none() || opts.lease.is_some() {
+        let lease = opts.lease.map_or(LEASE_MS, |l| l.as_millis().max(1) as u64);
+        set(&mut c, "transport/link/tx/lease", &lease.to_string())?;
+        set(
+            &mut c,
+            "transport/link/tx/keep_alive",
+            &KEEP_ALIVES.to_string(),
+        )?;
+    }
     if !opts.listen.is_empty() {
         set(&mut c, "listen/endpoints", &list(&opts.listen))?;
     }
@@ -89,4 +116,26 @@ pub fn locators(session: &Session) -> Vec<String> {
         .iter()
         .map(|l| l.to_string())
         .collect()
+}
+
+/// End the process now with `code`, after flushing stdout and stderr. Returning from
+/// `main` would run zenoh's exit handlers, which wait for its tasks: with a peer cut off
+/// that is until the link comes back. Everything of value is on disk by then.
+pub fn exit_now(code: u8) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // SAFETY: _exit only ends the process; no Rust state is observed afterwards.
+    unsafe { libc::_exit(i32::from(code)) }
+}
+
+/// Close a session, but give up after `limit`: with a peer cut off, closing can wait
+/// for the lease or longer, and a participant that has finished must exit promptly.
+pub fn close_within(session: Session, limit: std::time::Duration) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = session.close().wait();
+        let _ = tx.send(());
+    });
+    let _ = rx.recv_timeout(limit);
 }

@@ -39,6 +39,10 @@ struct Args {
     /// holds; spawned nodes get it in AGRITRAIN_RUN_TOKEN instead.
     #[arg(long, value_name = "FILE")]
     token_file: Option<PathBuf>,
+    /// The transport lease [s]: a coordinator or neighbour silent this long is taken
+    /// for dead (default 3; spawned nodes get the coordinator's local 0.8).
+    #[arg(long, value_name = "SECONDS")]
+    lease: Option<f64>,
     /// How long to wait for a coordinator to configure this node [s].
     #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
     wait: f64,
@@ -112,11 +116,19 @@ pub fn main(role: Role) -> ExitCode {
     } else {
         args.listen
     };
+    let lease = match args.lease.map(net::lease).transpose() {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = NetOptions {
         listen,
         connect: args.connect,
         config_file: args.zenoh_config,
         secure: args.secure,
+        lease,
     };
     let result = net::open(&opts).and_then(|session| {
         let unit = match identity.as_ref().map(|i| i.who()) {
@@ -124,14 +136,14 @@ pub fn main(role: Role) -> ExitCode {
             _ => None,
         };
         let r = crate::runtime::serve_as(&session, role, id, wait, &token, unit);
-        let _ = zenoh::Wait::wait(session.close());
+        net::close_within(session, Duration::from_millis(500));
         r
     });
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => net::exit_now(0),
         Err(e) => {
             eprintln!("error: {}-node {id:016x}: {e:#}", role.as_str());
-            ExitCode::FAILURE
+            net::exit_now(1)
         }
     }
 }

@@ -77,6 +77,15 @@ impl Pair {
         c
     }
 
+    /// Take side `side`'s end of the link down (`up = false`) or up again: an outage
+    /// between the two hosts.
+    pub fn set_link(&self, side: usize, up: bool) -> Result<(), String> {
+        let stem = self.names[0].strip_suffix('a').unwrap_or(&self.names[0]);
+        let veth = format!("{stem}v{}", ["a", "b"][side]);
+        let state = if up { "up" } else { "down" };
+        ip(&["-n", &self.names[side], "link", "set", &veth, state])
+    }
+
     /// Keep a started process (it is killed when the pair is dropped); its number for
     /// [`Pair::child`].
     pub fn adopt(&mut self, child: Child) -> usize {

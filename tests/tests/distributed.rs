@@ -903,3 +903,140 @@ fn an_open_no_spawn_run_warns_and_a_secure_one_does_not() {
         );
     }
 }
+
+/// An open run across the two namespaces (coordinator on side 0, nodes on side 1) with
+/// the given lease, and an outage of the link of `outage` once it is going. Returns the
+/// output folder, the coordinator's status, and how long after the link went down the
+/// coordinator and the last node exited.
+fn run_through_outage(
+    pair: &mut netns::Pair,
+    scenario: &Path,
+    dir: &Path,
+    lease: &str,
+    outage: Duration,
+) -> (PathBuf, std::process::ExitStatus, Duration, Duration) {
+    std::fs::create_dir_all(dir).unwrap();
+    let out = dir.join("run");
+    let mut c = pair.command(0, &binaries().join("coordinator"));
+    c.arg("run").arg(scenario).arg("--out").arg(&out);
+    c.args([
+        "--no-spawn",
+        "--rerun",
+        "off",
+        "--lease",
+        lease,
+        "--step-timeout",
+        "10",
+    ]);
+    c.arg("--listen")
+        .arg(format!("tcp/{}:7447", netns::ADDRESSES[0]));
+    let log = dir.join("coordinator");
+    let coordinator = pair.adopt(logged(c, &log).spawn().unwrap());
+    assert!(
+        wait_for_text(
+            &log.with_extension("out"),
+            "waiting up to",
+            Duration::from_secs(30)
+        ),
+        "{}",
+        logs(dir)
+    );
+    let nodes: Vec<usize> = NODES
+        .iter()
+        .map(|b| {
+            let mut c = pair.command(1, &binaries().join(b));
+            c.arg("--connect")
+                .arg(format!("tcp/{}:7447", netns::ADDRESSES[0]));
+            c.arg("--listen")
+                .arg(format!("tcp/{}:0", netns::ADDRESSES[1]));
+            c.args(["--lease", lease]);
+            pair.adopt(logged(c, &dir.join(b)).spawn().unwrap())
+        })
+        .collect();
+    let csv = out.join("timeseries.csv");
+    let began = std::time::Instant::now();
+    while std::fs::read_to_string(&csv)
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
+        < 30
+    {
+        assert!(
+            began.elapsed() < Duration::from_secs(60),
+            "no rows\n{}",
+            logs(dir)
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    pair.set_link(1, false).unwrap();
+    let down = std::time::Instant::now();
+    // Watch the coordinator while the link is down: when it exits is what counts.
+    let mut exited = None;
+    while down.elapsed() < outage {
+        if exited.is_none() {
+            if let Ok(Some(status)) = pair.child(coordinator).try_wait() {
+                exited = Some((status, down.elapsed()));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    pair.set_link(1, true).unwrap();
+    let (status, coordinator_exit) = match exited {
+        Some(e) => e,
+        None => {
+            let status = wait_exit(
+                pair.child(coordinator),
+                Duration::from_secs(120),
+                "the coordinator",
+            );
+            (status, down.elapsed())
+        }
+    };
+    for n in nodes {
+        wait_exit(pair.child(n), Duration::from_secs(30), "a node");
+    }
+    (out, status, coordinator_exit, down.elapsed())
+}
+
+#[test]
+fn outages_shorter_than_the_lease_are_survived_and_longer_ones_detected_within_it() {
+    let Some(mut pair) = namespaces() else {
+        return;
+    };
+    let dir = scratch("outage");
+    let scenario = shortened("harmonic-steer", 10.0, &dir);
+    let reference = reference_run(&scenario, dir.join("ref"));
+    // A 0.6 s outage under a 2 s lease: the transport retransmits, the run goes on and
+    // its numbers are those of an undisturbed run.
+    let short = dir.join("short");
+    let (out, status, _, _) = run_through_outage(
+        &mut pair,
+        &scenario,
+        &short,
+        "2",
+        Duration::from_millis(600),
+    );
+    assert!(status.success(), "{status}\n{}", logs(&short));
+    assert_same(&reference, &out);
+    // A 4 s outage under a 1 s lease: noticed within the lease (plus the liveliness
+    // check), and everyone exits within a second of noticing.
+    let long = dir.join("long");
+    let (_, status, coordinator, last) =
+        run_through_outage(&mut pair, &scenario, &long, "1", Duration::from_secs(4));
+    let err = text(&long.join("coordinator.err"));
+    assert!(!status.success(), "{}", logs(&long));
+    assert!(
+        err.contains("went away") || err.contains("frozen or unreachable"),
+        "{err}"
+    );
+    assert!(
+        coordinator < Duration::from_millis(2800),
+        "the coordinator took {coordinator:?}\n{err}"
+    );
+    // Nodes notice the coordinator gone within their lease too; the link came back
+    // after 4 s, so each exited before it or just after.
+    assert!(
+        last < Duration::from_secs(6),
+        "the last node exited after {last:?}\n{}",
+        logs(&long)
+    );
+}

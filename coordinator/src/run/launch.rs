@@ -56,6 +56,8 @@ pub struct Children {
     /// coordinator reports what matters: a node's own lines would come first and blame
     /// the wrong party.
     pub log_dir: Option<PathBuf>,
+    /// The transport lease the nodes use, if not their default.
+    pub lease: Option<std::time::Duration>,
 }
 
 /// Where the node binaries are: beside the running executable (cargo puts every
@@ -118,6 +120,9 @@ impl Children {
             _ => "tcp/127.0.0.1:0".to_string(),
         };
         cmd.env(TOKEN_ENV, token.to_hex());
+        if let Some(lease) = self.lease {
+            cmd.arg("--lease").arg(lease.as_secs_f64().to_string());
+        }
         cmd.args([
             "--listen",
             &listen,
@@ -159,6 +164,14 @@ impl Children {
             .iter_mut()
             .filter(|(n, _)| !known(n))
             .find_map(|(n, c)| c.try_wait().ok().flatten().map(|s| (n.clone(), s)))
+    }
+
+    /// Whether the child of unit `name` is still running (`None`: not started here).
+    pub fn running(&mut self, name: &str) -> Option<bool> {
+        self.procs
+            .iter_mut()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| matches!(c.try_wait(), Ok(None)))
     }
 
     /// Kill the child of unit `name` now (it is frozen or unreachable).

@@ -137,6 +137,7 @@ impl Lockstep {
         inbox.subscribe(&session, &keys.control())?;
         let mut children = Children::default();
         children.log_dir = opts.node_logs.clone();
+        children.lease = opts.net.lease;
         // Spawned nodes get a fresh token; others must hold the one given, or the
         // --secure identity's.
         let token = match secure_token {
@@ -368,6 +369,14 @@ impl Lockstep {
                                     }
                                     Some((reason, _)) => {
                                         anyhow::bail!("the {} failed: {reason}", self.who(i))
+                                    }
+                                    None if self.children.running(&self.peers[i].name)
+                                        == Some(true) =>
+                                    {
+                                        anyhow::bail!(
+                                            "the {} is frozen or unreachable: its transport lease expired during step {step}",
+                                            self.who(i)
+                                        )
                                     }
                                     None => anyhow::bail!(
                                         "the {} went away during step {step}",

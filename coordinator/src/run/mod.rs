@@ -68,6 +68,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         if opts.distributed.spawn && net_opts.listen.is_empty() && net_opts.config_file.is_none() {
             let dir = launch::PrivateDir::new()?;
             net_opts.listen = vec![dir.endpoint("coordinator")];
+            net_opts
+                .lease
+                .get_or_insert(std::time::Duration::from_millis(net::LOCAL_LEASE_MS));
             Some(dir)
         } else {
             None
@@ -82,6 +85,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     }
     let distributed = lockstep::Options {
         node_logs: Some(dir.join("nodes")),
+        net: net_opts.clone(),
         ..opts.distributed.clone()
     };
     let mut engine = Lockstep::start(&scenario, &distributed, Some(session))?;
