@@ -87,83 +87,47 @@ impl RunToken {
         }
     }
 
-    fn mac(
-        &self,
-        side: &[u8],
-        run: RunId,
-        node: u64,
-        index: u32,
-        nonces: &[&[u8; 16]],
-    ) -> Hmac<Sha256> {
+    fn mac(&self, side: Side, claim: &Claim, nonces: &[&[u8; 16]]) -> Hmac<Sha256> {
         let mut m = Hmac::<Sha256>::new_from_slice(&self.0).expect("HMAC takes any key length");
         m.update(b"agritrain claim v1\0");
-        m.update(side);
-        m.update(&run.0.to_le_bytes());
-        m.update(&node.to_le_bytes());
-        m.update(&index.to_le_bytes());
+        m.update(match side {
+            Side::Node => b"node".as_slice(),
+            Side::Coordinator => b"coordinator".as_slice(),
+        });
+        m.update(&claim.run.0.to_le_bytes());
+        m.update(&claim.node.to_le_bytes());
+        m.update(&claim.index.to_le_bytes());
         for n in nonces {
             m.update(&n[..]);
         }
         m
     }
 
-    /// The node's proof in `Claimed`: over the coordinator's nonce and its own.
-    pub fn node_proof(
-        &self,
-        run: RunId,
-        node: u64,
-        index: u32,
-        theirs: &[u8; 16],
-        mine: &[u8; 16],
-    ) -> [u8; 32] {
-        self.mac(b"node", run, node, index, &[theirs, mine])
-            .finalize()
-            .into_bytes()
-            .into()
+    /// `side`'s proof for `claim` over `nonces`: the node's over the coordinator's nonce
+    /// and its own, the coordinator's over the node's.
+    pub fn proof(&self, side: Side, claim: &Claim, nonces: &[&[u8; 16]]) -> [u8; 32] {
+        self.mac(side, claim, nonces).finalize().into_bytes().into()
     }
 
-    /// The coordinator's proof in `Configure`: over the node's nonce.
-    pub fn coordinator_proof(
-        &self,
-        run: RunId,
-        node: u64,
-        index: u32,
-        node_nonce: &[u8; 16],
-    ) -> [u8; 32] {
-        self.mac(b"coordinator", run, node, index, &[node_nonce])
-            .finalize()
-            .into_bytes()
-            .into()
+    /// Check `side`'s proof (in constant time).
+    pub fn check(&self, side: Side, claim: &Claim, nonces: &[&[u8; 16]], proof: &[u8; 32]) -> bool {
+        self.mac(side, claim, nonces).verify_slice(proof).is_ok()
     }
+}
 
-    /// Check a node's proof (in constant time).
-    pub fn check_node(
-        &self,
-        run: RunId,
-        node: u64,
-        index: u32,
-        theirs: &[u8; 16],
-        mine: &[u8; 16],
-        proof: &[u8; 32],
-    ) -> bool {
-        self.mac(b"node", run, node, index, &[theirs, mine])
-            .verify_slice(proof)
-            .is_ok()
-    }
+/// Who proves: the two halves of a claim use different proofs over the same inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Node,
+    Coordinator,
+}
 
-    /// Check a coordinator's proof (in constant time).
-    pub fn check_coordinator(
-        &self,
-        run: RunId,
-        node: u64,
-        index: u32,
-        node_nonce: &[u8; 16],
-        proof: &[u8; 32],
-    ) -> bool {
-        self.mac(b"coordinator", run, node, index, &[node_nonce])
-            .verify_slice(proof)
-            .is_ok()
-    }
+/// What a claim is about: node `node` serving unit `index` of run `run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Claim {
+    pub run: RunId,
+    pub node: u64,
+    pub index: u32,
 }
 
 /// A fresh nonce.
@@ -182,18 +146,30 @@ mod tests {
         let t = RunToken::random().unwrap();
         let other = RunToken::random().unwrap();
         let (a, b) = (nonce().unwrap(), nonce().unwrap());
-        let p = t.node_proof(RunId(5), 7, 1, &a, &b);
-        assert!(t.check_node(RunId(5), 7, 1, &a, &b, &p));
-        assert!(!other.check_node(RunId(5), 7, 1, &a, &b, &p));
-        assert!(!t.check_node(RunId(6), 7, 1, &a, &b, &p));
-        assert!(!t.check_node(RunId(5), 8, 1, &a, &b, &p));
-        assert!(!t.check_node(RunId(5), 7, 2, &a, &b, &p));
-        assert!(!t.check_node(RunId(5), 7, 1, &b, &a, &p));
-        let c = t.coordinator_proof(RunId(5), 7, 1, &b);
-        assert!(t.check_coordinator(RunId(5), 7, 1, &b, &c));
-        assert!(!t.check_coordinator(RunId(5), 7, 1, &a, &c));
+        let claim = Claim {
+            run: RunId(5),
+            node: 7,
+            index: 1,
+        };
+        let p = t.proof(Side::Node, &claim, &[&a, &b]);
+        assert!(t.check(Side::Node, &claim, &[&a, &b], &p));
+        assert!(!other.check(Side::Node, &claim, &[&a, &b], &p));
+        for changed in [
+            Claim {
+                run: RunId(6),
+                ..claim
+            },
+            Claim { node: 8, ..claim },
+            Claim { index: 2, ..claim },
+        ] {
+            assert!(!t.check(Side::Node, &changed, &[&a, &b], &p));
+        }
+        assert!(!t.check(Side::Node, &claim, &[&b, &a], &p));
         // The two sides' proofs differ even over the same inputs.
-        assert_ne!(c, t.node_proof(RunId(5), 7, 1, &b, &[0; 16]));
+        assert!(!t.check(Side::Coordinator, &claim, &[&a, &b], &p));
+        let c = t.proof(Side::Coordinator, &claim, &[&b]);
+        assert!(t.check(Side::Coordinator, &claim, &[&b], &c));
+        assert!(!t.check(Side::Coordinator, &claim, &[&a], &c));
         assert_eq!(RunToken::from_hex(&t.to_hex()).unwrap(), t);
         assert!(RunToken::from_hex("abc").is_err());
         assert!(RunToken::from_hex(&"g".repeat(64)).is_err());

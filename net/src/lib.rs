@@ -29,4 +29,4 @@ pub use session::{
     close_within, exit_now, lease, locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS,
     LEASE_MS, LOCAL_LEASE_MS,
 };
-pub use stream::{Stream, Verdict};
+pub use stream::{Judged, Stream, Verdict};

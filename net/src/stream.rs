@@ -28,6 +28,15 @@ pub enum Verdict {
     Conflict { what: String },
 }
 
+/// What became of a message, its drop counted: taken, kept for later (held or
+/// dropped), or a conflict (`what` describes it).
+#[derive(Debug)]
+pub enum Judged {
+    Taken(Envelope),
+    Later,
+    Conflict(String),
+}
+
 /// One sender's stream as a receiver sees it.
 #[derive(Debug, Default)]
 pub struct Stream {
@@ -79,6 +88,27 @@ impl Stream {
             Verdict::Dropped(DropKind::Stale)
         } else {
             Verdict::Dropped(DropKind::Unexpected)
+        }
+    }
+
+    /// [`Stream::judge`], counting a drop in `drops` under `key`.
+    pub fn judge_counted(
+        &mut self,
+        env: Envelope,
+        bytes: &[u8],
+        (awaited, early): (&[Slot], &[Slot]),
+        drops: &mut Drops,
+        key: &str,
+    ) -> Judged {
+        let (kind, step) = (env.body.kind(), env.step);
+        match self.judge(env, bytes, awaited, early) {
+            Verdict::Take(env) => Judged::Taken(env),
+            Verdict::Held => Judged::Later,
+            Verdict::Dropped(why) => {
+                drops.drop(why, key, &format!("{kind} for step {step}"));
+                Judged::Later
+            }
+            Verdict::Conflict { what } => Judged::Conflict(what),
         }
     }
 
@@ -153,62 +183,42 @@ mod tests {
         Slot::new(n, Place::Step)
     }
 
-    #[test]
-    fn takes_the_awaited_and_judges_copies() {
-        let mut s = Stream::default();
-        let (e, b) = step(1, 0.01);
-        assert!(matches!(
-            s.judge(e.clone(), &b, &[at(1)], &[]),
-            Verdict::Take(_)
-        ));
-        assert!(matches!(
-            s.judge(e, &b, &[at(2)], &[]),
-            Verdict::Dropped(DropKind::Duplicate)
-        ));
-        let (forged, fb) = step(1, 0.02);
-        assert!(matches!(
-            s.judge(forged, &fb, &[at(2)], &[]),
-            Verdict::Conflict { .. }
-        ));
-        // Far ahead: not held, not taken.
-        let (e, b) = step(9, 0.01);
-        assert!(matches!(
-            s.judge(e, &b, &[at(2)], &[at(3)]),
-            Verdict::Dropped(DropKind::Unexpected)
-        ));
+    /// Judge `Step` n of size h and name the verdict.
+    fn judged(s: &mut Stream, n: u64, h: f64, awaited: &[Slot], early: &[Slot]) -> &'static str {
+        let (e, b) = step(n, h);
+        match s.judge(e, &b, awaited, early) {
+            Verdict::Take(_) => "take",
+            Verdict::Held => "held",
+            Verdict::Dropped(DropKind::Duplicate) => "duplicate",
+            Verdict::Dropped(DropKind::Stale) => "stale",
+            Verdict::Dropped(DropKind::Unexpected) => "unexpected",
+            Verdict::Dropped(_) => "dropped",
+            Verdict::Conflict { .. } => "conflict",
+        }
     }
 
     #[test]
-    fn holds_at_most_two_early_messages_for_the_next_places() {
+    fn takes_the_awaited_and_judges_copies() {
+        let mut s = Stream::default();
+        assert_eq!(judged(&mut s, 1, 0.01, &[at(1)], &[]), "take");
+        assert_eq!(judged(&mut s, 1, 0.01, &[at(2)], &[]), "duplicate");
+        assert_eq!(judged(&mut s, 1, 0.02, &[at(2)], &[]), "conflict");
+        // Far ahead: not held, not taken.
+        assert_eq!(judged(&mut s, 9, 0.01, &[at(2)], &[at(3)]), "unexpected");
+    }
+
+    #[test]
+    fn holds_early_messages_for_the_next_places_only() {
         let mut s = Stream::default();
         let mut d = Drops::new("t");
         d.verbose = false;
-        let (e2, b2) = step(2, 0.01);
-        assert!(matches!(
-            s.judge(e2, &b2, &[at(1)], &[at(2), at(3)]),
-            Verdict::Held
-        ));
+        let next = [at(2), at(3)];
+        assert_eq!(judged(&mut s, 2, 0.01, &[at(1)], &next), "held");
         // A different message for the held place is a conflict, an identical one a duplicate.
-        let (f2, fb2) = step(2, 0.5);
-        assert!(matches!(
-            s.judge(f2, &fb2, &[at(1)], &[at(2)]),
-            Verdict::Conflict { .. }
-        ));
-        let (e2b, b2b) = step(2, 0.01);
-        assert!(matches!(
-            s.judge(e2b, &b2b, &[at(1)], &[at(2)]),
-            Verdict::Dropped(DropKind::Duplicate)
-        ));
-        let (e3, b3) = step(3, 0.01);
-        assert!(matches!(
-            s.judge(e3, &b3, &[at(1)], &[at(2), at(3)]),
-            Verdict::Held
-        ));
-        let (e4, b4) = step(4, 0.01);
-        assert!(matches!(
-            s.judge(e4, &b4, &[at(1)], &[at(4)]),
-            Verdict::Dropped(DropKind::Unexpected)
-        ));
+        assert_eq!(judged(&mut s, 2, 0.5, &[at(1)], &next), "conflict");
+        assert_eq!(judged(&mut s, 2, 0.01, &[at(1)], &next), "duplicate");
+        assert_eq!(judged(&mut s, 3, 0.01, &[at(1)], &next), "held");
+        assert_eq!(judged(&mut s, 4, 0.01, &[at(1)], &next), "unexpected");
         // Awaiting step 3 drops the held step 2 (never awaited) and takes 3.
         let got = s.take_held(&[at(3)], &mut d, "k").unwrap();
         assert_eq!(got.step, 3);
@@ -216,13 +226,8 @@ mod tests {
         assert!(s.take_held(&[at(3)], &mut d, "k").is_none());
         // Older than anything taken, and forgotten: stale.
         for n in 4..30 {
-            let (e, b) = step(n, 0.01);
-            assert!(matches!(s.judge(e, &b, &[at(n)], &[]), Verdict::Take(_)));
+            assert_eq!(judged(&mut s, n, 0.01, &[at(n)], &[]), "take");
         }
-        let (old, ob) = step(5, 0.3);
-        assert!(matches!(
-            s.judge(old, &ob, &[at(30)], &[]),
-            Verdict::Dropped(DropKind::Stale)
-        ));
+        assert_eq!(judged(&mut s, 5, 0.3, &[at(30)], &[]), "stale");
     }
 }

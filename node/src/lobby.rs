@@ -3,7 +3,7 @@
 //! the `Configure` of that run that carries the coordinator's proof. Any other claim is
 //! refused with a reason, so a second coordinator learns at once that the node is taken.
 
-use net::claim::{nonce, RunToken};
+use net::claim::{nonce, Claim, RunToken, Side};
 use net::{DropKind, Event, Inbox};
 use proto::{keys, Body, Configure, Envelope, Keys, Role, RunId, Sender};
 use std::time::{Duration, Instant};
@@ -73,9 +73,12 @@ impl Lobby<'_> {
                     }
                     _ => {
                         let mine = nonce()?;
-                        let proof = self
-                            .token
-                            .node_proof(env.run, self.id, index, &theirs, &mine);
+                        let claim = Claim {
+                            run: env.run,
+                            node: self.id,
+                            index,
+                        };
+                        let proof = self.token.proof(Side::Node, &claim, &[&theirs, &mine]);
                         let body = Body::Claimed {
                             node: self.id,
                             nonce: mine,
@@ -94,8 +97,15 @@ impl Lobby<'_> {
                     Some(p)
                         if p.run == env.run
                             && p.index == cfg.index
-                            && self.token.check_coordinator(
-                                env.run, self.id, cfg.index, &p.mine, &cfg.proof,
+                            && self.token.check(
+                                Side::Coordinator,
+                                &Claim {
+                                    run: env.run,
+                                    node: self.id,
+                                    index: cfg.index,
+                                },
+                                &[&p.mine],
+                                &cfg.proof,
                             ) =>
                     {
                         return Ok((env.run, *cfg));

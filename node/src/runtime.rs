@@ -8,7 +8,7 @@
 use crate::lobby::Lobby;
 use dynamics::{Exchange, HitchLoad, HitchMotion, Member, Pass, PassStage, Side};
 use nalgebra::Vector3;
-use net::{DropKind, Event, Inbox, RunToken, Stream, UnitConfig, Verdict, Wire};
+use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
 use proto::{
     Body, Configure, DropCount, Envelope, Evaluation, Keys, Phase, Place, Role, RunId, Sender,
     Slot, Stage,
@@ -351,15 +351,11 @@ impl Node {
             }
             let here: &[Slot] = if source == from { awaited } else { &[] };
             let early = self.early(source);
-            let (kind, step) = (env.body.kind(), env.step);
-            match self.streams[source as usize].judge(env, &bytes, here, &early) {
-                Verdict::Take(env) => return Ok(env),
-                Verdict::Held => {}
-                Verdict::Dropped(why) => {
-                    let detail = format!("{kind} for step {step}");
-                    self.inbox.drops().drop(why, &key, &detail);
-                }
-                Verdict::Conflict { what } => anyhow::bail!(
+            let stream = &mut self.streams[source as usize];
+            match stream.judge_counted(env, &bytes, (here, &early), self.inbox.drops(), &key) {
+                Judged::Taken(env) => return Ok(env),
+                Judged::Later => {}
+                Judged::Conflict(what) => anyhow::bail!(
                     "{what} on {key}, both claiming to come from {}: someone outside the run publishes on its keys (docs/security.md); stopping rather than choosing one",
                     self.describe(source)
                 ),

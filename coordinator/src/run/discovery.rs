@@ -4,7 +4,7 @@
 //! the run token, and moves on from a node that refuses, fails the check or stays silent.
 
 use super::launch::Children;
-use net::claim::{nonce, RunToken};
+use net::claim::{nonce, Claim, RunToken, Side};
 use net::{DropKind, Event, Inbox};
 use proto::{keys, Body, Envelope, Keys, Role, RunId, Sender};
 use std::time::{Duration, Instant};
@@ -169,7 +169,12 @@ pub fn claim_nodes(
                         nonce: theirs,
                         proof,
                     } if who == node => {
-                        if token.check_node(run, node, i as u32, &mine, &theirs, &proof) {
+                        let claim = Claim {
+                            run,
+                            node,
+                            index: i as u32,
+                        };
+                        if token.check(Side::Node, &claim, &[&mine, &theirs], &proof) {
                             units[i] = Unit::Claimed(Claimed {
                                 node,
                                 nonce: theirs,
@@ -204,11 +209,7 @@ pub fn claim_nodes(
                         )
                     })
                     .collect();
-                let why = if notes.is_empty() {
-                    String::new()
-                } else {
-                    format!("; {}", notes.join("; "))
-                };
+                let why = super::clauses(&notes, "; ");
                 anyhow::bail!(
                     "no node appeared within {:.0} s for {}{why}",
                     timeout.as_secs_f64(),

@@ -10,7 +10,10 @@ use crate::scenario::Scenario;
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
 use dynamics::{Planner, UnitSample};
-use net::{DropKind, Event, Inbox, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire};
+use net::claim::{Claim, Side};
+use net::{
+    DropKind, Event, Inbox, Judged, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire,
+};
 use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Place, Role, RunId, Sender, Slot};
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -240,7 +243,15 @@ impl Lockstep {
                 state,
                 t0: 0.0,
                 deadlines,
-                proof: token.coordinator_proof(run, p.node, i as u32, &claimed[i].nonce),
+                proof: token.proof(
+                    Side::Coordinator,
+                    &Claim {
+                        run,
+                        node: p.node,
+                        index: i as u32,
+                    },
+                    &[&claimed[i].nonce],
+                ),
             };
             let body = Body::Configure(Box::new(cfg));
             net::send(
@@ -429,16 +440,12 @@ impl Lockstep {
                 }
                 _ => {}
             }
-            let (kind, at) = (env.body.kind(), env.step);
             let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
-            match self.streams[i].judge(env, &bytes, awaited, &[]) {
-                Verdict::Take(env) => got[i] = Some(env.body),
-                Verdict::Held => {}
-                Verdict::Dropped(why) => {
-                    let detail = format!("{kind} for step {at}");
-                    self.inbox.drops().drop(why, &key, &detail);
-                }
-                Verdict::Conflict { what } => anyhow::bail!(
+            let stream = &mut self.streams[i];
+            match stream.judge_counted(env, &bytes, (awaited, &[]), self.inbox.drops(), &key) {
+                Judged::Taken(env) => got[i] = Some(env.body),
+                Judged::Later => {}
+                Judged::Conflict(what) => anyhow::bail!(
                     "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md)",
                     self.who(i)
                 ),
@@ -486,11 +493,7 @@ impl Lockstep {
                 ))
             })
             .collect();
-        let also = if waiters.is_empty() {
-            String::new()
-        } else {
-            format!("; {}", waiters.join(", "))
-        };
+        let also = super::clauses(&waiters, ", ");
         anyhow::anyhow!(
             "no {:?} for step {} within {:.1} s: the {} is frozen or unreachable{also}",
             slot.place,

@@ -27,6 +27,15 @@ use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// Further clauses of an error message: "" for none, else "; a<sep>b…".
+pub(crate) fn clauses(items: &[String], sep: &str) -> String {
+    if items.is_empty() {
+        String::new()
+    } else {
+        format!("; {}", items.join(sep))
+    }
+}
+
 /// Options of `coordinator run`.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
