@@ -173,11 +173,12 @@ impl Painter {
             .with_fill_mode(rerun::FillMode::Solid)
             .with_labels([u.name.as_str()]),
         )?;
-        rec.log_static(
+        points(
+            rec,
             format!("{}/cm", u.path),
-            &rerun::Points3D::new([[0.0f32; 3]])
-                .with_radii([0.12])
-                .with_colors([[20, 20, 20]]),
+            vec![[0.0f32; 3]],
+            0.12,
+            [20, 20, 20],
         )?;
         let (front, back) = (
             u.outline.body_centre.x + u.outline.body_half.x,
@@ -192,29 +193,28 @@ impl Painter {
             }
         }
         if !hitches.is_empty() {
-            rec.log_static(
+            points(
+                rec,
                 format!("{}/hitches", u.path),
-                &rerun::Points3D::new(hitches)
-                    .with_radii([0.1])
-                    .with_colors([[220, 30, 30]]),
+                hitches,
+                0.1,
+                [220, 30, 30],
             )?;
-            rec.log_static(
+            strips(
+                rec,
                 format!("{}/drawbars", u.path),
-                &rerun::LineStrips3D::new(bars)
-                    .with_radii([0.06])
-                    .with_colors([[60, 60, 60]]),
+                bars,
+                0.06,
+                [60, 60, 60],
+                None,
             )?;
         }
         if let Some((c, width)) = u.outline.tool {
             let half = 0.5 * width as f32;
             let (x, z) = (c.x as f32, c.z as f32 + 0.05);
-            rec.log_static(
-                format!("{}/tool", u.path),
-                &rerun::LineStrips3D::new([[[x, -half, z], [x, half, z]]])
-                    .with_radii([0.05])
-                    .with_colors([[120, 60, 20]])
-                    .with_labels(["tool line"]),
-            )?;
+            let line = vec![vec![[x, -half, z], [x, half, z]]];
+            let path = format!("{}/tool", u.path);
+            strips(rec, path, line, 0.05, [120, 60, 20], Some("tool line"))?;
         }
         for w in &u.wheels {
             rec.log_static(
@@ -234,11 +234,13 @@ impl Painter {
                 spokes.push(vec![[-r, y, 0.0], [r, y, 0.0]]);
                 spokes.push(vec![[0.0, y, -r], [0.0, y, r]]);
             }
-            rec.log_static(
+            strips(
+                rec,
                 format!("{}/spokes", w.path),
-                &rerun::LineStrips3D::new(spokes)
-                    .with_radii([0.03])
-                    .with_colors([[250, 210, 30]]),
+                spokes,
+                0.03,
+                [250, 210, 30],
+                None,
             )?;
         }
         Ok(())
@@ -342,4 +344,36 @@ mod tests {
             "column-major"
         );
     }
+}
+
+/// Static points of one radius and colour at `path`.
+fn points(
+    rec: &RecordingStream,
+    path: String,
+    at: Vec<[f32; 3]>,
+    radius: f32,
+    colour: [u8; 3],
+) -> anyhow::Result<()> {
+    let p = rerun::Points3D::new(at)
+        .with_radii([radius])
+        .with_colors([colour]);
+    Ok(rec.log_static(path, &p)?)
+}
+
+/// Static line strips of one radius and colour at `path`, with an optional label.
+fn strips(
+    rec: &RecordingStream,
+    path: String,
+    lines: Vec<Vec<[f32; 3]>>,
+    radius: f32,
+    colour: [u8; 3],
+    label: Option<&str>,
+) -> anyhow::Result<()> {
+    let mut l = rerun::LineStrips3D::new(lines)
+        .with_radii([radius])
+        .with_colors([colour]);
+    if let Some(label) = label {
+        l = l.with_labels([label]);
+    }
+    Ok(rec.log_static(path, &l)?)
 }
