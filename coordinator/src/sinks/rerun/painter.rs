@@ -319,33 +319,6 @@ impl Painter {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The wheel frame: steer turns the axle about z, spin turns the rim about the axle.
-    #[test]
-    fn wheel_rotation_steers_then_spins() {
-        let r = wheel_rotation(0.3, 0.0);
-        let axle = r * Vector3::y();
-        assert!((axle - Vector3::new(-0.3f64.sin(), 0.3f64.cos(), 0.0)).norm() < 1e-12);
-        let r = wheel_rotation(0.3, 1.1);
-        assert!(
-            (r * Vector3::y() - axle).norm() < 1e-12,
-            "spin keeps the axle"
-        );
-        // Rolling forward (positive spin about +y) moves the top of the rim forward.
-        let top = wheel_rotation(0.0, 0.1) * Vector3::z();
-        assert!(top.x > 0.0);
-        let m = mat3(&Matrix3::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0));
-        assert_eq!(
-            m.0,
-            [1.0, 4.0, 7.0, 2.0, 5.0, 8.0, 3.0, 6.0, 9.0],
-            "column-major"
-        );
-    }
-}
-
 /// Static points of one radius and colour at `path`.
 fn points(
     rec: &RecordingStream,
@@ -376,4 +349,31 @@ fn strips(
         l = l.with_labels([label]);
     }
     Ok(rec.log_static(path, &l)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The wheel frame: steer turns the axle about z, spin turns the rim about the axle.
+    #[test]
+    fn wheel_rotation_steers_then_spins() {
+        let r = wheel_rotation(0.3, 0.0);
+        let axle = r * Vector3::y();
+        assert!((axle - Vector3::new(-0.3f64.sin(), 0.3f64.cos(), 0.0)).norm() < 1e-12);
+        let r = wheel_rotation(0.3, 1.1);
+        assert!(
+            (r * Vector3::y() - axle).norm() < 1e-12,
+            "spin keeps the axle"
+        );
+        // Rolling forward (positive spin about +y) moves the top of the rim forward.
+        let top = wheel_rotation(0.0, 0.1) * Vector3::z();
+        assert!(top.x > 0.0);
+        let m = mat3(&Matrix3::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0));
+        assert_eq!(
+            m.0,
+            [1.0, 4.0, 7.0, 2.0, 5.0, 8.0, 3.0, 6.0, 9.0],
+            "column-major"
+        );
+    }
 }
