@@ -13,12 +13,14 @@
 //!   of the passes between neighbours ([`Exchange`]) and the whole train ([`Train`]).
 //! - `solve/`: RK4 and Dormand–Prince 5(4), the schedule, the initial state.
 //! - [`presets`]: the default machines and the reference trains built from them.
+//! - [`exact`]: serde forms that restore `f64` state bit for bit (checkpoints).
 //!
 //! Modules are private; everything a caller needs is re-exported here.
 
 mod analysis;
 mod chain;
 mod error;
+pub mod exact;
 mod forces;
 mod krylov;
 pub mod presets;
@@ -47,7 +49,7 @@ pub use solve::{
     Tableau, Tolerance,
 };
 // Outputs and their analysis.
-pub use analysis::{peak_to_peak, period};
+pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{UnitSample, WheelSample};
 // Errors and the scalar the kinematics is generic over.
 pub use error::{DynamicsError, ParamError};
