@@ -19,5 +19,5 @@ pub use scenario::{Scenario, ScenarioError, UnitEntry};
 pub use sinks::csv::CsvSink;
 pub use sinks::plots::PlotSink;
 pub use sinks::rerun::{RerunSink, RerunTarget};
-pub use sinks::summary::Summary;
+pub use sinks::summary::{Summary, SummaryState};
 pub use sinks::{Col, Columns, Row, Rows, Sink};

@@ -9,6 +9,7 @@ pub mod csv;
 pub mod plots;
 pub mod rerun;
 pub mod row;
+pub mod steady;
 pub mod summary;
 
 pub use columns::{Col, Columns};

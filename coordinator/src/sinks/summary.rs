@@ -1,10 +1,17 @@
 //! `summary.json`: the fluctuations over the steady part beside the paper's values
 //! (docs/model.md §7), rows with a lifted-off wheel, the worst energy-balance gap and
 //! the run's statistics. Values are read through the [`Columns`] table.
+//!
+//! What it accumulates is bounded whatever the run's length: counts and extremes, and
+//! the steady part's series in a [`Steady`] (exact periods up to
+//! [`EXACT_ROWS`](super::steady::EXACT_ROWS) rows, bounded past them). That state,
+//! [`SummaryState`], is what a checkpoint holds ([`Summary::state`],
+//! [`Summary::restore`]).
 
+use super::steady::Steady;
 use super::{Columns, Row, Sink};
 use crate::scenario::Scenario;
-use dynamics::{peak_to_peak, period};
+use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,49 +22,98 @@ const PAPER_VY: [f64; 3] = [1.156, 0.87, 0.86];
 const PAPER_WHEEL_RPM: f64 = 0.275;
 const PAPER_WHEEL_PERIOD: f64 = 12.0;
 
-/// Collects the steady part and writes `summary.json` at the end.
+/// Everything the summary has gathered from the rows so far; serialised bit for bit
+/// (floats as their bits), so that a run resumed from it writes the same summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryState {
+    /// Rows taken, and the time of the latest [s].
+    rows: usize,
+    #[serde(with = "dynamics::exact")]
+    last_time: f64,
+    /// Kinetic energy of the first row [J], and the largest |energy balance| [J].
+    #[serde(with = "dynamics::exact")]
+    k0: f64,
+    #[serde(with = "dynamics::exact")]
+    worst_balance: f64,
+    /// Per unit and wheel: rows with the wheel lifted off (zero load).
+    lift_off: Vec<Vec<usize>>,
+    /// The steady part: per unit vx, vy, vz, then each wheel's speed [rpm].
+    steady: Steady,
+}
+
+/// Collects the run's statistics and writes `summary.json` at the end.
 pub struct Summary {
     path: PathBuf,
     columns: Arc<Columns>,
     steady_from: f64,
-    t: Vec<f64>,
-    /// Per unit: vx, vy, vz, then per wheel speed [rpm].
-    series: Vec<Vec<Vec<f64>>>,
-    lift_off: Vec<Vec<usize>>,
-    worst_balance: f64,
-    k0: f64,
-    pub rows: usize,
-    pub last_time: f64,
+    /// Where each unit's series begin in the steady part.
+    first_series: Vec<usize>,
+    state: SummaryState,
     pub stats: serde_json::Value,
 }
 
 impl Summary {
     pub fn new(path: &Path, scenario: &Scenario, columns: &Arc<Columns>) -> Self {
+        let mut first_series = Vec::new();
+        let mut series = 0;
+        for u in &columns.units {
+            first_series.push(series);
+            series += 3 + u.wheels.len();
+        }
         Self {
             path: path.to_path_buf(),
             steady_from: scenario.steady_from,
-            series: columns
-                .units
-                .iter()
-                .map(|u| vec![Vec::new(); 3 + u.wheels.len()])
-                .collect(),
-            lift_off: columns
-                .units
-                .iter()
-                .map(|u| vec![0; u.wheels.len()])
-                .collect(),
+            first_series,
+            state: SummaryState {
+                rows: 0,
+                last_time: 0.0,
+                k0: 0.0,
+                worst_balance: 0.0,
+                lift_off: columns
+                    .units
+                    .iter()
+                    .map(|u| vec![0; u.wheels.len()])
+                    .collect(),
+                steady: Steady::new(series),
+            },
             columns: Arc::clone(columns),
-            t: Vec::new(),
-            worst_balance: 0.0,
-            k0: 0.0,
-            rows: 0,
-            last_time: 0.0,
             stats: serde_json::Value::Null,
         }
     }
 
-    fn fluctuation(&self, x: &[f64]) -> serde_json::Value {
-        json!({ "peak_to_peak": peak_to_peak(x), "period": period(&self.t, x) })
+    /// What the summary has gathered so far (for a checkpoint).
+    pub fn state(&self) -> &SummaryState {
+        &self.state
+    }
+
+    /// Continue from a checkpoint's state, which must be of this train.
+    pub fn restore(&mut self, state: SummaryState) -> anyhow::Result<()> {
+        let wheels: Vec<usize> = self.columns.units.iter().map(|u| u.wheels.len()).collect();
+        let theirs: Vec<usize> = state.lift_off.iter().map(Vec::len).collect();
+        anyhow::ensure!(
+            theirs == wheels && state.steady.series() == self.state.steady.series(),
+            "the summary state is of a train with wheels {theirs:?} and {} series, not {wheels:?} and {}",
+            state.steady.series(),
+            self.state.steady.series()
+        );
+        self.state = state;
+        Ok(())
+    }
+
+    /// Rows taken so far.
+    pub fn rows(&self) -> usize {
+        self.state.rows
+    }
+
+    /// Time of the latest row [s].
+    pub fn last_time(&self) -> f64 {
+        self.state.last_time
+    }
+
+    /// Peak-to-peak and period of steady series `i`.
+    fn fluctuation(&self, i: usize) -> serde_json::Value {
+        let s = &self.state.steady;
+        json!({ "peak_to_peak": s.peak_to_peak(i), "period": s.period(i) })
     }
 
     /// The summary as JSON.
@@ -68,34 +124,35 @@ impl Summary {
             .iter()
             .enumerate()
             .map(|(i, u)| {
-                let s = &self.series[i];
+                let s = self.first_series[i];
                 let wheel: serde_json::Map<String, serde_json::Value> = u
                     .wheels
                     .iter()
                     .enumerate()
                     .map(|(w, wc)| {
-                        let mut v = self.fluctuation(&s[3 + w]);
+                        let mut v = self.fluctuation(s + 3 + w);
                         if i == 0 {
                             v["paper_peak_to_peak"] = json!(PAPER_WHEEL_RPM);
                             v["paper_period"] = json!(PAPER_WHEEL_PERIOD);
                         }
-                        v["lift_off_rows"] = json!(self.lift_off[i][w]);
+                        v["lift_off_rows"] = json!(self.state.lift_off[i][w]);
                         (format!("wheel{}_rpm", wc.name), v)
                     })
                     .collect();
-                let mut vx = self.fluctuation(&s[0]);
-                let mut vy = self.fluctuation(&s[1]);
-                let vz = self.fluctuation(&s[2]);
+                let mut vx = self.fluctuation(s);
+                let mut vy = self.fluctuation(s + 1);
+                let vz = self.fluctuation(s + 2);
                 vx["paper_peak_to_peak"] = json!(PAPER_VX.get(i));
                 vy["paper_peak_to_peak"] = json!(PAPER_VY.get(i));
                 json!({ "name": u.name, "vx": vx, "vy": vy, "vz": vz, "wheels": wheel })
             })
             .collect();
+        let st = &self.state;
         json!({
             "steady_from": self.steady_from,
-            "rows": self.rows,
-            "last_time": self.last_time,
-            "energy_balance_max_gap_relative_to_initial_kinetic": if self.k0 > 0.0 { json!(self.worst_balance / self.k0) } else { json!(null) },
+            "rows": st.rows,
+            "last_time": st.last_time,
+            "energy_balance_max_gap_relative_to_initial_kinetic": if st.k0 > 0.0 { json!(st.worst_balance / st.k0) } else { json!(null) },
             "units": units,
             "paper": "Fluctuations are peak-to-peak over the steady part (m/s; wheel speeds in rpm); periods in s from crossings of the mean. The paper's parameters are unpublished: compare shapes and orders, not digits.",
             "run": self.stats,
@@ -114,15 +171,16 @@ impl Summary {
 
 impl Sink for Summary {
     fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        let c = Arc::clone(&self.columns);
+        let c = &self.columns;
+        let st = &mut self.state;
         let t = row[c.time];
-        self.rows += 1;
-        self.last_time = t;
-        if self.rows == 1 {
-            self.k0 = row[c.energy.kinetic];
+        st.rows += 1;
+        st.last_time = t;
+        if st.rows == 1 {
+            st.k0 = row[c.energy.kinetic];
         }
-        self.worst_balance = self.worst_balance.max(row[c.energy.balance].abs());
-        for (u, lift_off) in c.units.iter().zip(&mut self.lift_off) {
+        st.worst_balance = st.worst_balance.max(row[c.energy.balance].abs());
+        for (u, lift_off) in c.units.iter().zip(&mut st.lift_off) {
             for (w, n) in u.wheels.iter().zip(lift_off) {
                 if row[w.load] == 0.0 {
                     *n += 1;
@@ -130,13 +188,13 @@ impl Sink for Summary {
             }
         }
         if t >= self.steady_from {
-            self.t.push(t);
-            for (u, series) in c.units.iter().zip(&mut self.series) {
-                let cols = u.velocity.iter().chain(u.wheels.iter().map(|w| &w.rpm));
-                for (x, col) in series.iter_mut().zip(cols) {
-                    x.push(row[*col]);
-                }
-            }
+            let cols = c.units.iter().flat_map(|u| {
+                u.velocity
+                    .iter()
+                    .chain(u.wheels.iter().map(|w| &w.rpm))
+                    .map(|col| row[*col])
+            });
+            st.steady.push(t, cols);
         }
         Ok(())
     }
