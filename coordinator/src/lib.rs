@@ -17,6 +17,7 @@ pub use run::lockstep::{self, Lockstep};
 pub use run::{run, run_dir, run_with, Extras, InProcess, NetOptions, RunOptions, RunOutcome};
 pub use scenario::{Scenario, ScenarioError, UnitEntry};
 pub use sinks::csv::CsvSink;
+pub use sinks::decimate::Decimated;
 pub use sinks::plots::PlotSink;
 pub use sinks::rerun::{RerunSink, RerunTarget};
 pub use sinks::summary::{Summary, SummaryState};

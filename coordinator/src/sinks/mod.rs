@@ -6,6 +6,7 @@
 
 pub mod columns;
 pub mod csv;
+pub mod decimate;
 pub mod plots;
 pub mod rerun;
 pub mod row;

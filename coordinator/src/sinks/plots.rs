@@ -4,7 +4,14 @@
 //!
 //! Text is set in DejaVu Sans, shipped inside the `dejavu` crate, so the figures build
 //! and render without any system font.
+//!
+//! The curves are kept decimated as the rows come ([`Decimated`]: at most
+//! [`POINTS`](super::decimate::POINTS) points each, min/max per bucket), so the sink's
+//! memory is bounded whatever the run's length, and a run of up to that many rows is
+//! drawn from every row. Their state is what a checkpoint holds ([`PlotSink::state`],
+//! [`PlotSink::restore`]).
 
+use super::decimate::Decimated;
 use super::{Col, Columns, Row, Sink};
 use crate::scenario::Scenario;
 use dynamics::Unit;
@@ -44,14 +51,14 @@ fn register_font() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One curve of a panel: the values of a column divided by `divisor` (1 for SI units),
-/// filled in when the figure is drawn.
+/// One curve of a panel: the points (t, value) of a column divided by `divisor` (1 for
+/// SI units), filled in when the figure is drawn.
 struct Curve {
     name: String,
     colour: [u8; 3],
     series: usize,
     divisor: f64,
-    values: Vec<f64>,
+    points: Vec<(f64, f64)>,
 }
 
 /// One chart of a figure.
@@ -72,22 +79,22 @@ struct Figure {
 pub struct PlotSink {
     dir: PathBuf,
     figures: Vec<Figure>,
-    t: Vec<f64>,
-    /// The columns drawn, each with its values so far.
-    series: Vec<(Col, Vec<f64>)>,
+    /// The columns drawn, and their curves so far (in the same order).
+    series: Vec<Col>,
+    curves: Decimated,
 }
 
 impl PlotSink {
     pub fn new(scenario: &Scenario, columns: &Columns, run_dir: &Path) -> PlotSink {
         let mut series = Vec::new();
         let mut curve = |name: String, colour: usize, col: Col, divisor: f64| {
-            series.push((col, Vec::new()));
+            series.push(col);
             Curve {
                 name,
                 colour: PALETTE[colour % PALETTE.len()],
                 series: series.len() - 1,
                 divisor,
-                values: Vec::new(),
+                points: Vec::new(),
             }
         };
         let mut figures = vec![Figure {
@@ -137,9 +144,26 @@ impl PlotSink {
         PlotSink {
             dir: run_dir.to_path_buf(),
             figures,
-            t: Vec::new(),
+            curves: Decimated::new(series.len()),
             series,
         }
+    }
+
+    /// The curves gathered so far (for a checkpoint).
+    pub fn state(&self) -> &Decimated {
+        &self.curves
+    }
+
+    /// Continue from a checkpoint's curves, which must be of this scenario's figures.
+    pub fn restore(&mut self, curves: Decimated) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            curves.curves() == self.series.len(),
+            "the plot state has {} curves, the figures {}",
+            curves.curves(),
+            self.series.len()
+        );
+        self.curves = curves;
+        Ok(())
     }
 }
 
@@ -208,7 +232,7 @@ fn per_axis(
 fn y_range(curves: &[Curve]) -> (f64, f64) {
     let (lo, hi) = curves
         .iter()
-        .flat_map(|c| c.values.iter().copied())
+        .flat_map(|c| c.points.iter().map(|p| p.1))
         .filter(|v| v.is_finite())
         .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if lo > hi {
@@ -237,15 +261,27 @@ fn plot_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> anyhow::Error + 
     move |e| anyhow::anyhow!("drawing {}: {e}", path.display())
 }
 
-/// Draws a figure of stacked panels sharing the time axis.
-fn draw(path: &Path, title: &str, t: &[f64], panels: &[Panel]) -> anyhow::Result<()> {
+/// Draws a figure of stacked panels sharing the time axis, which spans `span` (the
+/// times of the first and the latest row, if any).
+///
+/// Curves of every row (`whole`) are each one joined line. Decimated curves alternate
+/// between the extremes of neighbouring buckets, nearly vertical zigzags whose joins
+/// plotters' polygon for a line 2 px wide turns into spikes reaching far past the points
+/// (out of the panel), so they are drawn segment by segment, without joins.
+fn draw(
+    path: &Path,
+    title: &str,
+    span: Option<(f64, f64)>,
+    whole: bool,
+    panels: &[Panel],
+) -> anyhow::Result<()> {
     register_font()?;
     let err = plot_err(path);
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
     let root = root.titled(title, (FONT, 30)).map_err(&err)?;
-    let t0 = t.first().copied().unwrap_or(0.0);
-    let t1 = t.last().copied().unwrap_or(1.0).max(t0 + 1e-6);
+    let (t0, t1) = span.unwrap_or((0.0, 1.0));
+    let t1 = t1.max(t0 + 1e-6);
     for (area, p) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
         let (y0, y1) = y_range(&p.curves);
         let mut chart = ChartBuilder::on(area)
@@ -268,14 +304,16 @@ fn draw(path: &Path, title: &str, t: &[f64], panels: &[Panel]) -> anyhow::Result
         for c in &p.curves {
             let [r, g, b] = c.colour;
             let style = RGBColor(r, g, b).stroke_width(2);
-            chart
-                .draw_series(LineSeries::new(
-                    t.iter().copied().zip(c.values.iter().copied()),
-                    style,
-                ))
-                .map_err(&err)?
-                .label(c.name.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            let points = c.points.iter().copied();
+            if whole {
+                chart.draw_series(LineSeries::new(points, style))
+            } else {
+                let segments = c.points.windows(2);
+                chart.draw_series(segments.map(|w| PathElement::new(vec![w[0], w[1]], style)))
+            }
+            .map_err(&err)?
+            .label(c.name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
         }
         chart
             .configure_series_labels()
@@ -292,21 +330,20 @@ fn draw(path: &Path, title: &str, t: &[f64], panels: &[Panel]) -> anyhow::Result
 
 impl Sink for PlotSink {
     fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        self.t.push(row.t());
-        for (col, values) in &mut self.series {
-            values.push(row[*col]);
-        }
+        self.curves
+            .push(row.t(), self.series.iter().map(|col| row[*col]));
         Ok(())
     }
 
     /// Draws the figures of what was computed (the whole run, or up to where it stopped).
     fn finish(&mut self) -> anyhow::Result<()> {
+        let (span, whole) = (self.curves.span(), self.curves.is_whole());
         for f in &mut self.figures {
             for c in f.panels.iter_mut().flat_map(|p| &mut p.curves) {
-                let values = &self.series[c.series].1;
-                c.values = values.iter().map(|v| v / c.divisor).collect();
+                let points = self.curves.points(c.series);
+                c.points = points.iter().map(|p| (p.t, p.v / c.divisor)).collect();
             }
-            draw(&self.dir.join(f.file), f.title, &self.t, &f.panels)?;
+            draw(&self.dir.join(f.file), f.title, span, whole, &f.panels)?;
         }
         Ok(())
     }
