@@ -6,9 +6,11 @@
 
 pub mod columns;
 pub mod csv;
+pub mod decimate;
 pub mod plots;
 pub mod rerun;
 pub mod row;
+pub mod steady;
 pub mod summary;
 
 pub use columns::{Col, Columns};
