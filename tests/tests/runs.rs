@@ -4,6 +4,11 @@ use agritrain_tests::*;
 use coordinator::{Columns, RerunTarget, RunOptions, Scenario};
 use std::path::PathBuf;
 
+/// Resuming the summary and the figures from their accumulators' state (one test binary
+/// for all runs of the coordinator's library: each links a large executable).
+#[path = "runs/resume.rs"]
+mod resume;
+
 /// A quiet in-process run of a scenario file into `out`, without a recording.
 fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {
