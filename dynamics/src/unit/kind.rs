@@ -51,9 +51,30 @@ impl UnitSpec {
         }
     }
 
-    /// The body-frame model at its place in the train. Checks what the model itself
-    /// cannot tell (keys that go together, a hitch to hang on).
+    /// What is wrong with this description, if anything; keys as a scenario writes them
+    /// (`rear_tyre.radius`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            UnitSpec::Tractor(t) => t.validate(),
+            UnitSpec::Trailer(t) => t.validate(),
+        }
+    }
+
+    /// The key of the tyre of wheel `wheel` of the built model (`front_tyre` for the
+    /// tractor's wheels 11 and 12, `rear_tyre` for 21 and 22, `tyre` on a trailer).
+    pub fn tyre_key(&self, wheel: usize) -> &'static str {
+        match self {
+            UnitSpec::Tractor(_) if wheel < 2 => "front_tyre",
+            UnitSpec::Tractor(_) => "rear_tyre",
+            UnitSpec::Trailer(_) => "tyre",
+        }
+    }
+
+    /// The body-frame model at its place in the train, after [`UnitSpec::validate`].
+    /// Checks what the description alone cannot tell (keys that go together, a hitch to
+    /// hang on).
     pub fn build(&self, at: &Placement) -> Result<UnitModel, ParamError> {
+        self.validate()?;
         match self {
             UnitSpec::Tractor(t) => Ok(t.build(at.steering.clone(), at.set_speed)),
             UnitSpec::Trailer(t) => {

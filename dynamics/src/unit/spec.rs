@@ -5,6 +5,7 @@
 use super::steering::{Steer, Steering};
 use super::wheel::Wheel;
 use super::{Chassis, Draft, Drive, Tractor, Trailer, UnitModel};
+use crate::error::ParamError;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +104,122 @@ pub struct DraftSpec {
     pub tool_height: f64,
 }
 
+/// What a measured value must be: a finite number, and above zero or at least zero.
+#[derive(Clone, Copy)]
+enum Must {
+    Finite,
+    NonNegative,
+    Positive,
+}
+
+/// Checks `value` of `key` (as the scenario writes it, `prefix.key`).
+fn check(prefix: &str, key: &str, value: f64, must: Must) -> Result<(), ParamError> {
+    let (ok, what) = match must {
+        Must::Finite => (value.is_finite(), "a finite number"),
+        Must::NonNegative => (value.is_finite() && value >= 0.0, "a finite number ≥ 0"),
+        Must::Positive => (value.is_finite() && value > 0.0, "a positive number"),
+    };
+    if ok {
+        return Ok(());
+    }
+    let key = if prefix.is_empty() {
+        key.to_string()
+    } else {
+        format!("{prefix}.{key}")
+    };
+    Err(ParamError::new(key, format!("{value} must be {what}")))
+}
+
+/// Checks each (key, value, rule) in turn.
+fn check_all(prefix: &str, checks: &[(&str, f64, Must)]) -> Result<(), ParamError> {
+    checks
+        .iter()
+        .try_for_each(|&(k, v, must)| check(prefix, k, v, must))
+}
+
+/// Mass and principal moments of inertia: positive.
+fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
+    check("", "mass", mass, Must::Positive)?;
+    for (axis, j) in ["x", "y", "z"].iter().zip(inertia) {
+        if !(j.is_finite() && *j > 0.0) {
+            return Err(ParamError::new(
+                "inertia",
+                format!("J{axis} = {j} must be a positive number"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl TyreSpec {
+    /// What is wrong with this tyre, if anything; keys under `prefix` (`rear_tyre`).
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        use Must::*;
+        check_all(
+            prefix,
+            &[
+                ("radius", self.radius, Positive),
+                ("stiffness", self.stiffness, Positive),
+                ("damping", self.damping, NonNegative),
+                ("rolling_resistance", self.rolling_resistance, NonNegative),
+                ("axial_inertia", self.axial_inertia, NonNegative),
+            ],
+        )?;
+        match self.transverse_inertia {
+            Some(t) => check(prefix, "transverse_inertia", t, NonNegative),
+            None => Ok(()),
+        }
+    }
+}
+
+impl DriveSpec {
+    /// The smallest integral gain [N/m]: the governor's start integral is its force
+    /// divided by K_i, which must stay a number.
+    pub const MIN_KI: f64 = 1e-9;
+
+    /// What is wrong with this governor, if anything; keys under `drive`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use Must::*;
+        check_all(
+            "drive",
+            &[
+                ("max_power", self.max_power, Positive),
+                ("max_torque", self.max_torque, Positive),
+                ("kp", self.kp, NonNegative),
+                ("ki", self.ki, Positive),
+            ],
+        )?;
+        if self.ki < Self::MIN_KI {
+            return Err(ParamError::new(
+                "drive.ki",
+                format!(
+                    "{} N/m is below the smallest gain, {} N/m",
+                    self.ki,
+                    Self::MIN_KI
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl DraftSpec {
+    /// What is wrong with this draft, if anything; keys under `draft`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use Must::*;
+        check_all(
+            "draft",
+            &[
+                ("width", self.width, NonNegative),
+                ("a", self.a, NonNegative),
+                ("b", self.b, NonNegative),
+                ("tool_ahead_of_axle", self.tool_ahead_of_axle, Finite),
+                ("tool_height", self.tool_height, Finite),
+            ],
+        )
+    }
+}
+
 /// A point on the unit's centre line, `x` ahead of the CM and `height` above the
 /// ground, in body coordinates of a CM at `cm_height`.
 fn centre_line(x: f64, height: f64, cm_height: f64) -> Vector3<f64> {
@@ -129,6 +246,30 @@ fn wheel(name: String, centre: Vector3<f64>, t: &TyreSpec, steer: Steer, driven:
 }
 
 impl TractorSpec {
+    /// What is wrong with this description, if anything; keys as a scenario writes them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use Must::*;
+        check_body(self.mass, &self.inertia)?;
+        check_all(
+            "",
+            &[
+                ("wheelbase", self.wheelbase, Positive),
+                ("cm_ahead_of_rear_axle", self.cm_ahead_of_rear_axle, Finite),
+                ("cm_height", self.cm_height, Finite),
+                ("track", self.track, Positive),
+                (
+                    "hitch_behind_rear_axle",
+                    self.hitch_behind_rear_axle,
+                    Finite,
+                ),
+                ("hitch_height", self.hitch_height, Finite),
+            ],
+        )?;
+        self.front_tyre.validate("front_tyre")?;
+        self.rear_tyre.validate("rear_tyre")?;
+        self.drive.validate()
+    }
+
     /// Body-frame model (origin at the CM). Wheels named as the paper: 11 front-left,
     /// 12 front-right, 21 rear-left, 22 rear-right.
     pub fn build(&self, steering: Steering, set_speed: f64) -> UnitModel {
@@ -184,6 +325,45 @@ impl TractorSpec {
 }
 
 impl TrailerSpec {
+    /// What is wrong with this description, if anything; keys as a scenario writes them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use Must::*;
+        check_body(self.mass, &self.inertia)?;
+        check_all(
+            "",
+            &[
+                ("hitch_to_axle", self.hitch_to_axle, Finite),
+                ("cm_ahead_of_axle", self.cm_ahead_of_axle, Finite),
+                ("cm_height", self.cm_height, Finite),
+            ],
+        )?;
+        if self.wheel_y.is_empty() {
+            return Err(ParamError::new(
+                "wheel_y",
+                "a trailer needs at least one wheel",
+            ));
+        }
+        if let Some(y) = self.wheel_y.iter().find(|y| !y.is_finite()) {
+            return Err(ParamError::new(
+                "wheel_y",
+                format!("{y} must be a finite number"),
+            ));
+        }
+        self.tyre.validate("tyre")?;
+        for (k, v) in [
+            ("rear_hitch_behind_axle", self.rear_hitch_behind_axle),
+            ("rear_hitch_height", self.rear_hitch_height),
+        ] {
+            if let Some(v) = v {
+                check("", k, v, Finite)?;
+            }
+        }
+        match &self.draft {
+            Some(d) => d.validate(),
+            None => Ok(()),
+        }
+    }
+
     /// Body-frame model. `hitch_height` is the height of the hitch of the unit ahead,
     /// where this unit's front hitch sits; `index` numbers the wheels (i1, i2, …).
     pub fn build(&self, hitch_height: f64, index: usize) -> UnitModel {

@@ -69,3 +69,64 @@ fn outline_holds_the_wheels_and_reaches_towards_the_hitch() {
         }
     }
 }
+
+/// Each measured value is checked under the key a scenario writes it with.
+#[test]
+fn specs_name_the_key_of_a_bad_value() {
+    let key = |spec: UnitSpec| spec.validate().expect_err("must be rejected").key;
+    let tractor = presets::jd_8345r;
+    let mut t = tractor();
+    t.rear_tyre.radius = 0.0;
+    assert_eq!(key(UnitSpec::Tractor(t)), "rear_tyre.radius");
+    let mut t = tractor();
+    t.front_tyre.stiffness = f64::NAN;
+    assert_eq!(key(UnitSpec::Tractor(t)), "front_tyre.stiffness");
+    let mut t = tractor();
+    t.inertia[1] = -1.0;
+    assert_eq!(key(UnitSpec::Tractor(t)), "inertia");
+    let mut t = tractor();
+    t.drive.ki = 1e-320;
+    assert_eq!(key(UnitSpec::Tractor(t)), "drive.ki");
+    let mut t = tractor();
+    t.cm_height = f64::INFINITY;
+    assert_eq!(key(UnitSpec::Tractor(t)), "cm_height");
+    let mut s = presets::jd_1840();
+    s.draft.as_mut().unwrap().width = -1.0;
+    assert_eq!(key(UnitSpec::Trailer(s)), "draft.width");
+    let mut s = presets::jd_1840();
+    s.wheel_y.clear();
+    assert_eq!(key(UnitSpec::Trailer(s)), "wheel_y");
+    let mut h = presets::jd_1910();
+    h.mass = -5.0;
+    assert_eq!(key(UnitSpec::Trailer(h)), "mass");
+    for ok in [
+        UnitSpec::Tractor(tractor()),
+        UnitSpec::Trailer(presets::jd_1910()),
+    ] {
+        assert_eq!(ok.validate(), Ok(()));
+    }
+}
+
+/// `tyre_key` names the tyre each built wheel was made from.
+#[test]
+fn tyre_keys_follow_the_built_wheels() {
+    let spec = UnitSpec::Tractor(presets::jd_8345r());
+    let model = spec
+        .build(&Placement {
+            index: 0,
+            steering: &Steering::STRAIGHT,
+            set_speed: 3.0,
+            front_hitch_height: None,
+        })
+        .unwrap();
+    let t = presets::jd_8345r();
+    for (i, w) in model.chassis().wheels.iter().enumerate() {
+        let tyre = match spec.tyre_key(i) {
+            "front_tyre" => &t.front_tyre,
+            "rear_tyre" => &t.rear_tyre,
+            k => panic!("{k}"),
+        };
+        assert_eq!(w.radius, tyre.radius, "wheel {}", w.name);
+        assert_eq!(w.steer != Steer::None, spec.tyre_key(i) == "front_tyre");
+    }
+}
