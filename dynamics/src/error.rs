@@ -31,4 +31,28 @@ pub enum DynamicsError {
     Chain(String),
     #[error("static equilibrium: {0}")]
     Equilibrium(String),
+    /// A wheel centre at or below the ground during the run: the tyre is compressed past
+    /// its radius, which the rolling rate v / Z cannot take.
+    #[error(
+        "the centre of wheel {wheel} is at or below the ground (Z = {height} m) at t = {t} s: \
+         its tyre is compressed past its radius (the train overturned or the run diverged)"
+    )]
+    Grounded { t: f64, wheel: String, height: f64 },
+    /// A tyre compressed to or past its free radius in the start pose.
+    #[error(
+        "in the start pose the tyre of wheel {name} is compressed by {deflection} m, not less \
+         than its free radius {radius} m (too soft a tyre for its load)"
+    )]
+    Compressed {
+        unit: usize,
+        wheel: usize,
+        name: String,
+        deflection: f64,
+        radius: f64,
+    },
+    /// The governor's start integral ξ0 = demand / K_i does not fit a number.
+    #[error(
+        "the governor's start integral {integral} is not finite (K_i too small for the demand)"
+    )]
+    Governor { integral: f64 },
 }

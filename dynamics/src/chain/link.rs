@@ -23,7 +23,7 @@ use crate::krylov;
 use crate::sample::{UnitSample, WheelSample};
 use crate::solve::Layout;
 use crate::unit::{
-    channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, DIRECTIONS,
+    channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, DIRECTIONS,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Derivative, DualSVec64};
@@ -160,6 +160,15 @@ impl Link {
             u,
             front: front.copied(),
         });
+        // The rolling rate v / Z and the drive's lever need every wheel centre above ground.
+        let mut wheels = self.unit.chassis().wheels.iter().zip(&motion.wheels);
+        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.centre.z)) {
+            return Err(DynamicsError::Grounded {
+                t,
+                wheel: w.name.clone(),
+                height: wm.centre.z,
+            });
+        }
         ev.qdot.copy_from_slice(&motion.qdot);
 
         // Partial velocities in one evaluation with a vector of dual parts: one

@@ -14,9 +14,20 @@ impl Drive {
     /// F = clamp(Kp (v_set − v) + Ki ξ, ±min(P_max / v, T_max / r)).
     pub fn force(&self, speed: f64, integral: f64, radius: f64) -> (f64, bool) {
         let demand = self.kp * (self.set_speed - speed) + self.ki * integral;
+        let limit = self.limit(speed, radius);
+        (demand.clamp(-limit, limit), demand.abs() > limit)
+    }
+
+    /// The force limit min(P_max / max(|v|, 0.5 m/s), T_max / r) [N], never negative nor
+    /// NaN (a lever r at or below the ground gives none; `Link::forward` stops such a run).
+    pub(crate) fn limit(&self, speed: f64, radius: f64) -> f64 {
         let limit =
             (self.max_power / speed.abs().max(POWER_LIMIT_MIN_SPEED)).min(self.max_torque / radius);
-        (demand.clamp(-limit, limit), demand.abs() > limit)
+        if limit >= 0.0 {
+            limit
+        } else {
+            0.0
+        }
     }
 }
 

@@ -12,7 +12,7 @@ use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::unit::{HitchMotion, MotionInput, Unit, UnitModel, SIGN_SMOOTHING_SPEED};
+use crate::unit::{HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED};
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};
@@ -32,6 +32,10 @@ pub struct Start {
     pub equilibrium: bool,
 }
 
+/// The fastest start or set speed a scenario may ask for [m/s] (180 km/h): beyond any
+/// machine this model describes, and far from where its numbers overflow.
+pub const MAX_SPEED: f64 = 50.0;
+
 /// Undeformed pose: every unit level with its tyres just touching, trailers in line.
 fn undeformed_coords(units: &[UnitModel], start: &Start) -> Vec<Vec<f64>> {
     units
@@ -40,7 +44,9 @@ fn undeformed_coords(units: &[UnitModel], start: &Start) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The complete initial state of every unit for a start (docs/model.md §5).
+/// The complete initial state of every unit for a start (docs/model.md §5). Refuses a
+/// start the physics cannot take: a tyre compressed past its radius, a governor
+/// integral beyond any number.
 pub fn start_states(
     units: &[UnitModel],
     start: &Start,
@@ -50,12 +56,16 @@ pub fn start_states(
     if start.equilibrium {
         q = static_equilibrium(units, q, forces)?;
     }
-    Ok(initial_states(units, q, start, forces))
+    check_pose(units, &q)?;
+    initial_states(units, q, start, forces)
 }
 
-/// Potential energy of the train at coordinates q (generic for exact derivatives).
-fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
-    let mut total = T::zero();
+/// Each unit's motion at rest at coordinates q, front to back, handed to `each`.
+fn at_rest<T: Scalar>(
+    units: &[UnitModel],
+    q: &[Vec<T>],
+    mut each: impl FnMut(&UnitModel, &Motion<T>),
+) {
     let mut front: Option<HitchMotion<T>> = None;
     for (unit, q) in units.iter().zip(q) {
         let u = vec![T::zero(); unit.speeds()];
@@ -68,14 +78,45 @@ fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
                 velocity: Vector3::zeros(),
             }),
         });
+        each(unit, &m);
+        front = m.rear_hitch;
+    }
+}
+
+/// Potential energy of the train at coordinates q (generic for exact derivatives).
+fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
+    let mut total = T::zero();
+    at_rest(units, q, |unit, m| {
         let chassis = unit.chassis();
         total += T::c(chassis.mass * g) * m.cm.z;
         for (w, wm) in chassis.wheels.iter().zip(&m.wheels) {
             total += w.spring_energy(wm.centre.z);
         }
-        front = m.rear_hitch;
-    }
+    });
     total
+}
+
+/// Checks that every wheel centre of the start pose is above the ground (no tyre
+/// compressed to its radius).
+fn check_pose(units: &[UnitModel], q: &[Vec<f64>]) -> Result<(), DynamicsError> {
+    let mut found = None;
+    let mut index = 0;
+    at_rest(units, q, |unit, m| {
+        let wheels = &unit.chassis().wheels;
+        for (j, (w, wm)) in wheels.iter().zip(&m.wheels).enumerate() {
+            if found.is_none() && !Wheel::centre_above_ground(wm.centre.z) {
+                found = Some(DynamicsError::Compressed {
+                    unit: index,
+                    wheel: j,
+                    name: w.name.clone(),
+                    deflection: w.radius - wm.centre.z,
+                    radius: w.radius,
+                });
+            }
+        }
+        index += 1;
+    });
+    found.map_or(Ok(()), Err)
 }
 
 /// Static equilibrium from a starting guess of the coordinates. Returns the
@@ -194,7 +235,7 @@ fn initial_states(
     coords: Vec<Vec<f64>>,
     start: &Start,
     forces: &ForceSwitches,
-) -> Vec<Vec<f64>> {
+) -> Result<Vec<Vec<f64>>, DynamicsError> {
     let mut states = Vec::with_capacity(units.len());
     for (unit, q) in units.iter().zip(coords) {
         let l = Layout::of(unit);
@@ -205,29 +246,41 @@ fn initial_states(
     }
     // Governor integral: the drive balances rolling resistance and draft at the start.
     if let (Some(drive), Some(gi)) = (units[0].drive(), Layout::of(&units[0]).governor()) {
-        let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * forces.g();
-        let f_mean = units
-            .iter()
-            .map(|u| {
-                let c = u.chassis();
-                let m: f64 = c.wheels.iter().map(|w| w.rolling_resistance).sum::<f64>()
-                    / c.wheels.len() as f64;
-                m * c.mass / units.iter().map(|u| u.chassis().mass).sum::<f64>()
-            })
-            .sum::<f64>();
-        let mut resist = 0.0;
-        if forces.rolling_resistance {
-            resist += f_mean * weight * (start.speed / SIGN_SMOOTHING_SPEED).tanh();
-        }
-        if forces.draft {
-            resist += units
-                .iter()
-                .filter_map(|u| u.draft())
-                .map(|d| d.force(start.speed))
-                .sum::<f64>();
-        }
+        let resist = resistance(units, forces, start.speed);
         let demand = resist - drive.kp * (drive.set_speed - start.speed);
         states[0][gi] = demand / drive.ki;
+        if !states[0][gi].is_finite() {
+            return Err(DynamicsError::Governor {
+                integral: states[0][gi],
+            });
+        }
     }
-    states
+    Ok(states)
+}
+
+/// The train's rolling resistance and draft at a forward speed [N], as the governor's
+/// start integral balances them.
+fn resistance(units: &[UnitModel], forces: &ForceSwitches, speed: f64) -> f64 {
+    let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * forces.g();
+    let f_mean = units
+        .iter()
+        .map(|u| {
+            let c = u.chassis();
+            let m: f64 =
+                c.wheels.iter().map(|w| w.rolling_resistance).sum::<f64>() / c.wheels.len() as f64;
+            m * c.mass / units.iter().map(|u| u.chassis().mass).sum::<f64>()
+        })
+        .sum::<f64>();
+    let mut resist = 0.0;
+    if forces.rolling_resistance {
+        resist += f_mean * weight * (speed / SIGN_SMOOTHING_SPEED).tanh();
+    }
+    if forces.draft {
+        resist += units
+            .iter()
+            .filter_map(|u| u.draft())
+            .map(|d| d.force(speed))
+            .sum::<f64>();
+    }
+    resist
 }

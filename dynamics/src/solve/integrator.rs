@@ -265,6 +265,8 @@ impl Controller {
         let exponent = 1.0 / tab.order as f64;
         let factor = if err == 0.0 {
             5.0
+        } else if err.is_nan() {
+            0.2
         } else {
             (0.9 * err.powf(-exponent)).clamp(0.2, 5.0)
         };
@@ -272,7 +274,8 @@ impl Controller {
         let factor = if accept { factor } else { factor.min(1.0) };
         Decision {
             accept,
-            h_next: (h * factor).clamp(self.h_min, self.h_max),
+            // min then max rather than clamp: no panic even if h_max < h_min.
+            h_next: (h * factor).min(self.h_max).max(self.h_min),
         }
     }
 }

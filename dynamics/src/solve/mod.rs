@@ -7,8 +7,11 @@ mod integrator;
 mod layout;
 mod schedule;
 
-pub use equilibrium::{start_states, Start};
+pub use equilibrium::{start_states, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
-pub use schedule::{Planner, Progress, Schedule};
+pub use schedule::{Planner, Progress, Schedule, MIN_STEP};
+
+#[cfg(test)]
+mod tests;

@@ -5,6 +5,10 @@ use super::integrator::{Controller, Decision, Method, Tolerance};
 use crate::error::ParamError;
 use serde::{Deserialize, Serialize};
 
+/// The smallest step a run takes or a scenario may ask for [s]: the adaptive
+/// controller's floor (a smaller step would soon be lost in the rounding of t).
+pub const MIN_STEP: f64 = 1e-9;
+
 /// Duration, step and output interval of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
@@ -37,6 +41,23 @@ impl Schedule {
                 return Err(ParamError::new(k, format!("{v} must be a positive number")));
             }
         }
+        for (k, v) in [("step", self.step), ("max_step", self.max_step)] {
+            if v < MIN_STEP {
+                return Err(ParamError::new(
+                    k,
+                    format!("{v} s is below the smallest step, {MIN_STEP} s"),
+                ));
+            }
+        }
+        if self.output_interval < self.step {
+            return Err(ParamError::new(
+                "output_interval",
+                format!(
+                    "{} s is shorter than the step, {} s",
+                    self.output_interval, self.step
+                ),
+            ));
+        }
         if self.method == Method::Rk4 {
             for (k, v) in [
                 ("duration", self.duration),
@@ -54,9 +75,27 @@ impl Schedule {
         Ok(())
     }
 
+    /// The fewest steps the run takes: all of them for RK4, at `max_step` each for the
+    /// adaptive method (which may take more; the run loop caps those).
+    pub fn min_steps(&self) -> f64 {
+        match self.method {
+            Method::Rk4 => (self.duration / self.step).round(),
+            Method::Dopri5 => (self.duration / self.max_step).ceil(),
+        }
+    }
+
+    /// The number of output rows: one at the start, one per output interval and one at
+    /// the end if it falls between.
+    pub fn rows(&self) -> f64 {
+        let n = self.duration / self.output_interval;
+        let whole = (n - n.round()).abs() <= 1e-9 * n.max(1.0);
+        let intervals = if whole { n.round() } else { n.ceil() };
+        intervals + 1.0
+    }
+
     pub fn controller(&self) -> Controller {
         Controller {
-            h_min: 1e-9,
+            h_min: MIN_STEP,
             h_max: self.max_step,
         }
     }

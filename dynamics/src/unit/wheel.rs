@@ -48,6 +48,12 @@ impl Wheel {
         (Vector3::new(c, s, z), Vector3::new(-s, c, z))
     }
 
+    /// Whether a wheel centre at height Z is above the ground (NaN is not): the rolling
+    /// rate v / Z needs it.
+    pub fn centre_above_ground(height: f64) -> bool {
+        height > 0.0
+    }
+
     /// Tyre deflection r0 − Z where the tyre touches the ground, else zero.
     pub fn deflection<T: Scalar>(&self, height: T) -> T {
         let d = T::c(self.radius) - height;

@@ -1,0 +1,163 @@
+//! Bad schedules and starts give errors naming what is wrong, and a train driven
+//! into the ground stops with an error: nothing here may panic.
+
+use super::*;
+use crate::error::DynamicsError;
+use crate::forces::ForceSwitches;
+use crate::presets;
+use crate::unit::{Steering, Unit, UnitModel};
+use crate::Train;
+
+fn schedule() -> Schedule {
+    Schedule {
+        method: Method::Rk4,
+        duration: 1.0,
+        step: 0.01,
+        output_interval: 0.05,
+        tolerance: Tolerance::default(),
+        max_step: 0.05,
+    }
+}
+
+fn key_of(s: Schedule) -> String {
+    s.validate().expect_err("must be rejected").key
+}
+
+#[test]
+fn schedule_floors_name_their_key() {
+    assert!(schedule().validate().is_ok());
+    assert_eq!(
+        key_of(Schedule {
+            step: 1e-300,
+            output_interval: 1e-300,
+            ..schedule()
+        }),
+        "step"
+    );
+    let adaptive = Schedule {
+        method: Method::Dopri5,
+        ..schedule()
+    };
+    assert_eq!(
+        key_of(Schedule {
+            max_step: 1e-12,
+            ..adaptive
+        }),
+        "max_step"
+    );
+    assert_eq!(
+        key_of(Schedule {
+            output_interval: 0.005,
+            ..adaptive
+        }),
+        "output_interval"
+    );
+    assert_eq!(
+        key_of(Schedule {
+            step: -0.01,
+            ..schedule()
+        }),
+        "step"
+    );
+}
+
+#[test]
+fn schedule_counts_its_steps_and_rows() {
+    let s = schedule();
+    assert_eq!(s.min_steps(), 100.0);
+    assert_eq!(s.rows(), 21.0);
+    let adaptive = Schedule {
+        method: Method::Dopri5,
+        max_step: 0.03,
+        output_interval: 0.3,
+        ..s
+    };
+    assert_eq!(adaptive.min_steps(), 34.0);
+    // 0, 0.3, 0.6, 0.9 and the end.
+    assert_eq!(adaptive.rows(), 5.0);
+}
+
+/// The controller neither panics nor stalls on a NaN error or bounds the wrong way.
+#[test]
+fn controller_survives_nan_and_crossed_bounds() {
+    let tab = Method::Dopri5.tableau();
+    let c = Controller {
+        h_min: 1e-9,
+        h_max: 0.05,
+    };
+    let d = c.decide(tab, f64::NAN, 0.01);
+    assert!(!d.accept && d.h_next < 0.01, "{d:?}");
+    let crossed = Controller {
+        h_min: 1e-3,
+        h_max: 1e-6,
+    };
+    assert!(crossed.decide(tab, 0.5, 0.01).h_next.is_finite());
+}
+
+fn start(equilibrium: bool) -> Start {
+    Start {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+        speed: 3.0,
+        equilibrium,
+    }
+}
+
+/// A tyre too soft for its load sinks its wheel centre below the ground at the static
+/// equilibrium: refused, naming the unit and the wheel.
+#[test]
+fn a_tyre_compressed_past_its_radius_is_refused() {
+    let mut units = presets::paper_train(Steering::STRAIGHT, 3.0, 0);
+    let UnitModel::Trailer(hopper) = &mut units[1] else {
+        panic!("the second unit is the hopper")
+    };
+    for w in &mut hopper.chassis.wheels {
+        w.stiffness = 1e4;
+    }
+    let e = start_states(&units, &start(true), &ForceSwitches::default()).unwrap_err();
+    match e {
+        DynamicsError::Compressed {
+            unit,
+            wheel,
+            deflection,
+            radius,
+            ..
+        } => {
+            assert_eq!((unit, wheel), (1, 0));
+            assert!(deflection >= radius, "{deflection} {radius}");
+        }
+        e => panic!("{e}"),
+    }
+    assert!(start_states(&units, &start(false), &ForceSwitches::default()).is_ok());
+}
+
+/// A state with the tractor's wheels under the ground stops the run with an error
+/// naming the wheel (it used to panic in the drive's clamp).
+#[test]
+fn a_wheel_below_the_ground_stops_the_run() {
+    let units = presets::paper_train(Steering::STRAIGHT, 3.0, 0);
+    let forces = ForceSwitches::default();
+    let mut y = start_states(&units, &start(true), &forces).unwrap();
+    // Tractor CM height: every wheel centre goes below the ground.
+    y[0][2] = -2.0;
+    let mut train = Train::new(units.clone(), forces, y, Method::Rk4, 0.0).unwrap();
+    match train.samples() {
+        Err(DynamicsError::Grounded { wheel, height, .. }) => {
+            assert_eq!(wheel, units[0].chassis().wheels[0].name);
+            assert!(height <= 0.0);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The drive's force limit stays a non-negative number whatever its lever.
+#[test]
+fn drive_force_never_panics() {
+    let units = presets::paper_train(Steering::STRAIGHT, 3.0, 0);
+    let drive = units[0].drive().unwrap();
+    for radius in [-1.0, 0.0, f64::NAN, 1.0] {
+        let (force, _) = drive.force(3.0, 1e3, radius);
+        assert!(force.abs() <= drive.max_power / 3.0, "{radius}: {force}");
+    }
+}
