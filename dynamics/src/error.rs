@@ -1,6 +1,16 @@
 //! The two kinds of failure: a parameter that fails its check, and a motion that
 //! cannot be computed.
 
+/// A number as a message shows it: as Rust writes it in the usual range, in exponent
+/// form beyond it (`1e-300`, not three hundred zeros).
+pub fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// A parameter that fails its check: its key (dotted, as the unit names it) and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{key}: {reason}")]
@@ -40,8 +50,8 @@ pub enum DynamicsError {
     Grounded { t: f64, wheel: String, height: f64 },
     /// A tyre compressed to or past its free radius in the start pose.
     #[error(
-        "in the start pose the tyre of wheel {name} is compressed by {deflection} m, not less \
-         than its free radius {radius} m (too soft a tyre for its load)"
+        "in the start pose the tyre of wheel {name} is compressed by {deflection:.3} m, not \
+         less than its free radius {radius} m (too soft a tyre for its load)"
     )]
     Compressed {
         unit: usize,

@@ -50,5 +50,5 @@ pub use solve::{
 pub use analysis::{peak_to_peak, period};
 pub use sample::{UnitSample, WheelSample};
 // Errors and the scalar the kinematics is generic over.
-pub use error::{DynamicsError, ParamError};
+pub use error::{shown, DynamicsError, ParamError};
 pub use scalar::Scalar;

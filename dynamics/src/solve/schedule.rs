@@ -2,7 +2,7 @@
 //! distributed coordinator, so both take the same steps.
 
 use super::integrator::{Controller, Decision, Method, Tolerance};
-use crate::error::ParamError;
+use crate::error::{shown, ParamError};
 use serde::{Deserialize, Serialize};
 
 /// The smallest step a run takes or a scenario may ask for [s]: the adaptive
@@ -38,14 +38,21 @@ impl Schedule {
         ];
         for (k, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError::new(k, format!("{v} must be a positive number")));
+                return Err(ParamError::new(
+                    k,
+                    format!("{} must be a positive number", shown(v)),
+                ));
             }
         }
         for (k, v) in [("step", self.step), ("max_step", self.max_step)] {
             if v < MIN_STEP {
                 return Err(ParamError::new(
                     k,
-                    format!("{v} s is below the smallest step, {MIN_STEP} s"),
+                    format!(
+                        "{} s is below the smallest step, {} s",
+                        shown(v),
+                        shown(MIN_STEP)
+                    ),
                 ));
             }
         }
@@ -54,7 +61,8 @@ impl Schedule {
                 "output_interval",
                 format!(
                     "{} s is shorter than the step, {} s",
-                    self.output_interval, self.step
+                    shown(self.output_interval),
+                    shown(self.step)
                 ),
             ));
         }
@@ -67,7 +75,11 @@ impl Schedule {
                 if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
                     return Err(ParamError::new(
                         k,
-                        format!("{v} s is not a whole number of steps of {} s", self.step),
+                        format!(
+                            "{} s is not a whole number of steps of {} s",
+                            shown(v),
+                            shown(self.step)
+                        ),
                     ));
                 }
             }

@@ -6,7 +6,8 @@ use super::spec::{TractorSpec, TrailerSpec};
 use super::steering::Steering;
 use super::UnitModel;
 use crate::error::ParamError;
-use serde::{Deserialize, Serialize};
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// A unit's description, tagged by its kind.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,6 +30,23 @@ pub struct Placement<'a> {
 impl UnitSpec {
     /// Every kind a scenario may name.
     pub const KINDS: [&'static str; 2] = ["tractor", "trailer"];
+
+    /// The description of a unit of kind `kind` (one of [`UnitSpec::KINDS`]), read from
+    /// a deserializer that holds its fields without the `kind` tag. Unlike the tagged
+    /// form, errors keep the deserializer's positions (serde buffers a tagged enum).
+    pub fn deserialize_kind<'de, D: Deserializer<'de>>(
+        kind: &str,
+        d: D,
+    ) -> Result<UnitSpec, D::Error> {
+        match kind {
+            "tractor" => TractorSpec::deserialize(d).map(UnitSpec::Tractor),
+            "trailer" => TrailerSpec::deserialize(d).map(UnitSpec::Trailer),
+            k => Err(D::Error::custom(format!(
+                "unknown kind `{k}` ({})",
+                Self::KINDS.join(" or ")
+            ))),
+        }
+    }
 
     /// Its kind, as a scenario names it.
     pub fn kind(&self) -> &'static str {

@@ -5,7 +5,7 @@
 use super::steering::{Steer, Steering};
 use super::wheel::Wheel;
 use super::{Chassis, Draft, Drive, Tractor, Trailer, UnitModel};
-use crate::error::ParamError;
+use crate::error::{shown, ParamError};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -127,7 +127,10 @@ fn check(prefix: &str, key: &str, value: f64, must: Must) -> Result<(), ParamErr
     } else {
         format!("{prefix}.{key}")
     };
-    Err(ParamError::new(key, format!("{value} must be {what}")))
+    Err(ParamError::new(
+        key,
+        format!("{} must be {what}", shown(value)),
+    ))
 }
 
 /// Checks each (key, value, rule) in turn.
@@ -144,7 +147,7 @@ fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
         if !(j.is_finite() && *j > 0.0) {
             return Err(ParamError::new(
                 "inertia",
-                format!("J{axis} = {j} must be a positive number"),
+                format!("J{axis} = {} must be a positive number", shown(*j)),
             ));
         }
     }
