@@ -1,6 +1,7 @@
 //! `coordinator`: run an agritrain scenario.
 
 use clap::{Parser, Subcommand};
+use coordinator::scenario::Limits;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -16,6 +17,8 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once per process: the size of the `run` variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario file (TOML).
@@ -65,6 +68,19 @@ enum Command {
         /// By default the run saves recording.rrd in its output folder.
         #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
         rerun: Vec<String>,
+        /// Most integrator steps a run may take (duration / step; the adaptive method's
+        /// rejected steps count too).
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_steps,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_steps: u64,
+        /// Most rows timeseries.csv may get (duration / output_interval + 1).
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_rows,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_rows: u64,
+        /// Largest scenario file read [bytes].
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_scenario_bytes: u64,
     },
     /// Make a run's private CA and one identity folder per participant (for --secure).
     Certs {
@@ -98,6 +114,9 @@ fn main() -> ExitCode {
             step_timeout,
             token_file,
             rerun,
+            max_steps,
+            max_rows,
+            max_scenario_bytes,
         } => {
             let rerun = match rerun.split_first() {
                 None => coordinator::RerunTarget::default(),
@@ -177,15 +196,29 @@ fn main() -> ExitCode {
                     token,
                 },
                 rerun,
+                limits: Limits {
+                    max_steps,
+                    max_rows,
+                    max_scenario_bytes,
+                },
             };
             match coordinator::run(&opts) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e:#}");
-                    ExitCode::FAILURE
+                    exit_code(&e)
                 }
             }
         }
+    }
+}
+
+/// 2 for bad input (the scenario), as for a bad flag; 1 for a run that failed.
+fn exit_code(e: &anyhow::Error) -> ExitCode {
+    if e.downcast_ref::<coordinator::ScenarioError>().is_some() {
+        ExitCode::from(2)
+    } else {
+        ExitCode::FAILURE
     }
 }
 

@@ -13,6 +13,7 @@ fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
         quiet: true,
         distributed: Default::default(),
         rerun: RerunTarget::Off,
+        limits: Default::default(),
     }
 }
 

@@ -47,7 +47,16 @@ fn rerun() -> Command {
 /// Runs a scenario in process into the given sinks.
 fn run(scenario: &Scenario, columns: &Arc<Columns>, sinks: &mut [&mut dyn Sink]) -> Report {
     let mut engine = InProcess::new(scenario).unwrap();
-    coordinator::drive(&mut engine, scenario.schedule, columns, sinks, |_, _| {}).unwrap()
+    let max_steps = scenario.limits.max_steps;
+    coordinator::drive(
+        &mut engine,
+        scenario.schedule,
+        columns,
+        sinks,
+        max_steps,
+        |_, _| {},
+    )
+    .unwrap()
 }
 
 /// `rerun rrd verify FILE` succeeds.

@@ -42,13 +42,15 @@ pub struct Failed {
     pub last_time: f64,
 }
 
-/// Run the schedule, making the rows of `columns`. Sinks are finished whatever
-/// happens, so files stay well-formed.
+/// Run the schedule, making the rows of `columns`, in at most `max_steps` attempted
+/// steps (the adaptive method's count is not known before). Sinks are finished
+/// whatever happens, so files stay well-formed.
 pub fn drive(
     engine: &mut dyn Engine,
     schedule: Schedule,
     columns: &Arc<Columns>,
     sinks: &mut [&mut dyn Sink],
+    max_steps: u64,
     mut progress: impl FnMut(f64, u64),
 ) -> Result<Report, Failed> {
     let began = std::time::Instant::now();
@@ -65,10 +67,22 @@ pub fn drive(
     };
     let result = (|| -> anyhow::Result<()> {
         emit(engine, sinks)?;
+        let mut attempts = 0u64;
         while let Some(h) = planner.next_step() {
+            attempts += 1;
+            anyhow::ensure!(
+                attempts <= max_steps,
+                "the run needs more than {max_steps} steps (--max-steps) by t = {} s",
+                planner.time()
+            );
+            let before = planner.time();
             let decision = engine.step(h, &planner)?;
             let p = planner.record(decision);
             if decision.accept {
+                anyhow::ensure!(
+                    p.t > before,
+                    "a step of {h} s is lost in the rounding of t = {before} s"
+                );
                 engine.set_time(p.t)?;
                 progress(p.t, planner.steps());
             }

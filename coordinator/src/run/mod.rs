@@ -19,7 +19,7 @@ pub use lockstep::Lockstep;
 /// The zenoh session options of a distributed run.
 pub use net::NetOptions;
 
-use crate::scenario::Scenario;
+use crate::scenario::{Limits, Scenario};
 pub use crate::sinks::Extras;
 use crate::sinks::{rerun, Columns, Sinks};
 use anyhow::Context;
@@ -37,6 +37,8 @@ pub struct RunOptions {
     pub distributed: lockstep::Options,
     /// Where the rerun recording goes (`recording.rrd` in the run folder by default).
     pub rerun: rerun::RerunTarget,
+    /// How much the scenario may ask for (steps, rows, file size).
+    pub limits: Limits,
 }
 
 /// Outcome of a run: where the files are, and how it went.
@@ -46,10 +48,17 @@ pub struct RunOutcome {
     pub report: Report,
 }
 
-/// Run a scenario and write its outputs.
+/// Run a scenario and write its outputs. A bad scenario is a
+/// [`ScenarioError`](crate::ScenarioError); any other error is the run's, under the
+/// file's name.
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
-    let scenario = Scenario::load(&opts.scenario)?;
-    let dir = run_dir(&scenario, opts.out.as_deref());
+    let scenario = Scenario::load_within(&opts.scenario, &opts.limits)?;
+    run_checked(opts, &scenario).with_context(|| opts.scenario.display().to_string())
+}
+
+/// Run a checked scenario.
+fn run_checked(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<RunOutcome> {
+    let dir = run_dir(scenario, opts.out.as_deref());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
     let extras = Extras {
@@ -58,8 +67,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
         quiet: opts.quiet,
     };
     if opts.in_process {
-        let mut engine = InProcess::new(&scenario)?;
-        return run_with(&scenario, &dir, &mut engine, &extras);
+        let mut engine = InProcess::new(scenario)?;
+        return run_with(scenario, &dir, &mut engine, &extras);
     }
     // Spawned nodes link over unix sockets in a private folder unless told otherwise.
     let mut net_opts = opts.distributed.net.clone();
@@ -79,8 +88,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
             net::locators(&session).join(" --connect ")
         );
     }
-    let mut engine = Lockstep::start(&scenario, &opts.distributed, Some(session))?;
-    let outcome = run_with(&scenario, &dir, &mut engine, &extras);
+    let mut engine = Lockstep::start(scenario, &opts.distributed, Some(session))?;
+    let outcome = run_with(scenario, &dir, &mut engine, &extras);
     engine.stop(if outcome.is_ok() {
         "run complete"
     } else {
@@ -109,6 +118,7 @@ pub fn run_with(
             scenario.schedule,
             &columns,
             &mut sinks.all(),
+            scenario.limits.max_steps,
             |t, steps| progress.update(t, steps),
         )
     };

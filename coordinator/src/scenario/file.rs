@@ -53,42 +53,73 @@ fn yes() -> bool {
     true
 }
 
-/// The steering law as written: `law = "constant" | "harmonic" | "table"`.
+/// The steering law as written: `law = "constant" | "harmonic" | "table"` and its
+/// values. A plain struct rather than an enum tagged by `law`, so that toml's errors
+/// keep their place in the file (serde buffers a tagged enum and loses it).
 #[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(tag = "law", rename_all = "kebab-case", deny_unknown_fields)]
-pub(super) enum SteeringSection {
-    /// ψ = angle [rad].
-    Constant { angle: f64 },
-    /// ψ = offset + amplitude · sin(omega · t + phase) [rad, rad/s].
-    Harmonic {
-        amplitude: f64,
-        omega: f64,
-        #[serde(default)]
-        phase: f64,
-        #[serde(default)]
-        offset: f64,
-    },
-    /// Piecewise-linear through `points = [[t, ψ], …]` [s, rad].
-    Table { points: Vec<[f64; 2]> },
+#[serde(deny_unknown_fields)]
+pub(super) struct SteeringSection {
+    pub law: Law,
+    /// Constant: ψ = angle [rad].
+    pub angle: Option<f64>,
+    /// Harmonic: ψ = offset + amplitude · sin(omega · t + phase) [rad, rad/s].
+    pub amplitude: Option<f64>,
+    pub omega: Option<f64>,
+    pub phase: Option<f64>,
+    pub offset: Option<f64>,
+    /// Table: piecewise-linear through `points = [[t, ψ], …]` [s, rad].
+    pub points: Option<Vec<[f64; 2]>>,
 }
 
-impl From<SteeringSection> for Steering {
-    fn from(s: SteeringSection) -> Steering {
-        match s {
-            SteeringSection::Constant { angle } => Steering::Constant { angle },
-            SteeringSection::Harmonic {
-                amplitude,
-                omega,
-                phase,
-                offset,
-            } => Steering::Harmonic {
-                amplitude,
-                omega,
-                phase,
-                offset,
-            },
-            SteeringSection::Table { points } => Steering::Table { points },
+/// The steering laws a scenario may name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum Law {
+    Constant,
+    Harmonic,
+    Table,
+}
+
+impl SteeringSection {
+    /// The law, or the key (below `steering.`) that is missing or does not belong to it.
+    pub fn law(&self) -> Result<Steering, (&'static str, String)> {
+        let (name, wanted): (&str, &[&str]) = match self.law {
+            Law::Constant => ("constant", &["angle"]),
+            Law::Harmonic => ("harmonic", &["amplitude", "omega", "phase", "offset"]),
+            Law::Table => ("table", &["points"]),
+        };
+        let given = [
+            ("angle", self.angle.is_some()),
+            ("amplitude", self.amplitude.is_some()),
+            ("omega", self.omega.is_some()),
+            ("phase", self.phase.is_some()),
+            ("offset", self.offset.is_some()),
+            ("points", self.points.is_some()),
+        ];
+        if let Some((k, _)) = given.iter().find(|(k, on)| *on && !wanted.contains(k)) {
+            return Err((
+                k,
+                format!(
+                    "not a value of law = \"{name}\" (it takes {})",
+                    wanted.join(", ")
+                ),
+            ));
         }
+        let missing = |k: &'static str| (k, format!("missing: law = \"{name}\" needs it"));
+        Ok(match self.law {
+            Law::Constant => Steering::Constant {
+                angle: self.angle.ok_or_else(|| missing("angle"))?,
+            },
+            Law::Harmonic => Steering::Harmonic {
+                amplitude: self.amplitude.ok_or_else(|| missing("amplitude"))?,
+                omega: self.omega.ok_or_else(|| missing("omega"))?,
+                phase: self.phase.unwrap_or(0.0),
+                offset: self.offset.unwrap_or(0.0),
+            },
+            Law::Table => Steering::Table {
+                points: self.points.clone().ok_or_else(|| missing("points"))?,
+            },
+        })
     }
 }
 

@@ -1,22 +1,28 @@
 //! Scenario files (TOML): the train, the steering law, the start, the schedule and the
 //! outputs. Every value is checked on reading; an error names the file, the key, the
-//! line and the reason ([`ScenarioError`]).
+//! line and column and the reason ([`ScenarioError`]).
 //!
-//! `file` holds the sections as written, `resolve` turns `[[unit]]` tables into units,
-//! `error` locates errors in the file.
+//! `read` reads the file within its [`Limits`], `file` holds the sections as written,
+//! `resolve` turns `[[unit]]` tables into units, `places` locates keys in the file,
+//! `start` checks the start the physics will begin from.
 
 mod error;
 mod file;
+mod limits;
+mod places;
+mod read;
 mod resolve;
+mod start;
 #[cfg(test)]
 mod tests;
 
 pub use error::ScenarioError;
 pub use file::OutputSection;
+pub use limits::Limits;
 pub use resolve::default_role;
 
 use dynamics::{ForceSwitches, Schedule, Start, Steering, Tolerance, UnitModel};
-use error::Places;
+use places::Places;
 use proto::Role;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -47,25 +53,41 @@ pub struct Scenario {
     pub steady_from: f64,
     /// The file as read, kept with the outputs.
     pub text: String,
+    /// The limits it was checked against; the run loop holds the adaptive method to
+    /// its step limit.
+    pub limits: Limits,
 }
 
 impl Scenario {
-    /// Read and check a scenario file.
+    /// Read and check a scenario file within the default [`Limits`].
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.display().to_string(),
-            key: "-".into(),
-            line: None,
-            reason: format!("cannot read: {e}"),
-        })?;
-        Self::parse(&text, path)
+        Self::load_within(path, &Limits::default())
     }
 
-    /// Check a scenario given as text; `path` names it in errors.
+    /// Read and check a scenario file within `limits`.
+    pub fn load_within(path: &Path, limits: &Limits) -> Result<Scenario, ScenarioError> {
+        let text = read::read(path, limits.max_scenario_bytes)?;
+        Self::parse_within(&text, path, limits)
+    }
+
+    /// Check a scenario given as text within the default [`Limits`]; `path` names it in
+    /// errors.
     pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        Self::parse_within(text, path, &Limits::default())
+    }
+
+    /// Check a scenario given as text within `limits`; `path` names it in errors.
+    pub fn parse_within(
+        text: &str,
+        path: &Path,
+        limits: &Limits,
+    ) -> Result<Scenario, ScenarioError> {
         let places = Places::new(path.display().to_string(), text);
         let file: file::File = toml::from_str(text).map_err(|e| places.file_error(&e))?;
-        let steering: Steering = file.steering.clone().into();
+        let steering: Steering = file
+            .steering
+            .law()
+            .map_err(|(k, r)| places.error(&format!("steering.{k}"), r))?;
         steering
             .validate()
             .map_err(|p| places.problem("steering", p))?;
@@ -82,10 +104,14 @@ impl Scenario {
             max_step: run.max_step.unwrap_or(0.05),
         };
         schedule.validate().map_err(|p| places.problem("run", p))?;
-        let start = start(&file.start).map_err(|(k, r)| places.error(k, r))?;
+        limits.check(&schedule, &places, run.output_interval.is_some())?;
+        let start = start::section(&file.start).map_err(|(k, r)| places.error(k, r))?;
         let set_speed = file.start.set_speed.unwrap_or(file.start.speed);
-        let units = resolve::resolve_units(&file, &steering, set_speed)
-            .map_err(|u| places.unit_error(&u))?;
+        let (units, specs): (Vec<UnitEntry>, Vec<_>) =
+            resolve::resolve_units(&file, &steering, set_speed)
+                .map_err(|u| places.unit_error(&u))?
+                .into_iter()
+                .unzip();
         let steady_from = file.output.steady_from.unwrap_or(0.5 * run.duration);
         if !(steady_from.is_finite() && (0.0..run.duration).contains(&steady_from)) {
             return Err(places.error(
@@ -96,6 +122,14 @@ impl Scenario {
                 ),
             ));
         }
+        let models: Vec<UnitModel> = units.iter().map(|u| u.model.clone()).collect();
+        start::states(&models, &specs, &start, &file.forces).map_err(|p| match p {
+            start::Problem::Key(k, r) => places.error(&k, r),
+            start::Problem::Unit(mut u) => {
+                u.name = Some(units[u.index].name.clone());
+                places.unit_error(&u)
+            }
+        })?;
         let name = file.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
@@ -110,6 +144,7 @@ impl Scenario {
             schedule,
             steady_from,
             text: text.to_string(),
+            limits: *limits,
         })
     }
 
@@ -117,37 +152,4 @@ impl Scenario {
     pub fn models(&self) -> Vec<UnitModel> {
         self.units.iter().map(|u| u.model.clone()).collect()
     }
-}
-
-/// The checked `[start]` section; an error names its key.
-fn start(s: &file::StartSection) -> Result<Start, (&'static str, String)> {
-    for (k, v) in [
-        ("start.x", s.x),
-        ("start.y", s.y),
-        ("start.heading", s.heading),
-    ] {
-        if !v.is_finite() {
-            return Err((k, format!("{v} is not a finite number")));
-        }
-    }
-    if !(s.speed.is_finite() && s.speed >= 0.0) {
-        return Err((
-            "start.speed",
-            format!("{} must be a finite speed ≥ 0 m/s", s.speed),
-        ));
-    }
-    let set_speed = s.set_speed.unwrap_or(s.speed);
-    if !(set_speed.is_finite() && set_speed >= 0.0) {
-        return Err((
-            "start.set_speed",
-            format!("{set_speed} must be a finite speed ≥ 0 m/s"),
-        ));
-    }
-    Ok(Start {
-        x: s.x,
-        y: s.y,
-        heading: s.heading,
-        speed: s.speed,
-        equilibrium: s.equilibrium,
-    })
 }

@@ -3,6 +3,7 @@
 
 use super::error::UnitProblem;
 use super::file::File;
+use super::places::{one_line, Places};
 use super::UnitEntry;
 use dynamics::{presets, Placement, Steering, Unit, UnitModel, UnitSpec};
 use proto::Role;
@@ -87,25 +88,24 @@ impl At {
         }
     }
 
-    /// A toml error of the unit's parameters (read from a merged table: no span; the
-    /// key is the one its message names in backticks).
-    fn toml(&self, e: toml::de::Error) -> UnitProblem {
-        let key = e
-            .message()
-            .split('`')
-            .nth(1)
-            .unwrap_or_default()
-            .to_string();
-        self.problem(key, e.message().trim())
+    /// The unit's description from its merged parameters (preset and file). They are
+    /// read from TOML text of their own so that an error has a span there, which names
+    /// the key (`mass`, `front_tyre.radius`) that the file's places then locate.
+    fn spec(&self, kind: &str, params: &toml::Table) -> Result<UnitSpec, UnitProblem> {
+        let text = toml::to_string(params).map_err(|e| self.problem("", e.to_string()))?;
+        UnitSpec::deserialize_kind(kind, toml::Deserializer::new(&text)).map_err(|e| {
+            let key = Places::new(String::new(), &text).toml_key(&e);
+            self.problem(key, one_line(e.message()))
+        })
     }
 }
 
-/// The units of a file, in train order, checked.
+/// The units of a file, in train order, checked, each with its description.
 pub(super) fn resolve_units(
     file: &File,
     steering: &Steering,
     set_speed: f64,
-) -> Result<Vec<UnitEntry>, UnitProblem> {
+) -> Result<Vec<(UnitEntry, UnitSpec)>, UnitProblem> {
     if file.unit.is_empty() {
         return Err(UnitProblem {
             index: 0,
@@ -114,14 +114,17 @@ pub(super) fn resolve_units(
             reason: "a train needs at least a tractor".into(),
         });
     }
-    let mut out: Vec<UnitEntry> = Vec::new();
+    let mut out: Vec<(UnitEntry, UnitSpec)> = Vec::new();
     let mut hitch_height: Option<f64> = None;
     for (index, raw) in file.unit.iter().enumerate() {
         let mut at = At { index, name: None };
         let mut raw = raw.clone();
         let kind = at.take_str(&mut raw, "kind")?;
         let preset_name = at.take_str(&mut raw, "preset")?;
-        let name = at.take_str(&mut raw, "name")?;
+        let name = at
+            .take_str(&mut raw, "name")?
+            .unwrap_or_else(|| default_name(index));
+        at.name = Some(name.clone());
         let role = at.take_str(&mut raw, "node")?;
         let sources = match raw.remove("source") {
             None => BTreeMap::new(),
@@ -153,17 +156,12 @@ pub(super) fn resolve_units(
         }
         merge(&mut params, raw);
         let kind = kind.ok_or_else(|| at.problem("kind", format!("missing: {kinds}")))?;
-        let name = name.unwrap_or_else(|| default_name(index));
-        at.name = Some(name.clone());
         for key in sources.keys() {
             if !has_key(&params, key) {
                 return Err(at.problem(format!("source.{key}"), "names no parameter of this unit"));
             }
         }
-        params.insert("kind".into(), toml::Value::String(kind));
-        let spec: UnitSpec = toml::Value::Table(params)
-            .try_into()
-            .map_err(|e| at.toml(e))?;
+        let spec = at.spec(&kind, &params)?;
         if spec.leads() != (index == 0) {
             return Err(at.problem(
                 "kind",
@@ -199,16 +197,19 @@ pub(super) fn resolve_units(
         if (index == 0) != (role == Role::Tractor) {
             return Err(at.problem("node", "the tractor-node runs the first unit and only it"));
         }
-        if out.iter().any(|u| u.name == name) {
+        if out.iter().any(|(u, _)| u.name == name) {
             return Err(at.problem("name", format!("two units are named `{name}`")));
         }
         hitch_height = rear_height;
-        out.push(UnitEntry {
-            name,
-            role,
-            model,
-            sources,
-        });
+        out.push((
+            UnitEntry {
+                name,
+                role,
+                model,
+                sources,
+            },
+            spec,
+        ));
     }
     Ok(out)
 }
