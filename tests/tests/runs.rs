@@ -1,5 +1,9 @@
 //! End-to-end runs: scenario file in, output files out.
 
+// In a folder of its own: a file directly in tests/ would be a test binary of its own.
+#[path = "bad_input/table.rs"]
+mod bad_input;
+
 use agritrain_tests::*;
 use coordinator::{Columns, RerunTarget, RunOptions, Scenario};
 use std::path::PathBuf;
