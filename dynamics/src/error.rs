@@ -45,7 +45,8 @@ pub enum DynamicsError {
     /// its radius, which the rolling rate v / Z cannot take.
     #[error(
         "the centre of wheel {wheel} is at or below the ground (Z = {height} m) at t = {t} s: \
-         its tyre is compressed past its radius (the train overturned or the run diverged)"
+         its tyre is compressed past its radius (the train overturned, or the integration \
+         diverged: try a smaller step)"
     )]
     Grounded { t: f64, wheel: String, height: f64 },
     /// A tyre compressed to or past its free radius in the start pose.

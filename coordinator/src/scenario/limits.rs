@@ -67,7 +67,7 @@ impl Limits {
         let rows = s.rows();
         if rows > self.max_rows as f64 {
             let every = if output_written {
-                format!("{} s", s.output_interval)
+                format!("{} s", shown(s.output_interval))
             } else {
                 format!(
                     "{} s (the step; output_interval is not set)",

@@ -104,6 +104,14 @@ pub struct DraftSpec {
     pub tool_height: f64,
 }
 
+/// The largest length a description may give [m]: far beyond any machine, well within
+/// where the kinematics' numbers stay exact enough.
+const MAX_LENGTH: f64 = 100.0;
+
+/// The largest amount of anything else a description may give (kg, kg·m², N/m, N·s/m,
+/// W, N·m, gains, draft coefficients): beyond any machine, far from overflow.
+const MAX_AMOUNT: f64 = 1e12;
+
 /// What a measured value must be: a finite number, and above zero or at least zero.
 #[derive(Clone, Copy)]
 enum Must {
@@ -112,44 +120,65 @@ enum Must {
     Positive,
 }
 
+/// What a value measures, which bounds its size.
+#[derive(Clone, Copy)]
+enum Size {
+    Length,
+    Amount,
+}
+
 /// Checks `value` of `key` (as the scenario writes it, `prefix.key`).
-fn check(prefix: &str, key: &str, value: f64, must: Must) -> Result<(), ParamError> {
+fn check(prefix: &str, key: &str, value: f64, must: Must, size: Size) -> Result<(), ParamError> {
     let (ok, what) = match must {
         Must::Finite => (value.is_finite(), "a finite number"),
         Must::NonNegative => (value.is_finite() && value >= 0.0, "a finite number ≥ 0"),
         Must::Positive => (value.is_finite() && value > 0.0, "a positive number"),
     };
-    if ok {
-        return Ok(());
-    }
-    let key = if prefix.is_empty() {
-        key.to_string()
-    } else {
-        format!("{prefix}.{key}")
+    let (limit, unit) = match size {
+        Size::Length => (MAX_LENGTH, " m"),
+        Size::Amount => (MAX_AMOUNT, ""),
     };
-    Err(ParamError::new(
-        key,
-        format!("{} must be {what}", shown(value)),
-    ))
+    let key = || {
+        if prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{prefix}.{key}")
+        }
+    };
+    if !ok {
+        return Err(ParamError::new(
+            key(),
+            format!("{} must be {what}", shown(value)),
+        ));
+    }
+    if value.abs() > limit {
+        return Err(ParamError::new(
+            key(),
+            format!(
+                "{} is beyond any machine: at most {}{unit} in size",
+                shown(value),
+                shown(limit)
+            ),
+        ));
+    }
+    Ok(())
 }
 
-/// Checks each (key, value, rule) in turn.
-fn check_all(prefix: &str, checks: &[(&str, f64, Must)]) -> Result<(), ParamError> {
+/// Checks each (key, value, rule, size) in turn.
+fn check_all(prefix: &str, checks: &[(&str, f64, Must, Size)]) -> Result<(), ParamError> {
     checks
         .iter()
-        .try_for_each(|&(k, v, must)| check(prefix, k, v, must))
+        .try_for_each(|&(k, v, must, size)| check(prefix, k, v, must, size))
 }
 
-/// Mass and principal moments of inertia: positive.
+/// Mass and principal moments of inertia: positive amounts.
 fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
-    check("", "mass", mass, Must::Positive)?;
+    check("", "mass", mass, Must::Positive, Size::Amount)?;
     for (axis, j) in ["x", "y", "z"].iter().zip(inertia) {
-        if !(j.is_finite() && *j > 0.0) {
-            return Err(ParamError::new(
-                "inertia",
-                format!("J{axis} = {} must be a positive number", shown(*j)),
-            ));
-        }
+        check("", "inertia", *j, Must::Positive, Size::Amount).map_err(|e| ParamError {
+            reason: format!("J{axis}: {}", e.reason),
+            ..e
+        })?;
     }
     Ok(())
 }
@@ -157,19 +186,24 @@ fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
 impl TyreSpec {
     /// What is wrong with this tyre, if anything; keys under `prefix` (`rear_tyre`).
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
-        use Must::*;
+        use {Must::*, Size::*};
         check_all(
             prefix,
             &[
-                ("radius", self.radius, Positive),
-                ("stiffness", self.stiffness, Positive),
-                ("damping", self.damping, NonNegative),
-                ("rolling_resistance", self.rolling_resistance, NonNegative),
-                ("axial_inertia", self.axial_inertia, NonNegative),
+                ("radius", self.radius, Positive, Length),
+                ("stiffness", self.stiffness, Positive, Amount),
+                ("damping", self.damping, NonNegative, Amount),
+                (
+                    "rolling_resistance",
+                    self.rolling_resistance,
+                    NonNegative,
+                    Amount,
+                ),
+                ("axial_inertia", self.axial_inertia, NonNegative, Amount),
             ],
         )?;
         match self.transverse_inertia {
-            Some(t) => check(prefix, "transverse_inertia", t, NonNegative),
+            Some(t) => check(prefix, "transverse_inertia", t, NonNegative, Amount),
             None => Ok(()),
         }
     }
@@ -182,14 +216,14 @@ impl DriveSpec {
 
     /// What is wrong with this governor, if anything; keys under `drive`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use Must::*;
+        use {Must::*, Size::*};
         check_all(
             "drive",
             &[
-                ("max_power", self.max_power, Positive),
-                ("max_torque", self.max_torque, Positive),
-                ("kp", self.kp, NonNegative),
-                ("ki", self.ki, Positive),
+                ("max_power", self.max_power, Positive, Amount),
+                ("max_torque", self.max_torque, Positive, Amount),
+                ("kp", self.kp, NonNegative, Amount),
+                ("ki", self.ki, Positive, Amount),
             ],
         )?;
         if self.ki < Self::MIN_KI {
@@ -209,15 +243,20 @@ impl DriveSpec {
 impl DraftSpec {
     /// What is wrong with this draft, if anything; keys under `draft`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use Must::*;
+        use {Must::*, Size::*};
         check_all(
             "draft",
             &[
-                ("width", self.width, NonNegative),
-                ("a", self.a, NonNegative),
-                ("b", self.b, NonNegative),
-                ("tool_ahead_of_axle", self.tool_ahead_of_axle, Finite),
-                ("tool_height", self.tool_height, Finite),
+                ("width", self.width, NonNegative, Length),
+                ("a", self.a, NonNegative, Amount),
+                ("b", self.b, NonNegative, Amount),
+                (
+                    "tool_ahead_of_axle",
+                    self.tool_ahead_of_axle,
+                    Finite,
+                    Length,
+                ),
+                ("tool_height", self.tool_height, Finite, Length),
             ],
         )
     }
@@ -251,21 +290,27 @@ fn wheel(name: String, centre: Vector3<f64>, t: &TyreSpec, steer: Steer, driven:
 impl TractorSpec {
     /// What is wrong with this description, if anything; keys as a scenario writes them.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use Must::*;
+        use {Must::*, Size::*};
         check_body(self.mass, &self.inertia)?;
         check_all(
             "",
             &[
-                ("wheelbase", self.wheelbase, Positive),
-                ("cm_ahead_of_rear_axle", self.cm_ahead_of_rear_axle, Finite),
-                ("cm_height", self.cm_height, Finite),
-                ("track", self.track, Positive),
+                ("wheelbase", self.wheelbase, Positive, Length),
+                (
+                    "cm_ahead_of_rear_axle",
+                    self.cm_ahead_of_rear_axle,
+                    Finite,
+                    Length,
+                ),
+                ("cm_height", self.cm_height, Finite, Length),
+                ("track", self.track, Positive, Length),
                 (
                     "hitch_behind_rear_axle",
                     self.hitch_behind_rear_axle,
                     Finite,
+                    Length,
                 ),
-                ("hitch_height", self.hitch_height, Finite),
+                ("hitch_height", self.hitch_height, Finite, Length),
             ],
         )?;
         self.front_tyre.validate("front_tyre")?;
@@ -330,14 +375,14 @@ impl TractorSpec {
 impl TrailerSpec {
     /// What is wrong with this description, if anything; keys as a scenario writes them.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use Must::*;
+        use {Must::*, Size::*};
         check_body(self.mass, &self.inertia)?;
         check_all(
             "",
             &[
-                ("hitch_to_axle", self.hitch_to_axle, Finite),
-                ("cm_ahead_of_axle", self.cm_ahead_of_axle, Finite),
-                ("cm_height", self.cm_height, Finite),
+                ("hitch_to_axle", self.hitch_to_axle, Finite, Length),
+                ("cm_ahead_of_axle", self.cm_ahead_of_axle, Finite, Length),
+                ("cm_height", self.cm_height, Finite, Length),
             ],
         )?;
         if self.wheel_y.is_empty() {
@@ -346,11 +391,8 @@ impl TrailerSpec {
                 "a trailer needs at least one wheel",
             ));
         }
-        if let Some(y) = self.wheel_y.iter().find(|y| !y.is_finite()) {
-            return Err(ParamError::new(
-                "wheel_y",
-                format!("{y} must be a finite number"),
-            ));
+        for y in &self.wheel_y {
+            check("", "wheel_y", *y, Finite, Length)?;
         }
         self.tyre.validate("tyre")?;
         for (k, v) in [
@@ -358,7 +400,7 @@ impl TrailerSpec {
             ("rear_hitch_height", self.rear_hitch_height),
         ] {
             if let Some(v) = v {
-                check("", k, v, Finite)?;
+                check("", k, v, Finite, Length)?;
             }
         }
         match &self.draft {

@@ -99,6 +99,17 @@ fn specs_name_the_key_of_a_bad_value() {
     let mut h = presets::jd_1910();
     h.mass = -5.0;
     assert_eq!(key(UnitSpec::Trailer(h)), "mass");
+    // Sizes beyond any machine: the arithmetic would overflow.
+    let mut h = presets::jd_1910();
+    h.inertia[2] = 1e300;
+    let e = UnitSpec::Trailer(h).validate().unwrap_err();
+    assert!(
+        e.key == "inertia" && e.reason.starts_with("Jz: 1e300"),
+        "{e}"
+    );
+    let mut h = presets::jd_1910();
+    h.hitch_to_axle = 1e3;
+    assert_eq!(key(UnitSpec::Trailer(h)), "hitch_to_axle");
     for ok in [
         UnitSpec::Tractor(tractor()),
         UnitSpec::Trailer(presets::jd_1910()),

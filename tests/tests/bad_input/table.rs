@@ -134,6 +134,8 @@ fn cases() -> Vec<Case> {
         // The tractor.
         edit("negative mass", TRACTOR_MASS, "mass = -13500.0", "unit[0] (tractor).mass", "mass = -", "positive"),
         edit("NaN mass", TRACTOR_MASS, "mass = nan", "unit[0] (tractor).mass", "mass = nan", "positive"),
+        edit("mass beyond any machine", TRACTOR_MASS, "mass = 1e300", "unit[0] (tractor).mass", "mass = 1e300", "beyond any machine"),
+        edit("a wheel a kilometre out", "wheel_y = [1.5, -1.5]", "wheel_y = [1.5, -1e3]", "unit[1] (hopper).wheel_y", "wheel_y = [1.5, -1e3]", "at most 100 m"),
         edit("mass as a list", TRACTOR_MASS, "mass = [1,2]", "unit[0] (tractor).mass", "mass = [1,2]", "invalid type"),
         edit("mass as a string", TRACTOR_MASS, "mass = \"heavy\"", "unit[0] (tractor).mass", "mass = \"heavy\"", "invalid type"),
         edit("inertia of two values", "inertia = [12000.0, 35000.0, 35000.0]", "inertia = [12000.0, 35000.0]", "unit[0] (tractor).inertia", "inertia", "invalid length"),
