@@ -44,7 +44,7 @@ pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train
 // Integration, schedule and start.
 pub use solve::{
     start_states, Controller, Decision, ErrorSum, Method, Planner, Progress, Schedule, Start,
-    Tableau, Tolerance, MAX_SPEED, MIN_STEP,
+    Tableau, Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period};

@@ -55,6 +55,7 @@ pub struct Scenario {
     pub text: String,
     /// The limits it was checked against; the run loop holds the adaptive method to
     /// its step limit.
+    #[serde(default)]
     pub limits: Limits,
 }
 

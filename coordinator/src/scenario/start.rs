@@ -5,16 +5,30 @@
 use super::error::UnitProblem;
 use super::file::StartSection;
 use dynamics::{shown, DynamicsError, ForceSwitches, Start, UnitModel, UnitSpec, MAX_SPEED};
+use std::f64::consts::TAU;
 
-/// The checked `[start]` section; an error names its key.
+/// The farthest start from the origin [m] (10 000 km): where a step's motion still
+/// shows in the position's digits.
+const MAX_PLACE: f64 = 1e7;
+
+/// The checked `[start]` section (a place within ±[`MAX_PLACE`], a heading within ±2π,
+/// speeds within 0–[`MAX_SPEED`]); an error names its key.
 pub(super) fn section(s: &StartSection) -> Result<Start, (&'static str, String)> {
-    for (k, v) in [
-        ("start.x", s.x),
-        ("start.y", s.y),
-        ("start.heading", s.heading),
+    for (k, v, limit, unit) in [
+        ("start.x", s.x, MAX_PLACE, "m"),
+        ("start.y", s.y, MAX_PLACE, "m"),
+        ("start.heading", s.heading, TAU, "rad"),
     ] {
-        if !v.is_finite() {
-            return Err((k, format!("{} is not a finite number", shown(v))));
+        if !(v.is_finite() && v.abs() <= limit) {
+            return Err((
+                k,
+                format!(
+                    "{} must be a number from -{} to {} {unit}",
+                    shown(v),
+                    shown(limit),
+                    shown(limit)
+                ),
+            ));
         }
     }
     let set_speed = s.set_speed.unwrap_or(s.speed);

@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 /// controller's floor (a smaller step would soon be lost in the rounding of t).
 pub const MIN_STEP: f64 = 1e-9;
 
+/// The tightest tolerance (rtol, atol) a run may ask for: below it the error estimate
+/// is rounding noise and the steps shrink to [`MIN_STEP`].
+pub const MIN_TOLERANCE: f64 = 1e-12;
+
 /// Duration, step and output interval of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
@@ -41,6 +45,18 @@ impl Schedule {
                 return Err(ParamError::new(
                     k,
                     format!("{} must be a positive number", shown(v)),
+                ));
+            }
+        }
+        for (k, v) in [("rtol", self.tolerance.rtol), ("atol", self.tolerance.atol)] {
+            if v < MIN_TOLERANCE {
+                return Err(ParamError::new(
+                    k,
+                    format!(
+                        "{} is tighter than the arithmetic holds to (at least {})",
+                        shown(v),
+                        shown(MIN_TOLERANCE)
+                    ),
                 ));
             }
         }
@@ -221,7 +237,9 @@ impl Planner {
                 }
                 self.steps += 1;
                 let t_out = self.next_output_time();
-                let landed = self.attempt >= t_out - self.t;
+                // Landed also when the sum rounds onto (or past) the output time, so
+                // the next attempt is never a step of zero or less.
+                let landed = self.attempt >= t_out - self.t || self.t + self.attempt >= t_out;
                 self.t = if landed { t_out } else { self.t + self.attempt };
                 self.h = decision.h_next;
                 if landed {

@@ -59,6 +59,42 @@ fn schedule_floors_name_their_key() {
         }),
         "step"
     );
+    assert_eq!(
+        key_of(Schedule {
+            tolerance: Tolerance {
+                rtol: 1e-6,
+                atol: 1e-300
+            },
+            ..adaptive
+        }),
+        "atol"
+    );
+}
+
+/// A step whose end rounds onto the output time lands there: the next attempt is a
+/// step forward, never one of zero length or less.
+#[test]
+fn a_step_rounding_onto_an_output_lands_there() {
+    let mut p = Planner::new(Schedule {
+        method: Method::Dopri5,
+        duration: 1.0,
+        step: 0.04,
+        output_interval: 0.1,
+        ..schedule()
+    });
+    let accept = |h_next| Decision {
+        accept: true,
+        h_next,
+    };
+    assert_eq!(p.next_step(), Some(0.04));
+    // Just short of the output time, yet 0.04 + h rounds onto it.
+    let h = f64::from_bits((0.1f64 - 0.04).to_bits() - 1);
+    assert!(!p.record(accept(h)).output);
+    assert!(h < 0.1 - p.time() && p.time() + h >= 0.1, "{h}");
+    assert_eq!(p.next_step(), Some(h));
+    let landed = p.record(accept(0.05));
+    assert!(landed.output && landed.t == 0.1, "{landed:?}");
+    assert_eq!(p.next_step(), Some(0.05));
 }
 
 #[test]
