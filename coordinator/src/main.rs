@@ -1,6 +1,7 @@
 //! `coordinator`: run an agritrain scenario.
 
 use clap::{Parser, Subcommand};
+use coordinator::scenario::Limits;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -71,6 +72,19 @@ enum Command {
         /// By default the run saves recording.rrd in its output folder.
         #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
         rerun: Vec<String>,
+        /// Most integrator steps a run may take (duration / step; the adaptive method's
+        /// rejected steps count too).
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_steps,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_steps: u64,
+        /// Most rows timeseries.csv may get (duration / output_interval + 1).
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_rows,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_rows: u64,
+        /// Largest scenario file read [bytes].
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_scenario_bytes: u64,
     },
     /// Make a run's private CA and one identity folder per participant (for --secure).
     Certs {
@@ -105,6 +119,9 @@ fn main() -> ExitCode {
             token_file,
             lease,
             rerun,
+            max_steps,
+            max_rows,
+            max_scenario_bytes,
         } => {
             let lease = match lease.map(net::lease).transpose() {
                 Ok(l) => l,
@@ -193,6 +210,11 @@ fn main() -> ExitCode {
                     node_logs: None,
                 },
                 rerun,
+                limits: Limits {
+                    max_steps,
+                    max_rows,
+                    max_scenario_bytes,
+                },
             };
             coordinator::run::interrupt::install();
             match coordinator::run(&opts) {
@@ -201,11 +223,20 @@ fn main() -> ExitCode {
                     eprintln!("error: {e:#}");
                     match coordinator::run::interrupt::received() {
                         Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
-                        None => net::exit_now(1),
+                        None => net::exit_now(exit_code(&e)),
                     }
                 }
             }
         }
+    }
+}
+
+/// 2 for bad input (the scenario), as for a bad flag; 1 for a run that failed.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<coordinator::ScenarioError>().is_some() {
+        2
+    } else {
+        1
     }
 }
 

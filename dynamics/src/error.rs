@@ -1,6 +1,16 @@
 //! The two kinds of failure: a parameter that fails its check, and a motion that
 //! cannot be computed.
 
+/// A number as a message shows it: as Rust writes it in the usual range, in exponent
+/// form beyond it (`1e-300`, not three hundred zeros).
+pub fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// A parameter that fails its check: its key (dotted, as the unit names it) and why.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{key}: {reason}")]
@@ -31,4 +41,29 @@ pub enum DynamicsError {
     Chain(String),
     #[error("static equilibrium: {0}")]
     Equilibrium(String),
+    /// A wheel centre at or below the ground during the run: the tyre is compressed past
+    /// its radius, which the rolling rate v / Z cannot take.
+    #[error(
+        "the centre of wheel {wheel} is at or below the ground (Z = {height} m) at t = {t} s: \
+         its tyre is compressed past its radius (the train overturned, or the integration \
+         diverged: try a smaller step)"
+    )]
+    Grounded { t: f64, wheel: String, height: f64 },
+    /// A tyre compressed to or past its free radius in the start pose.
+    #[error(
+        "in the start pose the tyre of wheel {name} is compressed by {deflection:.3} m, not \
+         less than its free radius {radius} m (too soft a tyre for its load)"
+    )]
+    Compressed {
+        unit: usize,
+        wheel: usize,
+        name: String,
+        deflection: f64,
+        radius: f64,
+    },
+    /// The governor's start integral ξ0 = demand / K_i does not fit a number.
+    #[error(
+        "the governor's start integral {integral} is not finite (K_i too small for the demand)"
+    )]
+    Governor { integral: f64 },
 }

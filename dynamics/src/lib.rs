@@ -46,11 +46,11 @@ pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train
 // Integration, schedule and start.
 pub use solve::{
     start_states, Controller, Decision, ErrorSum, Method, Planner, Progress, Schedule, Start,
-    Tableau, Tolerance,
+    Tableau, Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{UnitSample, WheelSample};
 // Errors and the scalar the kinematics is generic over.
-pub use error::{DynamicsError, ParamError};
+pub use error::{shown, DynamicsError, ParamError};
 pub use scalar::Scalar;

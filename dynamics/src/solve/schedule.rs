@@ -2,8 +2,16 @@
 //! distributed coordinator, so both take the same steps.
 
 use super::integrator::{Controller, Decision, Method, Tolerance};
-use crate::error::ParamError;
+use crate::error::{shown, ParamError};
 use serde::{Deserialize, Serialize};
+
+/// The smallest step a run takes or a scenario may ask for [s]: the adaptive
+/// controller's floor (a smaller step would soon be lost in the rounding of t).
+pub const MIN_STEP: f64 = 1e-9;
+
+/// The tightest tolerance (rtol, atol) a run may ask for: below it the error estimate
+/// is rounding noise and the steps shrink to [`MIN_STEP`].
+pub const MIN_TOLERANCE: f64 = 1e-12;
 
 /// Duration, step and output interval of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,8 +42,45 @@ impl Schedule {
         ];
         for (k, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError::new(k, format!("{v} must be a positive number")));
+                return Err(ParamError::new(
+                    k,
+                    format!("{} must be a positive number", shown(v)),
+                ));
             }
+        }
+        for (k, v) in [("rtol", self.tolerance.rtol), ("atol", self.tolerance.atol)] {
+            if v < MIN_TOLERANCE {
+                return Err(ParamError::new(
+                    k,
+                    format!(
+                        "{} is tighter than the arithmetic holds to (at least {})",
+                        shown(v),
+                        shown(MIN_TOLERANCE)
+                    ),
+                ));
+            }
+        }
+        for (k, v) in [("step", self.step), ("max_step", self.max_step)] {
+            if v < MIN_STEP {
+                return Err(ParamError::new(
+                    k,
+                    format!(
+                        "{} s is below the smallest step, {} s",
+                        shown(v),
+                        shown(MIN_STEP)
+                    ),
+                ));
+            }
+        }
+        if self.output_interval < self.step {
+            return Err(ParamError::new(
+                "output_interval",
+                format!(
+                    "{} s is shorter than the step, {} s",
+                    shown(self.output_interval),
+                    shown(self.step)
+                ),
+            ));
         }
         if self.method == Method::Rk4 {
             for (k, v) in [
@@ -46,7 +91,11 @@ impl Schedule {
                 if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
                     return Err(ParamError::new(
                         k,
-                        format!("{v} s is not a whole number of steps of {} s", self.step),
+                        format!(
+                            "{} s is not a whole number of steps of {} s",
+                            shown(v),
+                            shown(self.step)
+                        ),
                     ));
                 }
             }
@@ -54,9 +103,27 @@ impl Schedule {
         Ok(())
     }
 
+    /// The fewest steps the run takes: all of them for RK4, at `max_step` each for the
+    /// adaptive method (which may take more; the run loop caps those).
+    pub fn min_steps(&self) -> f64 {
+        match self.method {
+            Method::Rk4 => (self.duration / self.step).round(),
+            Method::Dopri5 => (self.duration / self.max_step).ceil(),
+        }
+    }
+
+    /// The number of output rows: one at the start, one per output interval and one at
+    /// the end if it falls between.
+    pub fn rows(&self) -> f64 {
+        let n = self.duration / self.output_interval;
+        let whole = (n - n.round()).abs() <= 1e-9 * n.max(1.0);
+        let intervals = if whole { n.round() } else { n.ceil() };
+        intervals + 1.0
+    }
+
     pub fn controller(&self) -> Controller {
         Controller {
-            h_min: 1e-9,
+            h_min: MIN_STEP,
             h_max: self.max_step,
         }
     }
@@ -170,7 +237,9 @@ impl Planner {
                 }
                 self.steps += 1;
                 let t_out = self.next_output_time();
-                let landed = self.attempt >= t_out - self.t;
+                // Landed also when the sum rounds onto (or past) the output time, so
+                // the next attempt is never a step of zero or less.
+                let landed = self.attempt >= t_out - self.t || self.t + self.attempt >= t_out;
                 self.t = if landed { t_out } else { self.t + self.attempt };
                 self.h = decision.h_next;
                 if landed {

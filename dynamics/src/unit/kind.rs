@@ -6,7 +6,8 @@ use super::spec::{TractorSpec, TrailerSpec};
 use super::steering::Steering;
 use super::UnitModel;
 use crate::error::ParamError;
-use serde::{Deserialize, Serialize};
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// A unit's description, tagged by its kind.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,6 +31,23 @@ impl UnitSpec {
     /// Every kind a scenario may name.
     pub const KINDS: [&'static str; 2] = ["tractor", "trailer"];
 
+    /// The description of a unit of kind `kind` (one of [`UnitSpec::KINDS`]), read from
+    /// a deserializer that holds its fields without the `kind` tag. Unlike the tagged
+    /// form, errors keep the deserializer's positions (serde buffers a tagged enum).
+    pub fn deserialize_kind<'de, D: Deserializer<'de>>(
+        kind: &str,
+        d: D,
+    ) -> Result<UnitSpec, D::Error> {
+        match kind {
+            "tractor" => TractorSpec::deserialize(d).map(UnitSpec::Tractor),
+            "trailer" => TrailerSpec::deserialize(d).map(UnitSpec::Trailer),
+            k => Err(D::Error::custom(format!(
+                "unknown kind `{k}` ({})",
+                Self::KINDS.join(" or ")
+            ))),
+        }
+    }
+
     /// Its kind, as a scenario names it.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -51,9 +69,30 @@ impl UnitSpec {
         }
     }
 
-    /// The body-frame model at its place in the train. Checks what the model itself
-    /// cannot tell (keys that go together, a hitch to hang on).
+    /// What is wrong with this description, if anything; keys as a scenario writes them
+    /// (`rear_tyre.radius`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            UnitSpec::Tractor(t) => t.validate(),
+            UnitSpec::Trailer(t) => t.validate(),
+        }
+    }
+
+    /// The key of the tyre of wheel `wheel` of the built model (`front_tyre` for the
+    /// tractor's wheels 11 and 12, `rear_tyre` for 21 and 22, `tyre` on a trailer).
+    pub fn tyre_key(&self, wheel: usize) -> &'static str {
+        match self {
+            UnitSpec::Tractor(_) if wheel < 2 => "front_tyre",
+            UnitSpec::Tractor(_) => "rear_tyre",
+            UnitSpec::Trailer(_) => "tyre",
+        }
+    }
+
+    /// The body-frame model at its place in the train, after [`UnitSpec::validate`].
+    /// Checks what the description alone cannot tell (keys that go together, a hitch to
+    /// hang on).
     pub fn build(&self, at: &Placement) -> Result<UnitModel, ParamError> {
+        self.validate()?;
         match self {
             UnitSpec::Tractor(t) => Ok(t.build(at.steering.clone(), at.set_speed)),
             UnitSpec::Trailer(t) => {

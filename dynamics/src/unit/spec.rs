@@ -5,6 +5,7 @@
 use super::steering::{Steer, Steering};
 use super::wheel::Wheel;
 use super::{Chassis, Draft, Drive, Tractor, Trailer, UnitModel};
+use crate::error::{shown, ParamError};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +104,164 @@ pub struct DraftSpec {
     pub tool_height: f64,
 }
 
+/// The largest length a description may give [m]: far beyond any machine, well within
+/// where the kinematics' numbers stay exact enough.
+const MAX_LENGTH: f64 = 100.0;
+
+/// The largest amount of anything else a description may give (kg, kg·m², N/m, N·s/m,
+/// W, N·m, gains, draft coefficients): beyond any machine, far from overflow.
+const MAX_AMOUNT: f64 = 1e12;
+
+/// What a measured value must be: a finite number, and above zero or at least zero.
+#[derive(Clone, Copy)]
+enum Must {
+    Finite,
+    NonNegative,
+    Positive,
+}
+
+/// What a value measures, which bounds its size.
+#[derive(Clone, Copy)]
+enum Size {
+    Length,
+    Amount,
+}
+
+/// Checks `value` of `key` (as the scenario writes it, `prefix.key`).
+fn check(prefix: &str, key: &str, value: f64, must: Must, size: Size) -> Result<(), ParamError> {
+    let (ok, what) = match must {
+        Must::Finite => (value.is_finite(), "a finite number"),
+        Must::NonNegative => (value.is_finite() && value >= 0.0, "a finite number ≥ 0"),
+        Must::Positive => (value.is_finite() && value > 0.0, "a positive number"),
+    };
+    let (limit, unit) = match size {
+        Size::Length => (MAX_LENGTH, " m"),
+        Size::Amount => (MAX_AMOUNT, ""),
+    };
+    let key = || {
+        if prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{prefix}.{key}")
+        }
+    };
+    if !ok {
+        return Err(ParamError::new(
+            key(),
+            format!("{} must be {what}", shown(value)),
+        ));
+    }
+    if value.abs() > limit {
+        return Err(ParamError::new(
+            key(),
+            format!(
+                "{} is beyond any machine: at most {}{unit} in size",
+                shown(value),
+                shown(limit)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks each (key, value, rule, size) in turn.
+fn check_all(prefix: &str, checks: &[(&str, f64, Must, Size)]) -> Result<(), ParamError> {
+    checks
+        .iter()
+        .try_for_each(|&(k, v, must, size)| check(prefix, k, v, must, size))
+}
+
+/// Mass and principal moments of inertia: positive amounts.
+fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
+    check("", "mass", mass, Must::Positive, Size::Amount)?;
+    for (axis, j) in ["x", "y", "z"].iter().zip(inertia) {
+        check("", "inertia", *j, Must::Positive, Size::Amount).map_err(|e| ParamError {
+            reason: format!("J{axis}: {}", e.reason),
+            ..e
+        })?;
+    }
+    Ok(())
+}
+
+impl TyreSpec {
+    /// What is wrong with this tyre, if anything; keys under `prefix` (`rear_tyre`).
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_all(
+            prefix,
+            &[
+                ("radius", self.radius, Positive, Length),
+                ("stiffness", self.stiffness, Positive, Amount),
+                ("damping", self.damping, NonNegative, Amount),
+                (
+                    "rolling_resistance",
+                    self.rolling_resistance,
+                    NonNegative,
+                    Amount,
+                ),
+                ("axial_inertia", self.axial_inertia, NonNegative, Amount),
+            ],
+        )?;
+        match self.transverse_inertia {
+            Some(t) => check(prefix, "transverse_inertia", t, NonNegative, Amount),
+            None => Ok(()),
+        }
+    }
+}
+
+impl DriveSpec {
+    /// The smallest integral gain [N/m]: the governor's start integral is its force
+    /// divided by K_i, which must stay a number.
+    pub const MIN_KI: f64 = 1e-9;
+
+    /// What is wrong with this governor, if anything; keys under `drive`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_all(
+            "drive",
+            &[
+                ("max_power", self.max_power, Positive, Amount),
+                ("max_torque", self.max_torque, Positive, Amount),
+                ("kp", self.kp, NonNegative, Amount),
+                ("ki", self.ki, Positive, Amount),
+            ],
+        )?;
+        if self.ki < Self::MIN_KI {
+            return Err(ParamError::new(
+                "drive.ki",
+                format!(
+                    "{} N/m is below the smallest gain, {} N/m",
+                    self.ki,
+                    Self::MIN_KI
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl DraftSpec {
+    /// What is wrong with this draft, if anything; keys under `draft`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_all(
+            "draft",
+            &[
+                ("width", self.width, NonNegative, Length),
+                ("a", self.a, NonNegative, Amount),
+                ("b", self.b, NonNegative, Amount),
+                (
+                    "tool_ahead_of_axle",
+                    self.tool_ahead_of_axle,
+                    Finite,
+                    Length,
+                ),
+                ("tool_height", self.tool_height, Finite, Length),
+            ],
+        )
+    }
+}
+
 /// A point on the unit's centre line, `x` ahead of the CM and `height` above the
 /// ground, in body coordinates of a CM at `cm_height`.
 fn centre_line(x: f64, height: f64, cm_height: f64) -> Vector3<f64> {
@@ -129,6 +288,36 @@ fn wheel(name: String, centre: Vector3<f64>, t: &TyreSpec, steer: Steer, driven:
 }
 
 impl TractorSpec {
+    /// What is wrong with this description, if anything; keys as a scenario writes them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_body(self.mass, &self.inertia)?;
+        check_all(
+            "",
+            &[
+                ("wheelbase", self.wheelbase, Positive, Length),
+                (
+                    "cm_ahead_of_rear_axle",
+                    self.cm_ahead_of_rear_axle,
+                    Finite,
+                    Length,
+                ),
+                ("cm_height", self.cm_height, Finite, Length),
+                ("track", self.track, Positive, Length),
+                (
+                    "hitch_behind_rear_axle",
+                    self.hitch_behind_rear_axle,
+                    Finite,
+                    Length,
+                ),
+                ("hitch_height", self.hitch_height, Finite, Length),
+            ],
+        )?;
+        self.front_tyre.validate("front_tyre")?;
+        self.rear_tyre.validate("rear_tyre")?;
+        self.drive.validate()
+    }
+
     /// Body-frame model (origin at the CM). Wheels named as the paper: 11 front-left,
     /// 12 front-right, 21 rear-left, 22 rear-right.
     pub fn build(&self, steering: Steering, set_speed: f64) -> UnitModel {
@@ -184,6 +373,42 @@ impl TractorSpec {
 }
 
 impl TrailerSpec {
+    /// What is wrong with this description, if anything; keys as a scenario writes them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_body(self.mass, &self.inertia)?;
+        check_all(
+            "",
+            &[
+                ("hitch_to_axle", self.hitch_to_axle, Finite, Length),
+                ("cm_ahead_of_axle", self.cm_ahead_of_axle, Finite, Length),
+                ("cm_height", self.cm_height, Finite, Length),
+            ],
+        )?;
+        if self.wheel_y.is_empty() {
+            return Err(ParamError::new(
+                "wheel_y",
+                "a trailer needs at least one wheel",
+            ));
+        }
+        for y in &self.wheel_y {
+            check("", "wheel_y", *y, Finite, Length)?;
+        }
+        self.tyre.validate("tyre")?;
+        for (k, v) in [
+            ("rear_hitch_behind_axle", self.rear_hitch_behind_axle),
+            ("rear_hitch_height", self.rear_hitch_height),
+        ] {
+            if let Some(v) = v {
+                check("", k, v, Finite, Length)?;
+            }
+        }
+        match &self.draft {
+            Some(d) => d.validate(),
+            None => Ok(()),
+        }
+    }
+
     /// Body-frame model. `hitch_height` is the height of the hitch of the unit ahead,
     /// where this unit's front hitch sits; `index` numbers the wheels (i1, i2, …).
     pub fn build(&self, hitch_height: f64, index: usize) -> UnitModel {

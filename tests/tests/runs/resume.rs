@@ -58,6 +58,7 @@ fn summary_and_figures_resume_from_their_state() {
         harmonic.schedule,
         &columns,
         &mut [&mut keep],
+        u64::MAX,
         |_, _| {},
     )
     .unwrap();
