@@ -173,13 +173,8 @@ impl Painter {
             .with_fill_mode(rerun::FillMode::Solid)
             .with_labels([u.name.as_str()]),
         )?;
-        points(
-            rec,
-            format!("{}/cm", u.path),
-            vec![[0.0f32; 3]],
-            0.12,
-            [20, 20, 20],
-        )?;
+        let cm = format!("{}/cm", u.path);
+        points(rec, cm, vec![[0.0f32; 3]], Look::new(0.12, [20, 20, 20]))?;
         let (front, back) = (
             u.outline.body_centre.x + u.outline.body_half.x,
             u.outline.body_centre.x - u.outline.body_half.x,
@@ -193,28 +188,23 @@ impl Painter {
             }
         }
         if !hitches.is_empty() {
-            points(
-                rec,
-                format!("{}/hitches", u.path),
-                hitches,
-                0.1,
-                [220, 30, 30],
-            )?;
-            strips(
-                rec,
-                format!("{}/drawbars", u.path),
-                bars,
-                0.06,
-                [60, 60, 60],
-                None,
-            )?;
+            let path = format!("{}/hitches", u.path);
+            points(rec, path, hitches, Look::new(0.1, [220, 30, 30]))?;
+            let path = format!("{}/drawbars", u.path);
+            strips(rec, path, bars, Look::new(0.06, [60, 60, 60]), None)?;
         }
         if let Some((c, width)) = u.outline.tool {
             let half = 0.5 * width as f32;
             let (x, z) = (c.x as f32, c.z as f32 + 0.05);
             let line = vec![vec![[x, -half, z], [x, half, z]]];
             let path = format!("{}/tool", u.path);
-            strips(rec, path, line, 0.05, [120, 60, 20], Some("tool line"))?;
+            strips(
+                rec,
+                path,
+                line,
+                Look::new(0.05, [120, 60, 20]),
+                Some("tool line"),
+            )?;
         }
         for w in &u.wheels {
             rec.log_static(
@@ -234,14 +224,8 @@ impl Painter {
                 spokes.push(vec![[-r, y, 0.0], [r, y, 0.0]]);
                 spokes.push(vec![[0.0, y, -r], [0.0, y, r]]);
             }
-            strips(
-                rec,
-                format!("{}/spokes", w.path),
-                spokes,
-                0.03,
-                [250, 210, 30],
-                None,
-            )?;
+            let path = format!("{}/spokes", w.path);
+            strips(rec, path, spokes, Look::new(0.03, [250, 210, 30]), None)?;
         }
         Ok(())
     }
@@ -319,32 +303,43 @@ impl Painter {
     }
 }
 
-/// Static points of one radius and colour at `path`.
+/// How a static part is drawn: its radius [m] and colour.
+#[derive(Clone, Copy)]
+struct Look {
+    radius: f32,
+    colour: [u8; 3],
+}
+
+impl Look {
+    const fn new(radius: f32, colour: [u8; 3]) -> Self {
+        Self { radius, colour }
+    }
+}
+
+/// Static points at `path`.
 fn points(
     rec: &RecordingStream,
     path: String,
     at: Vec<[f32; 3]>,
-    radius: f32,
-    colour: [u8; 3],
+    look: Look,
 ) -> anyhow::Result<()> {
     let p = rerun::Points3D::new(at)
-        .with_radii([radius])
-        .with_colors([colour]);
+        .with_radii([look.radius])
+        .with_colors([look.colour]);
     Ok(rec.log_static(path, &p)?)
 }
 
-/// Static line strips of one radius and colour at `path`, with an optional label.
+/// Static line strips at `path`, with an optional label.
 fn strips(
     rec: &RecordingStream,
     path: String,
     lines: Vec<Vec<[f32; 3]>>,
-    radius: f32,
-    colour: [u8; 3],
+    look: Look,
     label: Option<&str>,
 ) -> anyhow::Result<()> {
     let mut l = rerun::LineStrips3D::new(lines)
-        .with_radii([radius])
-        .with_colors([colour]);
+        .with_radii([look.radius])
+        .with_colors([look.colour]);
     if let Some(label) = label {
         l = l.with_labels([label]);
     }
