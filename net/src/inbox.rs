@@ -107,9 +107,20 @@ impl Inbox {
     }
 }
 
+/// Whether the participant whose token on `key` just went away is really gone: asked
+/// of the network twice, `within` each, half a second apart. A token that an outsider
+/// declared and withdrew on a participant's key, or a link between two peers replaced
+/// by another, must not be taken for the participant's departure.
+pub fn really_gone(session: &Session, key: &str, within: Duration) -> bool {
+    if still_alive(session, key, within) {
+        return false;
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    !still_alive(session, key, within)
+}
+
 /// Whether a liveliness token on `key` is alive now: asked of the network, with an
-/// answer within `within`. A token that an outsider declared and withdrew on a
-/// participant's key must not be taken for the participant's departure.
+/// answer within `within`.
 pub fn still_alive(session: &Session, key: &str, within: Duration) -> bool {
     let Ok(replies) = session.liveliness().get(key).timeout(within).wait() else {
         return false;

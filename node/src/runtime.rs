@@ -323,7 +323,7 @@ impl Node {
             };
             let (key, bytes) = match event {
                 Event::Liveliness { key, alive: false } => {
-                    if net::still_alive(&self.session, &key, LIVELINESS_CHECK) {
+                    if !net::really_gone(&self.session, &key, LIVELINESS_CHECK) {
                         self.inbox.drops().drop(DropKind::Liveliness, &key, "a token on the coordinator's key went away, the coordinator's is alive");
                         continue;
                     }

@@ -1017,10 +1017,10 @@ fn outages_shorter_than_the_lease_are_survived_and_longer_ones_detected_within_i
     );
     assert!(status.success(), "{status}\n{}", logs(&short));
     assert_same(&reference, &out);
-    // A 4 s outage under a 1 s lease: noticed within the lease (plus the liveliness
-    // check, 0.3 s), and everyone exits within a second of noticing (measured here: the
-    // coordinator gone 2.0 s after the link went down; the bound leaves room for a
-    // loaded machine and still lies before the link comes back).
+    // A 4 s outage under a 1 s lease: noticed within the lease, confirmed by two
+    // liveliness queries 0.5 s apart (about 1.1 s), and everyone exits within a second
+    // of that; the bound leaves room for a loaded machine and still lies before the link
+    // comes back.
     let long = dir.join("long");
     let (_, status, coordinator, last) =
         run_through_outage(&mut pair, &scenario, &long, "1", Duration::from_secs(4));
@@ -1031,7 +1031,7 @@ fn outages_shorter_than_the_lease_are_survived_and_longer_ones_detected_within_i
         "{err}"
     );
     assert!(
-        coordinator < Duration::from_millis(3500),
+        coordinator < Duration::from_millis(3800),
         "the coordinator took {coordinator:?}\n{err}"
     );
     // Nodes notice the coordinator gone within their lease too; the link came back

@@ -366,7 +366,10 @@ impl Lockstep {
                         // A node that reported why it failed goes away next: expected.
                         Some(i) if i < n && waiting[i].is_some() => {}
                         Some(i) if i < n && key == keys.alive(i as u32) => {
-                            if net::still_alive(&self.session, &key, LIVELINESS_CHECK) {
+                            // A spawned node whose process ended is gone for certain;
+                            // any other is asked after again before it is given up.
+                            let exited = self.children.running(&self.peers[i].name) == Some(false);
+                            if !exited && !net::really_gone(&self.session, &key, LIVELINESS_CHECK) {
                                 self.inbox.drops().drop(
                                     DropKind::Liveliness,
                                     &key,
