@@ -48,28 +48,32 @@ impl Schedule {
                 ));
             }
         }
-        for (k, v) in [("rtol", self.tolerance.rtol), ("atol", self.tolerance.atol)] {
-            if v < MIN_TOLERANCE {
-                return Err(ParamError::new(
-                    k,
-                    format!(
-                        "{} is tighter than the arithmetic holds to (at least {})",
-                        shown(v),
-                        shown(MIN_TOLERANCE)
-                    ),
-                ));
-            }
-        }
-        for (k, v) in [("step", self.step), ("max_step", self.max_step)] {
-            if v < MIN_STEP {
-                return Err(ParamError::new(
-                    k,
-                    format!(
-                        "{} s is below the smallest step, {} s",
-                        shown(v),
-                        shown(MIN_STEP)
-                    ),
-                ));
+        // (key, value, floor, what falling below it means)
+        let floors = [
+            (
+                "rtol",
+                self.tolerance.rtol,
+                MIN_TOLERANCE,
+                "tighter than the arithmetic holds to",
+            ),
+            (
+                "atol",
+                self.tolerance.atol,
+                MIN_TOLERANCE,
+                "tighter than the arithmetic holds to",
+            ),
+            ("step", self.step, MIN_STEP, "below the smallest step [s]"),
+            (
+                "max_step",
+                self.max_step,
+                MIN_STEP,
+                "below the smallest step [s]",
+            ),
+        ];
+        for (k, v, floor, why) in floors {
+            if v < floor {
+                let reason = format!("{} is {why} (at least {})", shown(v), shown(floor));
+                return Err(ParamError::new(k, reason));
             }
         }
         if self.output_interval < self.step {
