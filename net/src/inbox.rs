@@ -107,16 +107,19 @@ impl Inbox {
     }
 }
 
+/// How long one liveliness query waits for an answer.
+const LIVELINESS_QUERY: Duration = Duration::from_millis(300);
+
 /// Whether the participant whose token on `key` just went away is really gone: asked
-/// of the network twice, `within` each, half a second apart. A token that an outsider
+/// of the network twice, [`LIVELINESS_QUERY`] each, half a second apart. A token that an outsider
 /// declared and withdrew on a participant's key, or a link between two peers replaced
 /// by another, must not be taken for the participant's departure.
-pub fn really_gone(session: &Session, key: &str, within: Duration) -> bool {
-    if still_alive(session, key, within) {
+pub fn really_gone(session: &Session, key: &str) -> bool {
+    if still_alive(session, key, LIVELINESS_QUERY) {
         return false;
     }
     std::thread::sleep(Duration::from_millis(500));
-    !still_alive(session, key, within)
+    !still_alive(session, key, LIVELINESS_QUERY)
 }
 
 /// Whether a liveliness token on `key` is alive now: asked of the network, with an

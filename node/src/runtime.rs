@@ -16,9 +16,6 @@ use proto::{
 use std::time::Duration;
 use zenoh::{Session, Wait};
 
-/// How long a node asks the network whether a vanished coordinator token is really gone.
-const LIVELINESS_CHECK: Duration = Duration::from_millis(300);
-
 /// Serve one unit on an open session: wait up to `wait` to be claimed and configured
 /// by a coordinator holding `token`, then run until it stops the run.
 pub fn serve(
@@ -143,7 +140,6 @@ struct Node {
     session: Session,
     inbox: Inbox,
     run: RunId,
-    keys: Keys,
     /// The lobby key, where later claims of other runs are refused, and the node's id.
     lobby_key: String,
     id: u64,
@@ -158,8 +154,10 @@ struct Node {
     to_behind: Option<zenoh::pubsub::Publisher<'static>>,
     to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
     _token: zenoh::liveliness::LivelinessToken,
-    /// The streams of the coordinator and the two neighbours, by [`From`].
+    /// The streams of the coordinator and the two neighbours, by [`From`], and the key
+    /// each arrives on (none for a neighbour the unit does not have).
     streams: [Stream; 3],
+    stream_keys: [Option<String>; 3],
     /// Steps completed.
     step: u64,
     /// The step number of the latest `Step` taken (ahead of `step` until it commits).
@@ -220,11 +218,15 @@ impl Node {
                 );
             }
         }
+        let stream_keys = [
+            Some(keys.control()),
+            (index > 0).then(|| keys.forward(index)),
+            (index + 1 < units).then(|| keys.backward(index + 1)),
+        ];
         let node = Node {
             session: session.clone(),
             inbox,
             run,
-            keys,
             lobby_key: lobby.key(),
             id: lobby.id,
             index,
@@ -238,6 +240,7 @@ impl Node {
             to_ahead,
             _token: token,
             streams: Default::default(),
+            stream_keys,
             step: 0,
             latest: 0,
         };
@@ -264,33 +267,25 @@ impl Node {
     /// The stream a message on `key` belongs to, if its sender is the one that
     /// publishes there.
     fn source(&self, key: &str, env: &Envelope) -> Option<From> {
-        if key == self.keys.control() && env.sender == Sender::Coordinator {
-            Some(From::Coordinator)
-        } else if self.index > 0
-            && key == self.keys.forward(self.index)
-            && env.sender == Sender::Unit(self.index - 1)
-        {
-            Some(From::Ahead)
-        } else if key == self.keys.backward(self.index + 1)
-            && env.sender == Sender::Unit(self.index + 1)
-        {
-            Some(From::Behind)
-        } else {
-            None
-        }
+        let from = [From::Coordinator, From::Ahead, From::Behind]
+            .into_iter()
+            .find(|&f| self.stream_keys[f as usize].as_deref() == Some(key))?;
+        let sender = match from {
+            From::Coordinator => Sender::Coordinator,
+            From::Ahead => Sender::Unit(self.index - 1),
+            From::Behind => Sender::Unit(self.index + 1),
+        };
+        (env.sender == sender).then_some(from)
     }
 
-    /// The places that may come from `from` before they are awaited: only the first
-    /// pass of the next evaluation (a step, or an observation at the committed state),
-    /// which can overtake its command.
-    fn early(&self, from: From) -> Vec<Slot> {
-        if from != From::Ahead {
-            return Vec::new();
-        }
+    /// The places that may come from the unit ahead before they are awaited: only the
+    /// first pass of the next evaluation (a step, or an observation at the committed
+    /// state), which can overtake its command. Nothing else may come early.
+    fn early(&self) -> [Slot; 3] {
         let pass = |step, evaluation, k| {
             Slot::new(step, Place::Pass(Stage::new(evaluation, Phase::Stage(k))))
         };
-        vec![
+        [
             pass(self.latest + 1, Evaluation::Step, 0),
             pass(self.latest + 1, Evaluation::Step, 1),
             pass(self.latest, Evaluation::Observe, 0),
@@ -301,9 +296,10 @@ impl Node {
     /// Everything else is judged by its stream: held, dropped and counted, or, if it
     /// conflicts with what was taken, an error. A Stop ends the wait ([`Interrupt`]).
     fn receive(&mut self, from: From, awaited: &[Slot], limit_ms: u64) -> anyhow::Result<Envelope> {
-        let key = self.keys.control();
-        if let Some(env) = self.streams[from as usize].take_held(awaited, self.inbox.drops(), &key)
-        {
+        let key = self.stream_keys[from as usize]
+            .as_deref()
+            .unwrap_or_default();
+        if let Some(env) = self.streams[from as usize].take_held(awaited, self.inbox.drops(), key) {
             return Ok(env);
         }
         let deadline = net::deadline(Duration::from_millis(limit_ms));
@@ -323,7 +319,7 @@ impl Node {
             };
             let (key, bytes) = match event {
                 Event::Liveliness { key, alive: false } => {
-                    if !net::really_gone(&self.session, &key, LIVELINESS_CHECK) {
+                    if !net::really_gone(&self.session, &key) {
                         self.inbox.drops().drop(DropKind::Liveliness, &key, "a token on the coordinator's key went away, the coordinator's is alive");
                         continue;
                     }
@@ -350,9 +346,10 @@ impl Node {
                 return Err(Interrupt::Stopped(reason.clone()).into());
             }
             let here: &[Slot] = if source == from { awaited } else { &[] };
-            let early = self.early(source);
+            let next = self.early();
+            let early: &[Slot] = if source == From::Ahead { &next } else { &[] };
             let stream = &mut self.streams[source as usize];
-            match stream.judge_counted(env, &bytes, (here, &early), self.inbox.drops(), &key) {
+            match stream.judge_counted(env, &bytes, (here, early), self.inbox.drops(), &key) {
                 Judged::Taken(env) => return Ok(env),
                 Judged::Later => {}
                 Judged::Conflict(what) => anyhow::bail!(

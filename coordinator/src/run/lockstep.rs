@@ -19,8 +19,6 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
 
-/// How long the coordinator asks the network whether a vanished node token is really gone.
-const LIVELINESS_CHECK: Duration = Duration::from_millis(300);
 /// How much longer than a node the coordinator waits for an answer (the nodes' own
 /// deadline is the step timeout), so that a node's report of a silent neighbour comes first.
 const REPORT_MARGIN: Duration = Duration::from_millis(500);
@@ -83,8 +81,11 @@ pub struct Lockstep {
     children: Children,
     _token: zenoh::liveliness::LivelinessToken,
     stopped: bool,
-    /// Each node's stream on its `up` key.
+    /// Each node's stream on its `up` key, and those keys (by unit).
     streams: Vec<Stream>,
+    up_keys: Vec<String>,
+    /// The control key, where this coordinator's own commands come back.
+    control_key: String,
     /// The commands this coordinator sent, to tell its own from forged ones on the
     /// control key.
     sent: Stream,
@@ -274,6 +275,8 @@ impl Lockstep {
             _token: alive,
             stopped: false,
             streams: (0..n).map(|_| Stream::default()).collect(),
+            up_keys: (0..n as u32).map(|i| keys.up(i)).collect(),
+            control_key: keys.control(),
             sent: Stream::default(),
             node_drops: BTreeMap::new(),
         };
@@ -369,7 +372,7 @@ impl Lockstep {
                             // A spawned node whose process ended is gone for certain;
                             // any other is asked after again before it is given up.
                             let exited = self.children.running(&self.peers[i].name) == Some(false);
-                            if !exited && !net::really_gone(&self.session, &key, LIVELINESS_CHECK) {
+                            if !exited && !net::really_gone(&self.session, &key) {
                                 self.inbox.drops().drop(
                                     DropKind::Liveliness,
                                     &key,
@@ -414,12 +417,14 @@ impl Lockstep {
             let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
                 continue;
             };
-            if key == keys.control() {
+            if key == self.control_key {
                 self.check_command(&key, env, &bytes)?;
                 continue;
             }
             let i = match (env.sender, keys.index_of(&key)) {
-                (Sender::Unit(s), Some(k)) if s == k && (s as usize) < n && key == keys.up(k) => {
+                (Sender::Unit(s), Some(k))
+                    if s == k && self.up_keys.get(s as usize) == Some(&key) =>
+                {
                     s as usize
                 }
                 _ => {
@@ -509,13 +514,12 @@ impl Lockstep {
     /// The `Failed` that node `i` sent before it went away, if it is still in the queue
     /// (its token's withdrawal can overtake its last message).
     fn last_words(&mut self, i: usize) -> Option<(String, Option<u32>)> {
-        let keys = Keys::new(self.run);
         let until = Instant::now() + Duration::from_millis(100);
         while let Some(event) = self.inbox.next(until) {
             let Event::Message { key, bytes } = event else {
                 continue;
             };
-            if key != keys.up(i as u32) {
+            if key != self.up_keys[i] {
                 continue;
             }
             if let Some(Envelope {

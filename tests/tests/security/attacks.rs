@@ -336,7 +336,15 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
             "replays of everything seen, identical",
             Box::new(|o: &Outsider| {
                 o.wait_for_step(60);
-                let seen: Vec<_> = o.seen.lock().unwrap().clone();
+                let mut seen: Vec<_> = o.seen.lock().unwrap().clone();
+                if o.blind {
+                    // Behind the access control nothing is seen: replay made-up passes,
+                    // each twice, on every hitch key.
+                    let keys = (1..3).flat_map(|i| [o.keys.forward(i), o.keys.backward(i)]);
+                    seen = keys.map(|k| (k.clone(), o.guess(&k).1)).collect();
+                    seen.extend(seen.clone());
+                }
+                assert!(!seen.is_empty(), "nothing to replay");
                 for (k, b) in seen.iter().rev().take(400) {
                     o.put(k, b.clone());
                 }
