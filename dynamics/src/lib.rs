@@ -42,11 +42,11 @@ pub use unit::{HitchLoad, HitchMotion};
 pub use forces::{ForceSwitches, GRAVITY};
 pub use forces::{PowerChannel, Powers};
 // The chain: one unit's passes, a member, the choreography, the train.
-pub use chain::{Exchange, Link, Member, Pass, PassStage, Side, StepReport, Train};
+pub use chain::{Exchange, Link, Member, MemberState, Pass, PassStage, Side, StepReport, Train};
 // Integration, schedule and start.
 pub use solve::{
-    start_states, Controller, Decision, ErrorSum, Method, Planner, Progress, Schedule, Start,
-    Tableau, Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
+    start_states, Controller, Decision, ErrorSum, Method, Planner, PlannerState, Progress,
+    Schedule, Start, Tableau, Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};

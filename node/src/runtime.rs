@@ -6,7 +6,7 @@
 //! Any error sends `Failed` and ends the node.
 
 use crate::lobby::Lobby;
-use dynamics::{Exchange, HitchLoad, HitchMotion, Member, Pass, PassStage, Side};
+use dynamics::{Exchange, HitchLoad, HitchMotion, Member, MemberState, Pass, PassStage, Side};
 use nalgebra::Vector3;
 use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
 use proto::{
@@ -179,7 +179,12 @@ impl Node {
             "configured as unit {index} of a train of {units}"
         );
         let unit = UnitConfig::from_document(&cfg.unit)?;
-        let member = Member::new(unit.unit, unit.forces, cfg.state, unit.method, cfg.t0)?;
+        let saved = MemberState {
+            state: cfg.state,
+            rate: cfg.rate,
+            t: cfg.t0,
+        };
+        let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?;
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {
@@ -411,6 +416,7 @@ impl Node {
             let awaited = [
                 Slot::new(next, Place::Step),
                 Slot::new(self.step, Place::Observe),
+                Slot::new(self.step, Place::Snapshot),
             ];
             let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
@@ -445,6 +451,10 @@ impl Node {
                     }
                     let sample = self.member.observe().to_wire();
                     self.send_up(self.step, Body::Sample(Box::new(sample)));
+                }
+                Body::Snapshot => {
+                    let saved = self.member.saved().to_wire();
+                    self.send_up(self.step, Body::Saved(Box::new(saved)));
                 }
                 other => anyhow::bail!("unexpected {} at step {}", other.kind(), self.step),
             }

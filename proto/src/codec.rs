@@ -73,6 +73,7 @@ mod tests {
             name: "tractor".into(),
             unit: "method = \"dopri5\"\n[unit.Tractor]\nmass = 1.0e4\n".into(),
             state: vec![0.1, 1.0 / 3.0, -7.0, -0.0, 5e-324],
+            rate: Some(vec![f64::MAX, -1e-300, 0.0, 2.5, -0.0]),
             t0: 0.0,
             deadlines: Deadlines {
                 neighbour_ms: 1,
@@ -188,6 +189,16 @@ mod tests {
                 Sender::Coordinator,
                 0,
                 Body::Configure(Box::new(configure())),
+            ),
+            env(Sender::Coordinator, 40, Body::Snapshot),
+            env(
+                unit(1),
+                40,
+                Body::Saved(Box::new(Saved {
+                    state: vec![1.0 / 3.0, -0.0, 1e-310],
+                    rate: None,
+                    t: 0.2,
+                })),
             ),
             env(
                 Sender::Coordinator,

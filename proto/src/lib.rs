@@ -24,4 +24,5 @@ pub use stage::{Evaluation, Phase, Stage};
 /// Version of the protocol; a message of another version is dropped.
 /// 2: wire types of proto's own, the stage an enum in hitch messages, `Done` without state.
 /// 3: the claim step (`Claim`, `Claimed`, `Refused`, `Configure.proof`) and `Bye`.
-pub const PROTOCOL_VERSION: u16 = 3;
+/// 4: checkpoints (`Snapshot`, `Saved`, `Configure.rate`).
+pub const PROTOCOL_VERSION: u16 = 4;

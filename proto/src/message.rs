@@ -90,11 +90,23 @@ pub struct Configure {
     pub unit: String,
     /// Initial state of the unit (layout of `dynamics::Layout`) and time [s].
     pub state: Vec<f64>,
+    /// The rate at that state, when the run continues from a checkpoint that had it
+    /// (the next step uses it instead of evaluating it, as the uninterrupted run did).
+    pub rate: Option<Vec<f64>>,
     pub t0: f64,
     pub deadlines: Deadlines,
     /// The coordinator's half of the claim: its proof that it holds the run token, over
     /// the node's nonce of its `Claimed` (`net::claim`).
     pub proof: [u8; 32],
+}
+
+/// A unit's committed state between steps, for a checkpoint: the state, the rate there
+/// if known, and the committed time [s].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Saved {
+    pub state: Vec<f64>,
+    pub rate: Option<Vec<f64>>,
+    pub t: f64,
 }
 
 /// A count of dropped messages of one kind (`net::DropKind` names).
@@ -131,6 +143,8 @@ pub enum Body {
     Commit {
         accept: bool,
     },
+    /// Report the committed state (between steps), for a checkpoint.
+    Snapshot,
     /// End of the run; the node exits.
     Stop {
         reason: String,
@@ -156,6 +170,8 @@ pub enum Body {
         error: Option<ErrorSum>,
     },
     Sample(Box<Sample>),
+    /// The committed state, answering `Snapshot`.
+    Saved(Box<Saved>),
     /// The node cannot go on. `waiting_on`: the unit whose message it waited for in
     /// vain, if that is why, so that the coordinator can blame the first to go silent.
     Failed {
@@ -193,6 +209,8 @@ impl Body {
             Body::Step { .. } => "step",
             Body::Observe { .. } => "observe",
             Body::Commit { .. } => "commit",
+            Body::Snapshot => "snapshot",
+            Body::Saved(_) => "saved",
             Body::Stop { .. } => "stop",
             Body::Ready => "ready",
             Body::Done { .. } => "done",

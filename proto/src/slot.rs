@@ -21,6 +21,8 @@ pub enum Place {
     Commit,
     Observe,
     Sample,
+    Snapshot,
+    Saved,
     /// Terminal messages (Stop, Failed, Refused, Bye): taken whenever they come.
     End,
 }
@@ -52,6 +54,8 @@ impl Body {
             Body::Commit { .. } => Place::Commit,
             Body::Observe { .. } => Place::Observe,
             Body::Sample(_) => Place::Sample,
+            Body::Snapshot => Place::Snapshot,
+            Body::Saved(_) => Place::Saved,
             Body::Stop { .. } | Body::Failed { .. } | Body::Refused { .. } | Body::Bye { .. } => {
                 Place::End
             }
@@ -85,6 +89,7 @@ mod tests {
             Slot::new(1, pass(Evaluation::Observe, Phase::Closing)),
             Slot::new(1, Place::Commit),
             Slot::new(1, Place::Observe),
+            Slot::new(1, Place::Snapshot),
             Slot::new(2, Place::Step),
         ];
         assert!(sent.windows(2).all(|w| w[0] < w[1]), "{sent:?}");
@@ -94,6 +99,7 @@ mod tests {
             Slot::new(0, Place::Ready),
             Slot::new(1, Place::Done),
             Slot::new(1, Place::Sample),
+            Slot::new(1, Place::Saved),
             Slot::new(2, Place::Done),
         ];
         assert!(up.windows(2).all(|w| w[0] < w[1]));

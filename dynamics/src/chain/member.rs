@@ -11,6 +11,20 @@ use crate::sample::UnitSample;
 use crate::solve::{ErrorSum, Method, Tableau, Tolerance, UnitIntegrator};
 use crate::unit::{HitchLoad, HitchMotion, UnitModel};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// What a member carries from one step to the next, and so what a checkpoint holds of
+/// it: the committed state, the rate there if it is known, and the committed time.
+/// Floats are kept as their bits, so a run continued from it is the same run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MemberState {
+    #[serde(with = "crate::exact")]
+    pub state: Vec<f64>,
+    #[serde(with = "crate::exact")]
+    pub rate: Option<Vec<f64>>,
+    #[serde(with = "crate::exact")]
+    pub t: f64,
+}
 
 /// A unit, its state, and where it stands in the current step.
 #[derive(Clone, Debug)]
@@ -54,6 +68,37 @@ impl Member {
             h: 0.0,
             at_committed: false,
         })
+    }
+
+    /// A member continued from `saved` (a checkpoint's, taken between steps).
+    pub fn resume(
+        unit: UnitModel,
+        forces: ForceSwitches,
+        saved: MemberState,
+        method: Method,
+    ) -> Result<Self, DynamicsError> {
+        let mut me = Self::new(unit, forces, saved.state, method, saved.t)?;
+        if let Some(rate) = saved.rate {
+            if rate.len() != me.integ.state().len() {
+                return Err(DynamicsError::Chain(format!(
+                    "a saved rate of {} values for a state of {}",
+                    rate.len(),
+                    me.integ.state().len()
+                )));
+            }
+            let y = me.integ.state().to_vec();
+            me.integ = UnitIntegrator::resumed(y, Some(rate), method.tableau().stages());
+        }
+        Ok(me)
+    }
+
+    /// What the next step needs of this member (between steps only).
+    pub fn saved(&self) -> MemberState {
+        MemberState {
+            state: self.integ.state().to_vec(),
+            rate: self.integ.rate().map(<[f64]>::to_vec),
+            t: self.t,
+        }
     }
 
     pub fn link(&self) -> &Link {

@@ -10,5 +10,5 @@ mod train;
 
 pub use coupling::{Exchange, Pass, PassStage, Side};
 pub use link::Link;
-pub use member::Member;
+pub use member::{Member, MemberState};
 pub use train::{StepReport, Train};

@@ -4,7 +4,7 @@
 //! place of the messages.
 
 use super::coupling::{Exchange, Pass, PassStage, Side};
-use super::member::Member;
+use super::member::{Member, MemberState};
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
@@ -65,12 +65,44 @@ impl Train {
             .zip(states)
             .map(|(u, y)| Member::new(u, forces, y, method, t0))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
+        Ok(Self::of(members, method))
+    }
+
+    /// A train continued from its members' saved states (a checkpoint's).
+    pub fn resume(
+        units: Vec<UnitModel>,
+        forces: ForceSwitches,
+        saved: Vec<MemberState>,
+        method: Method,
+    ) -> Result<Self, DynamicsError> {
+        check_chain(&units)?;
+        if saved.len() != units.len() {
+            return Err(DynamicsError::Chain(format!(
+                "{} saved states for a train of {} units",
+                saved.len(),
+                units.len()
+            )));
+        }
+        let members = units
+            .into_iter()
+            .zip(saved)
+            .map(|(u, s)| Member::resume(u, forces, s, method))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::of(members, method))
+    }
+
+    fn of(members: Vec<Member>, method: Method) -> Self {
+        Self {
             exchanges: Vec::with_capacity(members.len()),
             queue: VecDeque::with_capacity(2),
             members,
             method,
-        })
+        }
+    }
+
+    /// Every member's saved state (between steps only).
+    pub fn saved(&self) -> Vec<MemberState> {
+        self.members.iter().map(Member::saved).collect()
     }
 
     pub fn time(&self) -> f64 {

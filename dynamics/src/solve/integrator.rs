@@ -157,6 +157,23 @@ impl UnitIntegrator {
         self.k0_valid
     }
 
+    /// The rate at the committed state, if known (FSAL, or an output evaluation): part of
+    /// what a checkpoint holds, since the next step uses it instead of evaluating it.
+    pub fn rate(&self) -> Option<&[f64]> {
+        self.k0_valid.then(|| self.k[0].as_slice())
+    }
+
+    /// Continue from a checkpoint: its state and, if it had one, its rate there.
+    pub fn resumed(y: Vec<f64>, rate: Option<Vec<f64>>, stages: usize) -> Self {
+        let mut me = Self::new(y, stages);
+        if let Some(k0) = rate {
+            debug_assert_eq!(k0.len(), me.y.len());
+            me.k[0] = k0;
+            me.k0_valid = true;
+        }
+        me
+    }
+
     /// The state at which stage `s` is evaluated: y + h Σ_j a_sj k_j.
     pub fn stage_state(&mut self, tab: &Tableau, s: usize, h: f64) -> &[f64] {
         if s == 0 {

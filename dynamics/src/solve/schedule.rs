@@ -147,6 +147,20 @@ pub struct Planner {
     attempt: f64,
 }
 
+/// Where a planner stands between steps: what a checkpoint holds of it (floats as
+/// their bits). The rest follows from the schedule.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerState {
+    #[serde(with = "crate::exact")]
+    pub t: f64,
+    pub steps: u64,
+    /// The adaptive controller's next step [s].
+    #[serde(with = "crate::exact")]
+    pub h: f64,
+    /// Output instants reached (adaptive method).
+    pub outputs: u64,
+}
+
 /// Where the run stands after an attempted step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Progress {
@@ -170,6 +184,40 @@ impl Planner {
             h: schedule.step,
             outputs: 0,
             attempt: 0.0,
+        }
+    }
+
+    /// A planner continued from `saved`, which must lie within this schedule.
+    pub fn resume(schedule: Schedule, saved: PlannerState) -> Result<Self, String> {
+        let mut me = Self::new(schedule);
+        let fits = saved.t.is_finite()
+            && (0.0..=schedule.duration).contains(&saved.t)
+            && saved.h.is_finite()
+            && saved.h > 0.0
+            && match schedule.method {
+                Method::Rk4 => saved.steps <= me.total_steps,
+                Method::Dopri5 => saved.outputs <= (schedule.rows() as u64),
+            };
+        if !fits {
+            return Err(format!(
+                "a saved position (t = {} s, step {}, next step {} s) outside this schedule ({} s in steps of {} s)",
+                saved.t, saved.steps, saved.h, schedule.duration, schedule.step
+            ));
+        }
+        me.t = saved.t;
+        me.steps = saved.steps;
+        me.h = saved.h;
+        me.outputs = saved.outputs;
+        Ok(me)
+    }
+
+    /// Where the planner stands (between steps).
+    pub fn saved(&self) -> PlannerState {
+        PlannerState {
+            t: self.t,
+            steps: self.steps,
+            h: self.h,
+            outputs: self.outputs,
         }
     }
 

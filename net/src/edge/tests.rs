@@ -1,7 +1,7 @@
 //! Round trips through the wire forms are bit-exact, -0.0 and subnormals included.
 
 use crate::{UnitConfig, Wire};
-use dynamics::{ErrorSum, HitchLoad, HitchMotion, Powers, UnitSample, WheelSample};
+use dynamics::{ErrorSum, HitchLoad, HitchMotion, MemberState, Powers, UnitSample, WheelSample};
 use nalgebra::{Matrix3, Vector3};
 
 /// Awkward floats: signed zero, subnormals, extremes, values with no short decimal form.
@@ -133,6 +133,31 @@ fn hitch_data_and_error_sums_round_trip_bit_exact() {
             _ => None,
         },
     );
+}
+
+#[test]
+fn saved_states_round_trip_bit_exact() {
+    for rate in [None, Some((0..9).map(awkward).collect::<Vec<_>>())] {
+        let saved = MemberState {
+            state: (3..12).map(awkward).collect(),
+            rate,
+            t: awkward(5),
+        };
+        let back = through_wire(
+            &saved,
+            |f| proto::Body::Saved(Box::new(f)),
+            |b| match b {
+                proto::Body::Saved(f) => Some(*f),
+                _ => None,
+            },
+        );
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&back.state), bits(&saved.state));
+        assert_eq!(
+            back.rate.as_deref().map(bits),
+            saved.rate.as_deref().map(bits)
+        );
+    }
 }
 
 /// Every f64 of a TOML value, as bits, in document order.
