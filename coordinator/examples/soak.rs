@@ -14,7 +14,7 @@
 //! sinks finished (figures drawn, summary written).
 
 use coordinator::{run_with, Engine, Extras, InProcess, RerunTarget, Scenario};
-use dynamics::{Decision, Planner, UnitSample};
+use dynamics::{Decision, MemberState, Planner, UnitSample};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -113,6 +113,10 @@ impl Engine for Probed {
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         self.inner.samples()
+    }
+
+    fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
+        self.inner.snapshot()
     }
 }
 

@@ -12,9 +12,13 @@ pub mod run;
 pub mod scenario;
 pub mod sinks;
 
+pub use run::checkpoint::Checkpoint;
 pub use run::drive::{drive, Engine, Failed, Report};
 pub use run::lockstep::{self, Lockstep};
-pub use run::{run, run_dir, run_with, Extras, InProcess, NetOptions, RunOptions, RunOutcome};
+pub use run::{
+    resume, run, run_dir, run_from, run_with, Extras, How, InProcess, NetOptions, RunOptions,
+    RunOutcome,
+};
 pub use scenario::{Scenario, ScenarioError, UnitEntry};
 pub use sinks::csv::CsvSink;
 pub use sinks::decimate::Decimated;

@@ -1,6 +1,6 @@
 //! `coordinator`: run an agritrain scenario.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use coordinator::scenario::Limits;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,8 +17,6 @@ struct Cli {
     command: Command,
 }
 
-// Parsed once per process: the size of the `run` variant does not matter.
-#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario file (TOML).
@@ -28,63 +26,16 @@ enum Command {
         /// Output folder (default: a new folder under runs/ named after the scenario and time).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Run the whole train in this process (the single-process reference).
-        #[arg(long)]
-        in_process: bool,
-        /// Print nothing but errors (and the warning of an insecure --no-spawn run).
-        #[arg(long)]
-        quiet: bool,
-        /// Zenoh endpoint to listen on (default: a unix socket in a private folder when
-        /// starting the nodes here, tls/127.0.0.1:0 with --secure; tcp/0.0.0.0:7447 with
-        /// --no-spawn, tls/ with --secure).
-        #[arg(long, value_name = "ENDPOINT")]
-        listen: Vec<String>,
-        /// Zenoh endpoint to connect to (a router, or another peer).
-        #[arg(long, value_name = "ENDPOINT")]
-        connect: Vec<String>,
-        /// Do not start the nodes: wait for nodes started elsewhere with --connect.
-        #[arg(long)]
-        no_spawn: bool,
-        /// A zenoh config file (JSON5) for routers, TLS and authentication.
-        #[arg(long, value_name = "FILE")]
-        zenoh_config: Option<PathBuf>,
-        /// The coordinator's identity folder made by `coordinator certs` (DIR/coordinator):
-        /// TLS with the run's CA and its access control, tls/ endpoints only. Nodes started
-        /// here get the unit folders beside it (DIR/unit-0 …). See docs/security.md.
-        #[arg(long, value_name = "DIR")]
-        secure: Option<PathBuf>,
-        /// How long to wait for every node to appear [s] (default 30, or 300 with --no-spawn).
-        #[arg(long, value_name = "SECONDS")]
-        node_timeout: Option<f64>,
-        /// The transport lease [s]: a node silent this long is taken for dead (default
-        /// 3 across hosts, 0.8 when starting the nodes here).
-        #[arg(long, value_name = "SECONDS")]
-        lease: Option<f64>,
-        /// How long to wait for every node's answer to one step [s].
-        #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
-        step_timeout: f64,
-        /// With --no-spawn: a file holding the run token (64 hex digits) that the nodes
-        /// were started with (`--token-file`); only nodes that prove they hold it are
-        /// taken. Spawned nodes get a fresh token.
-        #[arg(long, value_name = "FILE")]
-        token_file: Option<PathBuf>,
-        /// Rerun: `spawn` (start the viewer), `connect [URL]`, `save FILE.rrd`, `off`.
-        /// By default the run saves recording.rrd in its output folder.
-        #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
-        rerun: Vec<String>,
-        /// Most integrator steps a run may take (duration / step; the adaptive method's
-        /// rejected steps count too).
-        #[arg(long, value_name = "N", default_value_t = Limits::default().max_steps,
-              value_parser = clap::value_parser!(u64).range(1..))]
-        max_steps: u64,
-        /// Most rows timeseries.csv may get (duration / output_interval + 1).
-        #[arg(long, value_name = "N", default_value_t = Limits::default().max_rows,
-              value_parser = clap::value_parser!(u64).range(1..))]
-        max_rows: u64,
-        /// Largest scenario file read [bytes].
-        #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
-              value_parser = clap::value_parser!(u64).range(1..))]
-        max_scenario_bytes: u64,
+        #[command(flatten)]
+        how: HowArgs,
+    },
+    /// Continue a run from the checkpoint in its folder (checkpoint.bin), in either mode:
+    /// the finished files are those of a run that never stopped.
+    Resume {
+        /// The run folder, e.g. runs/harmonic-steer-20261215-153000.
+        dir: PathBuf,
+        #[command(flatten)]
+        how: HowArgs,
     },
     /// Make a run's private CA and one identity folder per participant (for --secure).
     Certs {
@@ -100,13 +51,76 @@ enum Command {
     },
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Certs { dir, units, force } => certs(&dir, units, force),
-        Command::Run {
-            scenario,
-            out,
+/// How to run, for `run` and `resume` alike.
+#[derive(Args)]
+struct HowArgs {
+    /// Run the whole train in this process (the single-process reference).
+    #[arg(long)]
+    in_process: bool,
+    /// Print nothing but errors (and the warning of an insecure --no-spawn run).
+    #[arg(long)]
+    quiet: bool,
+    /// Zenoh endpoint to listen on (default: a unix socket in a private folder when
+    /// starting the nodes here, tls/127.0.0.1:0 with --secure; tcp/0.0.0.0:7447 with
+    /// --no-spawn, tls/ with --secure).
+    #[arg(long, value_name = "ENDPOINT")]
+    listen: Vec<String>,
+    /// Zenoh endpoint to connect to (a router, or another peer).
+    #[arg(long, value_name = "ENDPOINT")]
+    connect: Vec<String>,
+    /// Do not start the nodes: wait for nodes started elsewhere with --connect.
+    #[arg(long)]
+    no_spawn: bool,
+    /// A zenoh config file (JSON5) for routers, TLS and authentication.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
+    /// The coordinator's identity folder made by `coordinator certs` (DIR/coordinator):
+    /// TLS with the run's CA and its access control, tls/ endpoints only. Nodes started
+    /// here get the unit folders beside it (DIR/unit-0 …). See docs/security.md.
+    #[arg(long, value_name = "DIR")]
+    secure: Option<PathBuf>,
+    /// How long to wait for every node to appear [s] (default 30, or 300 with --no-spawn).
+    #[arg(long, value_name = "SECONDS")]
+    node_timeout: Option<f64>,
+    /// The transport lease [s]: a node silent this long is taken for dead (default
+    /// 3 across hosts, 0.8 when starting the nodes here).
+    #[arg(long, value_name = "SECONDS")]
+    lease: Option<f64>,
+    /// How long to wait for every node's answer to one step [s].
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    step_timeout: f64,
+    /// With --no-spawn: a file holding the run token (64 hex digits) that the nodes
+    /// were started with (`--token-file`); only nodes that prove they hold it are
+    /// taken. Spawned nodes get a fresh token.
+    #[arg(long, value_name = "FILE")]
+    token_file: Option<PathBuf>,
+    /// Rerun: `spawn` (start the viewer), `connect [URL]`, `save FILE.rrd`, `off`.
+    /// By default the run saves recording.rrd in its output folder.
+    #[arg(long, num_args = 1..=2, value_names = ["MODE", "ARG"])]
+    rerun: Vec<String>,
+    /// Most integrator steps a run may take (duration / step; the adaptive method's
+    /// rejected steps count too).
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_steps,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_steps: u64,
+    /// Most rows timeseries.csv may get (duration / output_interval + 1).
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_rows,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_rows: u64,
+    /// Largest scenario file read [bytes].
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_scenario_bytes: u64,
+    /// Start a node that is lost (killed, exited, frozen, cut off) again, up to K times
+    /// in the run, the train going back to the latest checkpoint; spawned nodes only.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    restart_nodes: u32,
+}
+
+impl HowArgs {
+    /// The options, or what is wrong with a flag's value.
+    fn options(self) -> Result<coordinator::How, String> {
+        let HowArgs {
             in_process,
             quiet,
             listen,
@@ -122,110 +136,129 @@ fn main() -> ExitCode {
             max_steps,
             max_rows,
             max_scenario_bytes,
-        } => {
-            let lease = match lease.map(net::lease).transpose() {
-                Ok(l) => l,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
-            };
-            let rerun = match rerun.split_first() {
-                None => coordinator::RerunTarget::default(),
-                Some((mode, arg)) => {
-                    match coordinator::RerunTarget::parse(mode, arg.first().map(String::as_str)) {
-                        Ok(t) => t,
-                        Err(e) => {
-                            eprintln!("error: {e:#}");
-                            return ExitCode::from(2);
-                        }
-                    }
-                }
-            };
-            let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
-            let (node_timeout, step_timeout) = match (
-                seconds("--node-timeout", node_timeout),
-                seconds("--step-timeout", step_timeout),
-            ) {
-                (Ok(n), Ok(s)) => (n, s),
-                (Err(e), _) | (_, Err(e)) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
-            };
-            let scheme = if secure.is_some() { "tls" } else { "tcp" };
-            let listen = if listen.is_empty()
-                && zenoh_config.is_none()
-                && (secure.is_some() || no_spawn)
-                && connect.is_empty()
-            {
-                vec![if no_spawn {
-                    format!("{scheme}/0.0.0.0:7447")
-                } else {
-                    format!("{scheme}/127.0.0.1:0")
-                }]
-            } else {
-                listen
-            };
-            let token = match &token_file {
-                Some(f) => match net::RunToken::load(f) {
-                    Ok(t) => t,
-                    Err(e) => {
-                        eprintln!("error: {e:#}");
-                        return ExitCode::from(2);
-                    }
-                },
-                None => net::RunToken::none(),
-            };
-            if no_spawn && secure.is_none() && !in_process {
-                eprintln!(
-                    "warning: this run is not secured: anyone who can reach its listening port can \
-                     join the run, see every message and inject messages of their own{}. Make \
-                     certificates with `coordinator certs DIR` and run with --secure \
-                     DIR/coordinator (docs/security.md).",
-                    if zenoh_config.is_some() {
-                        " (unless your --zenoh-config sets up TLS and access control)"
-                    } else {
-                        ""
-                    }
-                );
+            restart_nodes,
+        } = self;
+        let lease = lease
+            .map(net::lease)
+            .transpose()
+            .map_err(|e| e.to_string())?;
+        let rerun = match rerun.split_first() {
+            None => coordinator::RerunTarget::default(),
+            Some((mode, arg)) => {
+                coordinator::RerunTarget::parse(mode, arg.first().map(String::as_str))
+                    .map_err(|e| format!("{e:#}"))?
             }
-            let opts = coordinator::RunOptions {
-                scenario,
-                out,
-                in_process,
-                quiet,
-                distributed: coordinator::lockstep::Options {
-                    net: coordinator::NetOptions {
-                        listen,
-                        connect,
-                        config_file: zenoh_config,
-                        secure,
-                        lease,
-                    },
-                    spawn: !no_spawn,
-                    node_timeout,
-                    step_timeout,
-                    token,
-                    node_logs: None,
-                },
-                rerun,
-                limits: Limits {
-                    max_steps,
-                    max_rows,
-                    max_scenario_bytes,
-                },
-            };
-            coordinator::run::interrupt::install();
-            match coordinator::run(&opts) {
-                Ok(_) => net::exit_now(0),
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    match coordinator::run::interrupt::received() {
-                        Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
-                        None => net::exit_now(exit_code(&e)),
-                    }
+        };
+        let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
+        let node_timeout = seconds("--node-timeout", node_timeout)?;
+        let step_timeout = seconds("--step-timeout", step_timeout)?;
+        if restart_nodes > 0 && (no_spawn || in_process) {
+            return Err(format!(
+                "--restart-nodes {restart_nodes} needs nodes that the coordinator starts (not {})",
+                if in_process {
+                    "--in-process"
+                } else {
+                    "--no-spawn"
                 }
+            ));
+        }
+        let scheme = if secure.is_some() { "tls" } else { "tcp" };
+        let listen = if listen.is_empty()
+            && zenoh_config.is_none()
+            && (secure.is_some() || no_spawn)
+            && connect.is_empty()
+        {
+            vec![if no_spawn {
+                format!("{scheme}/0.0.0.0:7447")
+            } else {
+                format!("{scheme}/127.0.0.1:0")
+            }]
+        } else {
+            listen
+        };
+        let token = match &token_file {
+            Some(f) => net::RunToken::load(f).map_err(|e| format!("{e:#}"))?,
+            None => net::RunToken::none(),
+        };
+        if no_spawn && secure.is_none() && !in_process {
+            eprintln!(
+                "warning: this run is not secured: anyone who can reach its listening port can \
+                 join the run, see every message and inject messages of their own{}. Make \
+                 certificates with `coordinator certs DIR` and run with --secure \
+                 DIR/coordinator (docs/security.md).",
+                if zenoh_config.is_some() {
+                    " (unless your --zenoh-config sets up TLS and access control)"
+                } else {
+                    ""
+                }
+            );
+        }
+        Ok(coordinator::How {
+            in_process,
+            quiet,
+            distributed: coordinator::lockstep::Options {
+                net: coordinator::NetOptions {
+                    listen,
+                    connect,
+                    config_file: zenoh_config,
+                    secure,
+                    lease,
+                },
+                spawn: !no_spawn,
+                node_timeout,
+                step_timeout,
+                token,
+                node_logs: None,
+            },
+            rerun,
+            limits: Limits {
+                max_steps,
+                max_rows,
+                max_scenario_bytes,
+            },
+            restart_nodes,
+        })
+    }
+}
+
+/// What a command does, once its options are checked.
+type Job = Box<dyn FnOnce(&coordinator::How) -> anyhow::Result<()>>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let (how, job): (HowArgs, Job) = match cli.command {
+        Command::Certs { dir, units, force } => return certs(&dir, units, force),
+        Command::Run { scenario, out, how } => (
+            how,
+            Box::new(move |how| {
+                let opts = coordinator::RunOptions {
+                    scenario,
+                    out,
+                    how: how.clone(),
+                };
+                coordinator::run(&opts).map(drop)
+            }),
+        ),
+        Command::Resume { dir, how } => (
+            how,
+            Box::new(move |how| coordinator::resume(&dir, how).map(drop)),
+        ),
+    };
+    let how = match how.options() {
+        Ok(h) => h,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    coordinator::run::interrupt::install();
+    match job(&how) {
+        Ok(()) => net::exit_now(0),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            match coordinator::run::interrupt::received() {
+                Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
+                None => net::exit_now(exit_code(&e)),
             }
         }
     }

@@ -24,6 +24,10 @@ fn coordinator_session() -> (zenoh::Session, String) {
 #[path = "security/attacks.rs"]
 mod attacks;
 
+/// Resume and restarts with the real binaries.
+#[path = "faults/restart.rs"]
+mod restart;
+
 /// Node threads, each with its own session, serving the given roles.
 fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
     start_nodes_with(endpoint, roles, &net::RunToken::none())

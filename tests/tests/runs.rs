@@ -5,7 +5,7 @@
 mod bad_input;
 
 use agritrain_tests::*;
-use coordinator::{Columns, RerunTarget, RunOptions, Scenario};
+use coordinator::{Columns, How, RerunTarget, RunOptions, Scenario};
 use std::path::PathBuf;
 
 /// Resuming the summary and the figures from their accumulators' state (one test binary
@@ -13,16 +13,21 @@ use std::path::PathBuf;
 #[path = "runs/resume.rs"]
 mod resume;
 
+/// Checkpoints, `resume` and their refusals, in process.
+#[path = "runs/checkpoints.rs"]
+mod checkpoints;
+
 /// A quiet in-process run of a scenario file into `out`, without a recording.
 fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {
         scenario,
         out: Some(out),
-        in_process: true,
-        quiet: true,
-        distributed: Default::default(),
-        rerun: RerunTarget::Off,
-        limits: Default::default(),
+        how: How {
+            in_process: true,
+            quiet: true,
+            rerun: RerunTarget::Off,
+            ..Default::default()
+        },
     }
 }
 

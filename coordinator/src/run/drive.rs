@@ -2,8 +2,10 @@
 //! output instant into a [`Row`] (once) and hand it to the sinks. An engine is the
 //! in-process train or the distributed lockstep; the loop neither knows nor cares which.
 
-use crate::sinks::{Columns, Row, Rows, Sink};
-use dynamics::{Decision, Planner, Schedule, UnitSample};
+use super::checkpoint::Checkpoint;
+use super::keeper::Keeper;
+use crate::sinks::{Columns, Outputs, Row, Rows, Sink};
+use dynamics::{Decision, MemberState, Planner, Schedule, UnitSample};
 use std::sync::Arc;
 
 /// What advances the train: one attempted step at a time.
@@ -15,6 +17,14 @@ pub trait Engine {
     fn set_time(&mut self, t: f64) -> anyhow::Result<()>;
     /// Every unit's observables at the committed state.
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>>;
+    /// Every unit's saved state between steps, for a checkpoint.
+    fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>>;
+    /// Start again from saved states after a node was lost (`--restart-nodes`): only an
+    /// engine that starts its own nodes can.
+    fn restart(&mut self, saved: &[MemberState]) -> anyhow::Result<()> {
+        let _ = saved;
+        anyhow::bail!("this run cannot restart its nodes")
+    }
     /// End the run (a distributed engine stops its nodes) and report what its network
     /// dropped, by participant and kind, for `summary.json`.
     fn close(&mut self, completed: bool) -> serde_json::Value {
@@ -34,9 +44,11 @@ pub struct Report {
 
 /// A run that stopped early: the error, and what was completed and is on disk.
 #[derive(Debug, thiserror::Error)]
-#[error("{error:#} (last completed step {steps} at t = {} s; {rows} rows on disk)", seconds(*last_time, *step))]
+#[error("{error:#} (last completed step {steps} at t = {} s; {rows} rows on disk){}", seconds(*last_time, *step), resume.as_deref().map(|r| format!("; {r}")).unwrap_or_default())]
 pub struct Failed {
     pub error: anyhow::Error,
+    /// Where the run can be continued from, if a checkpoint was written.
+    pub resume: Option<String>,
     pub steps: u64,
     pub rows: u64,
     pub last_time: f64,
@@ -55,33 +67,124 @@ pub fn seconds(t: f64, step: f64) -> String {
     format!("{t:.decimals$}")
 }
 
-/// Run the schedule, making the rows of `columns`, in at most `max_steps` attempted
-/// steps (the adaptive method's count is not known before). Sinks are finished
-/// whatever happens, so files stay well-formed.
+/// Where a drive starts: the schedule's beginning, or a checkpoint of this run (whose
+/// rows are on disk already, and whose state the engine was built from).
+#[derive(Clone, Copy)]
+pub enum Start<'a> {
+    Fresh,
+    From(&'a Checkpoint),
+}
+
+/// Run the schedule from its start into a plain list of sinks (no checkpoints), and
+/// finish them whatever happens, so files stay well-formed.
 pub fn drive(
     engine: &mut dyn Engine,
     schedule: Schedule,
     columns: &Arc<Columns>,
-    sinks: &mut [&mut dyn Sink],
+    mut sinks: &mut [&mut dyn Sink],
     max_steps: u64,
+    progress: impl FnMut(f64, u64),
+) -> Result<Report, Failed> {
+    let result = drive_from(
+        engine,
+        schedule,
+        columns,
+        &mut sinks,
+        max_steps,
+        Start::Fresh,
+        None,
+        progress,
+    );
+    finish(result, sinks.sinks(), schedule.step)
+}
+
+/// Finish every sink (all of them, whatever the result); a run that went well but whose
+/// files could not be finished has failed.
+pub fn finish(
+    result: Result<Report, Failed>,
+    sinks: Vec<&mut dyn Sink>,
+    step: f64,
+) -> Result<Report, Failed> {
+    let mut error = None;
+    for s in sinks {
+        if let Err(e) = s.finish() {
+            error.get_or_insert(e);
+        }
+    }
+    match (result, error) {
+        (Ok(r), Some(e)) => Err(Failed {
+            error: e,
+            resume: None,
+            steps: r.steps,
+            rows: r.rows,
+            last_time: r.last_time,
+            step,
+        }),
+        (r, _) => r,
+    }
+}
+
+/// Run the schedule, making the rows of `columns`, in at most `max_steps` attempted
+/// steps (the adaptive method's count is not known before). Between steps the keeper
+/// writes the checkpoints that are due, and at a fault one of the state reached if the
+/// engine can still give it. The caller finishes the sinks.
+#[allow(clippy::too_many_arguments)]
+pub fn drive_from(
+    engine: &mut dyn Engine,
+    schedule: Schedule,
+    columns: &Arc<Columns>,
+    sinks: &mut dyn Outputs,
+    max_steps: u64,
+    start: Start<'_>,
+    mut keeper: Option<&mut Keeper>,
     mut progress: impl FnMut(f64, u64),
 ) -> Result<Report, Failed> {
     let began = std::time::Instant::now();
-    let mut planner = Planner::new(schedule);
-    let mut rows = 0u64;
-    let mut make = Rows::new(Arc::clone(columns));
-    let mut emit = |engine: &mut dyn Engine, sinks: &mut [&mut dyn Sink]| -> anyhow::Result<()> {
-        let row: Row = make.row(engine.samples()?)?;
-        for s in sinks.iter_mut() {
-            s.write(&row)?;
-        }
-        rows += 1;
-        Ok(())
+    let (planner, mut rows) = match start {
+        Start::Fresh => (Ok(Planner::new(schedule)), 0),
+        Start::From(ck) => (Planner::resume(schedule, ck.planner), ck.rows),
     };
+    let failed = |error, planner: &Planner, rows| Failed {
+        error,
+        resume: None,
+        steps: planner.steps(),
+        rows,
+        last_time: planner.time(),
+        step: schedule.step,
+    };
+    let mut planner = match planner {
+        Ok(p) => p,
+        Err(e) => return Err(failed(anyhow::anyhow!(e), &Planner::new(schedule), rows)),
+    };
+    let mut make = match start {
+        Start::Fresh => Rows::new(Arc::clone(columns)),
+        Start::From(ck) => Rows::continuing(Arc::clone(columns), ck.e0),
+    };
+    // Whether the sinks hold exactly the rows counted (not so if a row failed half-way).
+    let mut consistent = true;
+    let mut emit =
+        |engine: &mut dyn Engine, sinks: &mut dyn Outputs, make: &mut Rows, rows: &mut u64| {
+            consistent = false;
+            let row: Row = make.row(engine.samples()?)?;
+            for s in sinks.sinks() {
+                s.write(&row)?;
+            }
+            *rows += 1;
+            consistent = true;
+            anyhow::Ok(())
+        };
     let result = (|| -> anyhow::Result<()> {
-        emit(engine, sinks)?;
+        if matches!(start, Start::Fresh) {
+            emit(engine, sinks, &mut make, &mut rows)?;
+        }
         let mut attempts = 0u64;
-        while let Some(h) = planner.next_step() {
+        loop {
+            if let Some(k) = keeper.as_deref_mut() {
+                k.between(&planner, rows, make.e0(), engine, sinks)?;
+            }
+            let Some(h) = planner.next_step() else {
+                break;
+            };
             super::interrupt::check()?;
             attempts += 1;
             anyhow::ensure!(
@@ -101,31 +204,26 @@ pub fn drive(
                 progress(p.t, planner.steps());
             }
             if p.output {
-                emit(engine, sinks)?;
+                emit(engine, sinks, &mut make, &mut rows)?;
             }
         }
-        Ok(())
-    })();
-    let mut finish_error = None;
-    for s in sinks.iter_mut() {
-        if let Err(e) = s.finish() {
-            finish_error.get_or_insert(e);
+        match keeper.as_deref_mut() {
+            Some(k) => k.save(&planner, rows, make.e0(), engine, sinks),
+            None => Ok(()),
         }
-    }
-    let failed = |error| Failed {
-        error,
-        steps: planner.steps(),
-        rows,
-        last_time: planner.time(),
-        step: schedule.step,
-    };
-    match (result, finish_error) {
-        (Err(e), _) | (Ok(()), Some(e)) => Err(failed(e)),
-        (Ok(()), None) => Ok(Report {
+    })();
+    match result {
+        Ok(()) => Ok(Report {
             steps: planner.steps(),
             rows,
             last_time: planner.time(),
             wall: began.elapsed(),
         }),
+        Err(e) => {
+            if let (true, Some(k)) = (consistent, keeper) {
+                k.at_fault(&planner, rows, make.e0(), engine, sinks);
+            }
+            Err(failed(e, &planner, rows))
+        }
     }
 }

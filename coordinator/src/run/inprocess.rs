@@ -3,7 +3,7 @@
 use super::drive::Engine;
 use crate::scenario::Scenario;
 use dynamics::Decision;
-use dynamics::{Planner, Train, UnitSample};
+use dynamics::{MemberState, Planner, Train, UnitSample};
 
 /// The train integrated here.
 pub struct InProcess {
@@ -20,6 +20,17 @@ impl InProcess {
             states,
             scenario.schedule.method,
             0.0,
+        )?;
+        Ok(Self { train })
+    }
+
+    /// The train continued from its units' saved states (a checkpoint's).
+    pub fn resume(scenario: &Scenario, saved: Vec<MemberState>) -> anyhow::Result<Self> {
+        let train = Train::resume(
+            scenario.models(),
+            scenario.forces,
+            saved,
+            scenario.schedule.method,
         )?;
         Ok(Self { train })
     }
@@ -43,5 +54,9 @@ impl Engine for InProcess {
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         Ok(self.train.samples()?)
+    }
+
+    fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
+        Ok(self.train.saved())
     }
 }

@@ -9,7 +9,7 @@ use super::launch::{self, Children};
 use crate::scenario::Scenario;
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
-use dynamics::{Planner, UnitSample};
+use dynamics::{MemberState, Planner, UnitSample};
 use net::claim::{Claim, Side};
 use net::{
     DropKind, Event, Inbox, Judged, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire,
@@ -26,6 +26,12 @@ const REPORT_MARGIN: Duration = Duration::from_millis(500);
 const SETTLE: Duration = Duration::from_millis(300);
 /// How long the coordinator waits for the nodes' `Bye` after its `Stop`.
 const BYE_WAIT: Duration = Duration::from_millis(500);
+
+/// A node went away, exited, froze or became unreachable: the faults a restart from a
+/// checkpoint can mend (a node's own error would recur from the same state).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct NodeLost(pub String);
 
 /// Options of a distributed run.
 #[derive(Clone, Debug)]
@@ -91,6 +97,14 @@ pub struct Lockstep {
     sent: Stream,
     /// Drop counts the nodes reported in their `Bye`, by unit name.
     node_drops: BTreeMap<String, BTreeMap<String, u64>>,
+    /// A command went unanswered: the nodes may be mid-step, so no snapshot is taken.
+    broken: bool,
+    /// What the run was started with, to start it again (`restart`).
+    scenario: Scenario,
+    opts: Options,
+    /// The last snapshot and the step it was taken at (a second request at the same
+    /// step would be a duplicate on the wire).
+    saved: Option<(u64, Vec<MemberState>)>,
 }
 
 fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
@@ -104,6 +118,32 @@ impl Lockstep {
         scenario: &Scenario,
         opts: &Options,
         session: Option<Session>,
+    ) -> anyhow::Result<Lockstep> {
+        Self::open(scenario, opts, session, None)
+    }
+
+    /// As [`Lockstep::start`], the units continuing from their saved states (a
+    /// checkpoint's) instead of the scenario's start.
+    pub fn resume(
+        scenario: &Scenario,
+        opts: &Options,
+        session: Option<Session>,
+        saved: &[MemberState],
+    ) -> anyhow::Result<Lockstep> {
+        anyhow::ensure!(
+            saved.len() == scenario.units.len(),
+            "{} saved states for a train of {} units",
+            saved.len(),
+            scenario.units.len()
+        );
+        Self::open(scenario, opts, session, Some(saved))
+    }
+
+    fn open(
+        scenario: &Scenario,
+        opts: &Options,
+        session: Option<Session>,
+        saved: Option<&[MemberState]>,
     ) -> anyhow::Result<Lockstep> {
         let session = match session {
             Some(s) => s,
@@ -216,7 +256,18 @@ impl Lockstep {
 
         // Configure every node with its unit and initial state.
         let models = scenario.models();
-        let states = dynamics::start_states(&models, &scenario.start, &scenario.forces)?;
+        let states: Vec<MemberState> = match saved {
+            Some(saved) => saved.to_vec(),
+            None => dynamics::start_states(&models, &scenario.start, &scenario.forces)?
+                .into_iter()
+                .map(|state| MemberState {
+                    state,
+                    rate: None,
+                    t: 0.0,
+                })
+                .collect(),
+        };
+        let t0 = states.first().map_or(0.0, |s| s.t);
         let step_ms = opts.step_timeout.min(net::MAX_WAIT).as_millis() as u64;
         let deadlines = Deadlines {
             neighbour_ms: step_ms,
@@ -241,8 +292,9 @@ impl Lockstep {
                 units: peers.len() as u32,
                 name: p.name.clone(),
                 unit: unit.to_document()?,
-                state,
-                t0: 0.0,
+                state: state.state,
+                rate: state.rate,
+                t0: state.t,
                 deadlines,
                 proof: token.proof(
                     Side::Coordinator,
@@ -268,7 +320,7 @@ impl Lockstep {
             control,
             peers,
             step: 0,
-            t: 0.0,
+            t: t0,
             adaptive: scenario.schedule.method.tableau().e.is_some(),
             step_timeout: opts.node_timeout.max(opts.step_timeout),
             children,
@@ -279,6 +331,10 @@ impl Lockstep {
             control_key: keys.control(),
             sent: Stream::default(),
             node_drops: BTreeMap::new(),
+            broken: false,
+            saved: None,
+            scenario: scenario.clone(),
+            opts: opts.clone(),
         };
         me.collect(Slot::new(0, Place::Ready))
             .context("configuring the nodes")?;
@@ -332,6 +388,13 @@ impl Lockstep {
     /// stream takes only that; a node's `Failed`, a node that goes away or stays
     /// silent, a conflicting message and a forged command end the run with an error.
     fn collect(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
+        let got = self.gather(slot);
+        self.broken |= got.is_err();
+        got
+    }
+
+    /// [`Lockstep::collect`]'s loop.
+    fn gather(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
         let keys = Keys::new(self.run);
         let n = self.peers.len();
         let mut got: Vec<Option<Body>> = vec![None; n];
@@ -357,9 +420,10 @@ impl Lockstep {
                             .any(|(p, w)| p.name == name && w.is_some())
                     };
                     if let Some((name, status)) = self.children.exited_but(reported) {
-                        anyhow::bail!(
+                        return Err(NodeLost(format!(
                             "the node process of unit {name} exited ({status}) during step {step}"
-                        );
+                        ))
+                        .into());
                     }
                     super::interrupt::check()?;
                     continue;
@@ -390,15 +454,19 @@ impl Lockstep {
                                     None if self.children.running(&self.peers[i].name)
                                         == Some(true) =>
                                     {
-                                        anyhow::bail!(
+                                        return Err(NodeLost(format!(
                                             "the {} is frozen or unreachable: its transport lease expired during step {step}",
                                             self.who(i)
-                                        )
+                                        ))
+                                        .into())
                                     }
-                                    None => anyhow::bail!(
-                                        "the {} went away during step {step}",
-                                        self.who(i)
-                                    ),
+                                    None => {
+                                        return Err(NodeLost(format!(
+                                            "the {} went away during step {step}",
+                                            self.who(i)
+                                        ))
+                                        .into())
+                                    }
                                 }
                             }
                         }
@@ -502,13 +570,14 @@ impl Lockstep {
             })
             .collect();
         let also = super::clauses(&waiters, ", ");
-        anyhow::anyhow!(
+        NodeLost(format!(
             "no {:?} for step {} within {:.1} s: the {} is frozen or unreachable{also}",
             slot.place,
             slot.step,
             self.step_timeout.as_secs_f64(),
             names.join(" and the ")
-        )
+        ))
+        .into()
     }
 
     /// The `Failed` that node `i` sent before it went away, if it is still in the queue
@@ -671,6 +740,25 @@ impl Engine for Lockstep {
         Ok(decision)
     }
 
+    fn restart(&mut self, saved: &[MemberState]) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.opts.spawn,
+            "a run whose nodes were started elsewhere cannot restart them"
+        );
+        self.stop("restarting the train from a checkpoint");
+        // The new run's nodes, the same session; the old run's drop counts are kept.
+        let drops = std::mem::take(&mut self.node_drops);
+        let mut next = Lockstep::resume(
+            &self.scenario,
+            &self.opts,
+            Some(self.session.clone()),
+            saved,
+        )?;
+        next.node_drops = drops;
+        *self = next;
+        Ok(())
+    }
+
     fn close(&mut self, completed: bool) -> serde_json::Value {
         self.stop(if completed {
             "run complete"
@@ -686,6 +774,34 @@ impl Engine for Lockstep {
     fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
         self.t = t;
         Ok(())
+    }
+
+    fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
+        anyhow::ensure!(
+            !self.broken,
+            "the nodes did not answer a command; their state is not known"
+        );
+        if let Some((step, saved)) = &self.saved {
+            if *step == self.step {
+                return Ok(saved.clone());
+            }
+        }
+        self.command(Body::Snapshot)?;
+        let saved = self
+            .collect(Slot::new(self.step, Place::Saved))?
+            .into_iter()
+            .map(|b| match b {
+                // The committed time is the coordinator's (the nodes learn it with
+                // the next command).
+                Body::Saved(s) => Ok(MemberState {
+                    t: self.t,
+                    ..MemberState::from_wire(*s)?
+                }),
+                other => anyhow::bail!("expected a saved state, got {}", other.kind()),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        self.saved = Some((self.step, saved.clone()));
+        Ok(saved)
     }
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {

@@ -31,6 +31,8 @@ pub(super) struct RunSection {
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
     pub max_step: Option<f64>,
+    /// Accepted steps between checkpoints (0: none but at a fault).
+    pub checkpoint_every: Option<u64>,
 }
 
 /// `[start]`: where the tractor starts [m, rad] and how fast [m/s].

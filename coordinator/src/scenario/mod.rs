@@ -28,6 +28,14 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// Accepted steps between checkpoints unless the scenario says otherwise: a few
+/// seconds of simulated time at usual steps, a small cost beside the steps themselves.
+pub const CHECKPOINT_EVERY: u64 = 1000;
+
+fn default_checkpoint_every() -> u64 {
+    CHECKPOINT_EVERY
+}
+
 /// One unit of the train, resolved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UnitEntry {
@@ -51,6 +59,9 @@ pub struct Scenario {
     pub start: Start,
     pub schedule: Schedule,
     pub steady_from: f64,
+    /// Accepted steps between checkpoints (`[run] checkpoint_every`; 0: only at a fault).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
     /// The file as read, kept with the outputs.
     pub text: String,
     /// The limits it was checked against; the run loop holds the adaptive method to
@@ -144,6 +155,7 @@ impl Scenario {
             start,
             schedule,
             steady_from,
+            checkpoint_every: run.checkpoint_every.unwrap_or(CHECKPOINT_EVERY),
             text: text.to_string(),
             limits: *limits,
         })

@@ -16,13 +16,15 @@ pub mod summary;
 pub use columns::{Col, Columns};
 pub use row::{Row, Rows};
 
+use crate::run::checkpoint::Checkpoint;
 use crate::scenario::Scenario;
 use csv::CsvSink;
+use decimate::Decimated;
 use plots::PlotSink;
 use rerun::{RerunSink, RerunTarget};
 use std::path::Path;
 use std::sync::Arc;
-use summary::Summary;
+use summary::{Summary, SummaryState};
 
 /// What a run writes besides `timeseries.csv` and `summary.json`.
 #[derive(Debug, Clone, Default)]
@@ -50,7 +52,16 @@ impl Extras {
 pub struct Sinks {
     /// `summary.json`, which the run completes with its statistics at the end.
     pub summary: Summary,
-    others: Vec<Box<dyn Sink>>,
+    csv: CsvSink,
+    plots: Option<PlotSink>,
+    rerun: Option<RerunSink>,
+}
+
+/// What a checkpoint holds of the sinks.
+pub struct SinksState<'a> {
+    pub csv_bytes: u64,
+    pub summary: &'a SummaryState,
+    pub plots: Option<&'a Decimated>,
 }
 
 impl Sinks {
@@ -62,29 +73,107 @@ impl Sinks {
         dir: &Path,
         extras: &Extras,
     ) -> anyhow::Result<Sinks> {
-        let mut others: Vec<Box<dyn Sink>> = vec![Box::new(CsvSink::create(
-            &dir.join("timeseries.csv"),
-            columns,
-        )?)];
-        if extras.plots {
-            others.push(Box::new(PlotSink::new(scenario, columns, dir)));
+        Ok(Sinks {
+            csv: CsvSink::create(&dir.join("timeseries.csv"), columns)?,
+            plots: extras.plots.then(|| PlotSink::new(scenario, columns, dir)),
+            rerun: RerunSink::new(&extras.rerun, scenario, columns, dir)?,
+            summary: Summary::new(&dir.join("summary.json"), scenario, columns),
+        })
+    }
+
+    /// The sinks of a run continued from a checkpoint: the CSV cut back to the
+    /// checkpoint's length, the summary and the figures from its accumulators, the
+    /// recording continued in a file of its own (docs/checkpoints.md).
+    pub fn resume(
+        scenario: &Scenario,
+        columns: &Arc<Columns>,
+        dir: &Path,
+        extras: &Extras,
+        ck: &Checkpoint,
+    ) -> anyhow::Result<Sinks> {
+        let mut summary = Summary::new(&dir.join("summary.json"), scenario, columns);
+        summary.restore(ck.summary.clone())?;
+        let plots = match (extras.plots, &ck.plots) {
+            (true, Some(curves)) => {
+                let mut p = PlotSink::new(scenario, columns, dir);
+                p.restore(curves.clone())?;
+                Some(p)
+            }
+            _ => None,
+        };
+        Ok(Sinks {
+            csv: CsvSink::append(&dir.join("timeseries.csv"), columns, ck.csv_bytes)?,
+            plots,
+            rerun: RerunSink::continuing(
+                &extras.rerun,
+                scenario,
+                columns,
+                dir,
+                ck.rows,
+                ck.resumes,
+            )?,
+            summary,
+        })
+    }
+
+    /// Back to a checkpoint of this run (a restart): the rows after it are written again.
+    pub fn rewind(&mut self, ck: &Checkpoint) -> anyhow::Result<()> {
+        self.csv.rewind(ck.csv_bytes)?;
+        self.summary.restore(ck.summary.clone())?;
+        if let (Some(p), Some(curves)) = (&mut self.plots, &ck.plots) {
+            p.restore(curves.clone())?;
         }
-        if let Some(r) = RerunSink::new(&extras.rerun, scenario, columns, dir)? {
-            others.push(Box::new(r));
+        if let Some(r) = &mut self.rerun {
+            r.rewind(ck.rows);
         }
-        let summary = Summary::new(&dir.join("summary.json"), scenario, columns);
-        Ok(Sinks { summary, others })
+        Ok(())
+    }
+
+    /// What a checkpoint holds of them now.
+    pub fn state(&self) -> SinksState<'_> {
+        SinksState {
+            csv_bytes: self.csv.bytes(),
+            summary: self.summary.state(),
+            plots: self.plots.as_ref().map(PlotSink::state),
+        }
     }
 
     /// All of them, in the order they receive each row.
     pub fn all(&mut self) -> Vec<&mut dyn Sink> {
-        let mut all: Vec<&mut dyn Sink> = self
-            .others
-            .iter_mut()
-            .map(|s| s.as_mut() as &mut dyn Sink)
-            .collect();
+        let mut all: Vec<&mut dyn Sink> = vec![&mut self.csv];
+        if let Some(p) = &mut self.plots {
+            all.push(p);
+        }
+        if let Some(r) = &mut self.rerun {
+            all.push(r);
+        }
         all.push(&mut self.summary);
         all
+    }
+}
+
+/// The sinks a run loop writes each row to, and what a checkpoint holds of them (none
+/// for a plain list of sinks, which cannot be continued).
+pub trait Outputs {
+    fn sinks(&mut self) -> Vec<&mut dyn Sink>;
+    fn state(&self) -> Option<SinksState<'_>>;
+}
+
+impl Outputs for Sinks {
+    fn sinks(&mut self) -> Vec<&mut dyn Sink> {
+        self.all()
+    }
+    fn state(&self) -> Option<SinksState<'_>> {
+        Some(Sinks::state(self))
+    }
+}
+
+impl Outputs for &mut [&mut dyn Sink] {
+    fn sinks(&mut self) -> Vec<&mut dyn Sink> {
+        self.iter_mut().map(|s| &mut **s as &mut dyn Sink).collect()
+    }
+    fn state(&self) -> Option<SinksState<'_>> {
+        None
     }
 }
 

@@ -98,6 +98,16 @@ impl Rows {
         Rows { columns, e0: None }
     }
 
+    /// Continue a run whose first row had total energy `e0` (a checkpoint's).
+    pub fn continuing(columns: Arc<Columns>, e0: Option<f64>) -> Rows {
+        Rows { columns, e0 }
+    }
+
+    /// E(0), once the first row is made.
+    pub fn e0(&self) -> Option<f64> {
+        self.e0
+    }
+
     /// The next output instant, from every unit's sample; an error if the samples do
     /// not fit the table.
     pub fn row(&mut self, samples: Vec<UnitSample>) -> anyhow::Result<Row> {

@@ -41,6 +41,21 @@ pub struct SummaryState {
     steady: Steady,
 }
 
+impl SummaryState {
+    /// Nothing gathered yet, for units with these numbers of wheels and as many steady
+    /// series.
+    pub fn empty(wheels: &[usize], series: usize) -> Self {
+        SummaryState {
+            rows: 0,
+            last_time: 0.0,
+            k0: 0.0,
+            worst_balance: 0.0,
+            lift_off: wheels.iter().map(|&w| vec![0; w]).collect(),
+            steady: Steady::new(series),
+        }
+    }
+}
+
 /// Collects the run's statistics and writes `summary.json` at the end.
 pub struct Summary {
     path: PathBuf,
@@ -64,18 +79,14 @@ impl Summary {
             path: path.to_path_buf(),
             steady_from: scenario.steady_from,
             first_series,
-            state: SummaryState {
-                rows: 0,
-                last_time: 0.0,
-                k0: 0.0,
-                worst_balance: 0.0,
-                lift_off: columns
+            state: SummaryState::empty(
+                &columns
                     .units
                     .iter()
-                    .map(|u| vec![0; u.wheels.len()])
-                    .collect(),
-                steady: Steady::new(series),
-            },
+                    .map(|u| u.wheels.len())
+                    .collect::<Vec<_>>(),
+                series,
+            ),
             columns: Arc::clone(columns),
             stats: serde_json::Value::Null,
         }

@@ -101,6 +101,8 @@ fn cases() -> Vec<Case> {
         edit("integrator euler", "integrator = \"rk4\"", "integrator = \"euler\"", "run.integrator", "integrator", "unknown variant"),
         edit("integrator as a number", "integrator = \"rk4\"", "integrator = 4", "run.integrator", "integrator", "wanted string"),
         edit("unknown key in [run]", "[run]", "[run]\ntolerance = 1", "run.tolerance", "tolerance", "unknown field"),
+        edit("negative checkpoint interval", "integrator = \"rk4\"", "integrator = \"rk4\"\ncheckpoint_every = -5", "run.checkpoint_every", "checkpoint_every", "invalid value"),
+        edit("fractional checkpoint interval", "integrator = \"rk4\"", "integrator = \"rk4\"\ncheckpoint_every = 2.5", "run.checkpoint_every", "checkpoint_every", "invalid type"),
         edit("max_step below the floor", "integrator = \"rk4\"", "integrator = \"dopri5\"\nmax_step = 1e-12", "run.max_step", "max_step", "smallest step"),
         edit("negative rtol", "integrator = \"rk4\"", "integrator = \"dopri5\"\nrtol = -1.0", "run.rtol", "rtol", "positive"),
         edit("atol 1e-300", "integrator = \"rk4\"", "integrator = \"dopri5\"\natol = 1e-300", "run.atol", "atol", "tighter than the arithmetic"),

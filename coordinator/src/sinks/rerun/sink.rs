@@ -53,6 +53,25 @@ impl RerunSink {
         columns: &Columns,
         run_dir: &Path,
     ) -> anyhow::Result<Option<RerunSink>> {
+        Self::continuing(target, scenario, columns, run_dir, 0, 0)
+    }
+
+    /// The sink of a run continued for the `resumes`-th time from its row `rows`: the
+    /// same recording (its id is the run folder's), in a file of its own,
+    /// `recording.<resumes>.rrd` beside `recording.rrd`, so that the viewer opens both
+    /// as one.
+    pub fn continuing(
+        target: &RerunTarget,
+        scenario: &Scenario,
+        columns: &Columns,
+        run_dir: &Path,
+        rows: u64,
+        resumes: u32,
+    ) -> anyhow::Result<Option<RerunSink>> {
+        let segment = |p: PathBuf| match resumes {
+            0 => p,
+            k => p.with_extension(format!("{k}.rrd")),
+        };
         let (path, viewer) = match target {
             RerunTarget::Off => return Ok(None),
             RerunTarget::File => (run_dir.join(RECORDING_FILE), None),
@@ -63,6 +82,7 @@ impl RerunSink {
             }
             RerunTarget::Save(p) => (p.clone(), None),
         };
+        let path = segment(path);
         let scene = Arc::new(Scene::new(scenario, columns));
         let recording = recording_id(scenario, run_dir);
         let rec = builder(scenario, &recording)?
@@ -79,8 +99,14 @@ impl RerunSink {
             file_thread: Some(file_thread),
             live: live.transpose()?,
             path,
-            rows: 0,
+            rows,
         }))
+    }
+
+    /// Back to row `rows` (a restart): the rows after it are logged again, at the same
+    /// times, with the same values.
+    pub fn rewind(&mut self, rows: u64) {
+        self.rows = rows;
     }
 
     /// The recording file.
