@@ -123,6 +123,39 @@ fn wheels(scenario: &Scenario) -> Vec<(String, Vec<String>)> {
         .collect()
 }
 
+/// A run of more rows than a recording file is indexed for writes its file without the
+/// footer (memory stays bounded): the file still holds every row, and all that
+/// `rerun rrd verify` misses is the footer.
+#[test]
+fn a_long_recording_holds_every_row_without_its_footer() {
+    use coordinator::sinks::rerun::INDEXED_ROWS;
+    let _serial = serial();
+    let dir = scratch("viewer-long");
+    let mut scenario = Scenario::load(&shortened("straight", 1.0, &dir)).unwrap();
+    // A row every step, a few rows past the indexed size.
+    scenario.schedule.output_interval = scenario.schedule.step;
+    scenario.schedule.duration = (INDEXED_ROWS + 20.0) * scenario.schedule.step;
+    let columns = Arc::new(Columns::new(&scenario));
+    let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &columns, &dir)
+        .unwrap()
+        .expect("a file by default");
+    let report = run(&scenario, &columns, &mut [&mut rec]);
+    drop(rec);
+    let file = dir.join("recording.rrd");
+    assert!(report.rows as f64 > INDEXED_ROWS);
+    assert_eq!(
+        count(&rows(&file), "/plots/steering/psi", "Scalars:scalars"),
+        report.rows
+    );
+    let out = rerun().args(["rrd", "verify"]).arg(&file).output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
+    let errors: Vec<&str> = said.lines().filter(|l| l.contains(".rrd\":")).collect();
+    assert!(
+        errors.len() == 1 && errors[0].contains("Missing RRD footer"),
+        "{said}"
+    );
+}
+
 #[test]
 fn recording_verifies_and_holds_every_row_of_every_series() {
     let _serial = serial();

@@ -104,14 +104,7 @@ impl Sinks {
         Ok(Sinks {
             csv: CsvSink::append(&dir.join("timeseries.csv"), columns, ck.csv_bytes)?,
             plots,
-            rerun: RerunSink::continuing(
-                &extras.rerun,
-                scenario,
-                columns,
-                dir,
-                ck.rows,
-                ck.resumes,
-            )?,
+            rerun: RerunSink::continuing(&extras.rerun, scenario, columns, dir, ck.rows)?,
             summary,
         })
     }

@@ -12,7 +12,7 @@ mod scene;
 mod sink;
 
 pub use scene::{HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
-pub use sink::RerunSink;
+pub use sink::{RerunSink, INDEXED_ROWS};
 
 use std::net::{TcpStream, ToSocketAddrs};
 use std::path::PathBuf;

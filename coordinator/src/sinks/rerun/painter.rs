@@ -42,11 +42,11 @@ fn grid(centre: f64, half: f64, spacing: f64) -> Vec<f32> {
 const TRAIL_SPACING: f64 = 0.5;
 /// Points per logged piece of a trail.
 const TRAIL_PIECE: usize = 32;
-/// Pieces kept per trail; older ones are cleared (1 km at the spacing above).
+/// Pieces kept per trail; older ones are replaced (1 km at the spacing above).
 const TRAIL_PIECES: usize = 64;
 
 /// A line strip kept bounded: a point every [`TRAIL_SPACING`], logged in pieces of
-/// [`TRAIL_PIECE`] points (only the growing piece is re-sent), the oldest cleared.
+/// [`TRAIL_PIECE`] points (only the growing piece is re-sent), the oldest replaced.
 struct Trail {
     path: String,
     colour: [u8; 3],
@@ -74,8 +74,11 @@ impl Trail {
         }
         self.last = Some(p);
         self.points.push(f32s(&p));
+        // Piece k goes to slot k mod TRAIL_PIECES: it replaces the piece logged there
+        // TRAIL_PIECES pieces ago, so the trail keeps its length and the recording a
+        // fixed set of entity paths however long the run (each path costs memory).
         rec.log(
-            format!("{}/{}", self.path, self.piece),
+            format!("{}/{}", self.path, self.piece % TRAIL_PIECES),
             &rerun::LineStrips3D::new([self.points.clone()])
                 .with_colors([self.colour])
                 .with_radii([self.radius]),
@@ -85,12 +88,6 @@ impl Trail {
             self.points.clear();
             self.points.push(tail);
             self.piece += 1;
-            if self.piece >= TRAIL_PIECES {
-                rec.log(
-                    format!("{}/{}", self.path, self.piece - TRAIL_PIECES),
-                    &rerun::Clear::flat(),
-                )?;
-            }
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! The threaded sink. The file and the viewer each get a thread and a recording
-//! stream of their own, fed by channels: the file's channel never drops a row and is
-//! joined at the end (so the footer is written); the viewer's is bounded and never
+//! stream of their own, fed by channels: the file's channel never drops a row (the run
+//! waits when it is full) and is joined at the end (so the footer is written); the viewer's is bounded and never
 //! waited on for long, so a viewer that is missing, slow or gone can neither stall the
 //! run nor cost the file a row.
 
@@ -12,7 +12,7 @@ use crate::sinks::{Columns, Row, Sink};
 use anyhow::Context;
 use rerun::RecordingStream;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TrySendError};
+use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -20,6 +20,9 @@ use std::time::Duration;
 /// A row as sent to a recording thread: its index and the row, shared by both threads.
 type Sent = (u64, Arc<Row>);
 
+/// Rows the file's channel holds before the run waits for the file: a run faster than
+/// rerun's encoding (in process) would otherwise queue its rows without bound.
+const FILE_QUEUE: usize = 1024;
 /// Rows the viewer's channel holds before rows are skipped for the viewer.
 const LIVE_QUEUE: usize = 16_384;
 /// How long the end of a run waits for the viewer to take the last rows.
@@ -37,7 +40,7 @@ struct Live {
 
 /// The rerun sink: `recording.rrd` always, a live viewer on request.
 pub struct RerunSink {
-    file: Option<Sender<Sent>>,
+    file: Option<SyncSender<Sent>>,
     file_thread: Option<JoinHandle<anyhow::Result<()>>>,
     live: Option<Live>,
     path: PathBuf,
@@ -53,12 +56,11 @@ impl RerunSink {
         columns: &Columns,
         run_dir: &Path,
     ) -> anyhow::Result<Option<RerunSink>> {
-        Self::continuing(target, scenario, columns, run_dir, 0, 0)
+        Self::continuing(target, scenario, columns, run_dir, 0)
     }
 
-    /// The sink of a run continued for the `resumes`-th time from its row `rows`: the
-    /// same recording (its id is the run folder's), in a file of its own,
-    /// `recording.<resumes>.rrd` beside `recording.rrd`, so that the viewer opens both
+    /// The sink of a run continued from its row `rows`: the same recording (its id is
+    /// the run folder's) in the next file of its own, so that the viewer opens them all
     /// as one.
     pub fn continuing(
         target: &RerunTarget,
@@ -66,12 +68,7 @@ impl RerunSink {
         columns: &Columns,
         run_dir: &Path,
         rows: u64,
-        resumes: u32,
     ) -> anyhow::Result<Option<RerunSink>> {
-        let segment = |p: PathBuf| match resumes {
-            0 => p,
-            k => p.with_extension(format!("{k}.rrd")),
-        };
         let (path, viewer) = match target {
             RerunTarget::Off => return Ok(None),
             RerunTarget::File => (run_dir.join(RECORDING_FILE), None),
@@ -82,13 +79,11 @@ impl RerunSink {
             }
             RerunTarget::Save(p) => (p.clone(), None),
         };
-        let path = segment(path);
         let scene = Arc::new(Scene::new(scenario, columns));
         let recording = recording_id(scenario, run_dir);
-        let rec = builder(scenario, &recording)?
-            .save(&path)
-            .with_context(|| format!("creating {}", path.display()))?;
-        let (tx, rx) = mpsc::channel::<Sent>();
+        let path = file_path(&path, rows > 0);
+        let rec = save(scenario, &recording, &path)?;
+        let (tx, rx) = mpsc::sync_channel::<Sent>(FILE_QUEUE);
         let painter = Painter::new(Arc::clone(&scene));
         let file_thread = std::thread::Builder::new()
             .name("rerun-file".into())
@@ -156,14 +151,57 @@ impl RerunSink {
 }
 
 /// Same application and recording id for the file and the viewer: one recording.
-fn builder(scenario: &Scenario, recording: &str) -> anyhow::Result<rerun::RecordingStreamBuilder> {
+fn builder(name: &str, recording: &str) -> anyhow::Result<rerun::RecordingStreamBuilder> {
     Ok(
         rerun::RecordingStreamBuilder::new(rerun::ApplicationId::try_new(APP_ID)?)
             .recording_id(recording)
-            .recording_name(scenario.name.clone())
+            .recording_name(name)
             .send_properties(true)
             .enabled(true),
     )
+}
+
+/// Rows up to which a recording file gets its footer (its chunk index). rerun's file sink
+/// keeps an index entry per chunk in memory until it writes the footer at the end (about
+/// 1 KB per row here), so a longer run's file is written without it and the run stays in
+/// bounded memory: the file is a complete recording that the viewer reads, though `rerun
+/// rrd verify` misses the footer and `rerun rrd optimize` adds it.
+pub const INDEXED_ROWS: f64 = 20_000.0;
+
+/// The file of a recording: `recording.rrd`, or for a resumed run the next free one of
+/// `recording.1.rrd`, `recording.2.rrd`, …, all with the run's recording id, so that
+/// `rerun RUN_DIR/recording*.rrd` shows the whole run.
+fn file_path(first: &Path, resumed: bool) -> PathBuf {
+    let path = |k: u32| match k {
+        0 => first.to_path_buf(),
+        k => first.with_extension(format!("{k}.rrd")),
+    };
+    let mut k = 0;
+    while resumed && path(k).exists() {
+        k += 1;
+    }
+    path(k)
+}
+
+/// The file's recording stream, with its footer if the run is short enough.
+fn save(scenario: &Scenario, recording: &str, path: &Path) -> anyhow::Result<RecordingStream> {
+    let indexed = scenario.schedule.rows() <= INDEXED_ROWS;
+    let sink = rerun::sink::FileSink::with_options(
+        path,
+        rerun::sink::FileSinkOptions {
+            write_footer: indexed,
+        },
+    )
+    .with_context(|| format!("creating {}", path.display()))?;
+    if !indexed {
+        eprintln!(
+            "rerun: {} is written without its footer (chunk index) to keep memory bounded \
+             over {} rows; `rerun rrd optimize` adds it",
+            path.display(),
+            scenario.schedule.rows()
+        );
+    }
+    Ok(builder(&scenario.name, recording)?.set_sinks((sink,))?)
 }
 
 /// The run folder's name, which is unique per run, or the scenario's name.
@@ -199,7 +237,7 @@ fn spawn_live(
 ) -> anyhow::Result<Live> {
     let (tx, rx) = mpsc::sync_channel::<Sent>(LIVE_QUEUE);
     let (done_tx, done) = mpsc::channel();
-    let builder = builder(scenario, &recording)?;
+    let builder = builder(&scenario.name, &recording)?;
     let handle = std::thread::Builder::new()
         .name("rerun-viewer".into())
         .spawn(move || {
