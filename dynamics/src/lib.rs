@@ -31,6 +31,10 @@ mod unit;
 
 // The model of a unit: kinds, parameters, kinematics, drawing geometry.
 pub use unit::{
+    Articulated, ArticulatedSpec, BodyMotion, Driven, HalfFrame, HalfFrameSpec, HingedOutline,
+    MAX_ARTICULATION,
+};
+pub use unit::{
     Chassis, Draft, DraftSpec, Drive, DriveSpec, Motion, MotionInput, Outline, Placement, Steer,
     Steering, ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit, UnitModel,
     UnitSpec, Wheel, WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,

@@ -5,7 +5,8 @@ use crate::chain::Train;
 use crate::forces::ForceSwitches;
 use crate::solve::{start_states, Method, Start};
 use crate::unit::{
-    DraftSpec, DriveSpec, Steering, TractorSpec, TrailerSpec, TyreSpec, UnitModel, UnitSpec,
+    ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, Steering, TractorSpec,
+    TrailerSpec, TyreSpec, UnitModel, UnitSpec,
 };
 
 /// Tyre of the given values, I_t = I_w / 2.
@@ -21,12 +22,13 @@ const fn tyre(radius: f64, stiffness: f64, damping: f64, f: f64, iw: f64) -> Tyr
 }
 
 /// The presets a scenario may name (`preset = "…"`).
-pub const NAMES: [&str; 3] = ["jd-8345r", "jd-1910", "jd-1840"];
+pub const NAMES: [&str; 4] = ["jd-8345r", "jd-9r", "jd-1910", "jd-1840"];
 
 /// A preset by name, with its kind.
 pub fn spec(name: &str) -> Option<UnitSpec> {
     match name {
         "jd-8345r" => Some(UnitSpec::Tractor(jd_8345r())),
+        "jd-9r" => Some(UnitSpec::Articulated(jd_9r())),
         "jd-1910" => Some(UnitSpec::Trailer(jd_1910())),
         "jd-1840" => Some(UnitSpec::Trailer(jd_1840())),
         _ => None,
@@ -53,6 +55,42 @@ pub fn jd_8345r() -> TractorSpec {
             kp: 2e4,
             ki: 5e3,
         },
+    }
+}
+
+/// A John Deere 9R class articulated four-wheel-drive tractor (9R 540), both axles
+/// driven. 540 hp (403 kW) rated engine power, as the model's name says; the class's
+/// 42° articulation and 17 t working weight of its 9300 predecessor (Farmers Weekly,
+/// 13 August 1999) bound the guesses. Everything else assumed (a): masses, inertias,
+/// geometry, governor; each tyre stands for a dual pair (800/70R38, r0 ≈ 1.04 m).
+pub fn jd_9r() -> ArticulatedSpec {
+    ArticulatedSpec {
+        wheelbase: 3.86,
+        hinge_ahead_of_rear_axle: 1.93,
+        track: 3.05,
+        hitch_behind_rear_axle: 1.5,
+        hitch_height: 0.5,
+        rear_frame: HalfFrameSpec {
+            mass: 10_000.0,
+            inertia: [8_000.0, 10_000.0, 10_000.0],
+            cm_toward_hinge: 1.0,
+            cm_height: 1.3,
+        },
+        front_frame: HalfFrameSpec {
+            mass: 12_000.0,
+            inertia: [9_000.0, 12_000.0, 12_000.0],
+            cm_toward_hinge: 0.6,
+            cm_height: 1.4,
+        },
+        front_tyre: tyre(1.04, 1600e3, 8e3, 0.08, 250.0),
+        rear_tyre: tyre(1.04, 1600e3, 8e3, 0.08, 250.0),
+        drive: DriveSpec {
+            max_power: 403e3,
+            max_torque: 200e3,
+            kp: 3e4,
+            ki: 8e3,
+        },
+        driven: Driven::Both,
     }
 }
 
@@ -115,6 +153,19 @@ pub fn paper_train(steering: Steering, speed: f64, extra: usize) -> Vec<UnitMode
         hitch = s.rear_hitch_height.unwrap_or(hitch);
     }
     units
+}
+
+/// The articulated train: 9R → 1910 → 1840, the 9R's articulation θ(t) given by
+/// `steering`.
+pub fn articulated_train(steering: Steering, speed: f64) -> Vec<UnitModel> {
+    let tractor = jd_9r();
+    let (hopper, seeder) = (jd_1910(), jd_1840());
+    let hopper_hitch = hopper.rear_hitch_height.expect("the hopper tows");
+    vec![
+        tractor.build(steering, speed),
+        hopper.build(tractor.hitch_height, 1),
+        seeder.build(hopper_hitch, 2),
+    ]
 }
 
 /// The harmonic steering of the paper's check (docs/model.md §8):

@@ -210,8 +210,7 @@ impl Link {
                 eps(&v[2]).transpose(),
             ])
         };
-        let chassis = self.unit.chassis();
-        channels::for_each(chassis, &m, |c, v, p| {
+        channels::for_each(&self.unit, &m, |c, v, p| {
             ev.v[c] = v.map(|x| x.re);
             ev.p[c] = p.map(|x| x.re);
             ev.jv[c] = rows(v);
@@ -356,7 +355,7 @@ impl Link {
         let angles = self.unit.angles(&y[l.q()]);
         let (roll, pitch) = krylov::roll_pitch(&m.rotation);
         let kinetic = 0.5 * ev.v.iter().zip(&ev.p).map(|(v, p)| v.dot(p)).sum::<f64>();
-        let potential = chassis.mass * self.forces.g() * m.cm.z;
+        let potential = channels::potential(&self.unit, m, self.forces.g());
         let spring: f64 = chassis
             .wheels
             .iter()

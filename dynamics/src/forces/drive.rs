@@ -67,7 +67,9 @@ impl ForceLaw for DriveTorque {
         for (w, wm) in m.wheels.iter().enumerate() {
             let torque = wm.axle * out.torques[w];
             out.phi[channels::wheel_spin(w)] = torque;
-            out.phi[1] -= torque;
+            // Reacted on the body carrying the wheel (an articulated tractor's front
+            // half-frame for its front wheels).
+            out.phi[channels::mount(cx.unit, w)] -= torque;
             out.powers[PowerChannel::Drive] += out.torques[w] * wm.spin;
         }
     }

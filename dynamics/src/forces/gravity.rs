@@ -1,4 +1,4 @@
-//! Gravity on the chassis CM: Φ_C = (0, 0, −m g) (docs/model.md §4).
+//! Gravity on each body's CM: Φ_C = (0, 0, −m g) (docs/model.md §4).
 
 use super::{Applied, Context, ForceLaw};
 
@@ -10,5 +10,11 @@ impl ForceLaw for Gravity {
         use crate::unit::Unit;
         // Applied even when switched off (g = 0), as −m · 0: the same Φ bit for bit.
         out.phi[0].z = -cx.unit.chassis().mass * cx.switches.g();
+        // A hinged half-frame's weight at its own CM.
+        if let Some(body) = cx.unit.hinged() {
+            let wheels = cx.unit.chassis().wheels.len();
+            let c = crate::unit::channels::hinged_cm(wheels, cx.unit.draft().is_some());
+            out.phi[c].z = -body.mass * cx.switches.g();
+        }
     }
 }

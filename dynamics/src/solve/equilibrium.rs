@@ -12,7 +12,7 @@ use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::unit::{HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED};
+use crate::unit::{channels, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED};
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};
@@ -87,9 +87,8 @@ fn at_rest<T: Scalar>(
 fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
     let mut total = T::zero();
     at_rest(units, q, |unit, m| {
-        let chassis = unit.chassis();
-        total += T::c(chassis.mass * g) * m.cm.z;
-        for (w, wm) in chassis.wheels.iter().zip(&m.wheels) {
+        total += channels::potential(unit, m, g);
+        for (w, wm) in unit.chassis().wheels.iter().zip(&m.wheels) {
             total += w.spring_energy(wm.centre.z);
         }
     });
@@ -151,7 +150,7 @@ fn static_equilibrium(
             .collect();
         potential(units, &qd, g)
     };
-    let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * GRAVITY;
+    let weight: f64 = units.iter().map(|u| u.mass()).sum::<f64>() * GRAVITY;
     let mut lambda = 0.0;
     for _ in 0..200 {
         let mut grad = DVector::zeros(n);
@@ -261,14 +260,14 @@ fn initial_states(
 /// The train's rolling resistance and draft at a forward speed [N], as the governor's
 /// start integral balances them.
 fn resistance(units: &[UnitModel], forces: &ForceSwitches, speed: f64) -> f64 {
-    let weight: f64 = units.iter().map(|u| u.chassis().mass).sum::<f64>() * forces.g();
+    let weight: f64 = units.iter().map(|u| u.mass()).sum::<f64>() * forces.g();
     let f_mean = units
         .iter()
         .map(|u| {
             let c = u.chassis();
             let m: f64 =
                 c.wheels.iter().map(|w| w.rolling_resistance).sum::<f64>() / c.wheels.len() as f64;
-            m * c.mass / units.iter().map(|u| u.chassis().mass).sum::<f64>()
+            m * u.mass() / units.iter().map(|u| u.mass()).sum::<f64>()
         })
         .sum::<f64>();
     let mut resist = 0.0;

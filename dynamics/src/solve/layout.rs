@@ -25,7 +25,7 @@ impl Layout {
             speeds: unit.speeds(),
             governor: unit.drive().is_some(),
             wheels,
-            channels: channels::count(wheels, unit.draft().is_some()),
+            channels: channels::count(wheels, unit.draft().is_some(), unit.hinged().is_some()),
         }
     }
 

@@ -2,7 +2,7 @@
 //! measured description of that kind ([`TractorSpec`], [`TrailerSpec`]). A new kind of
 //! unit is a variant here, so the scenario reader needs no change.
 
-use super::spec::{TractorSpec, TrailerSpec};
+use super::spec::{ArticulatedSpec, TractorSpec, TrailerSpec};
 use super::steering::Steering;
 use super::UnitModel;
 use crate::error::ParamError;
@@ -14,6 +14,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum UnitSpec {
     Tractor(TractorSpec),
+    Articulated(ArticulatedSpec),
     Trailer(TrailerSpec),
 }
 
@@ -29,7 +30,7 @@ pub struct Placement<'a> {
 
 impl UnitSpec {
     /// Every kind a scenario may name.
-    pub const KINDS: [&'static str; 2] = ["tractor", "trailer"];
+    pub const KINDS: [&'static str; 3] = ["tractor", "articulated", "trailer"];
 
     /// The description of a unit of kind `kind` (one of [`UnitSpec::KINDS`]), read from
     /// a deserializer that holds its fields without the `kind` tag. Unlike the tagged
@@ -40,6 +41,7 @@ impl UnitSpec {
     ) -> Result<UnitSpec, D::Error> {
         match kind {
             "tractor" => TractorSpec::deserialize(d).map(UnitSpec::Tractor),
+            "articulated" => ArticulatedSpec::deserialize(d).map(UnitSpec::Articulated),
             "trailer" => TrailerSpec::deserialize(d).map(UnitSpec::Trailer),
             k => Err(D::Error::custom(format!(
                 "unknown kind `{k}` ({})",
@@ -52,19 +54,21 @@ impl UnitSpec {
     pub fn kind(&self) -> &'static str {
         match self {
             UnitSpec::Tractor(_) => "tractor",
+            UnitSpec::Articulated(_) => "articulated",
             UnitSpec::Trailer(_) => "trailer",
         }
     }
 
     /// Whether this kind leads a train (the first unit must, no other may).
     pub fn leads(&self) -> bool {
-        matches!(self, UnitSpec::Tractor(_))
+        matches!(self, UnitSpec::Tractor(_) | UnitSpec::Articulated(_))
     }
 
     /// Height above the ground of the hitch the next unit hangs on [m], if any.
     pub fn rear_hitch_height(&self) -> Option<f64> {
         match self {
             UnitSpec::Tractor(t) => Some(t.hitch_height),
+            UnitSpec::Articulated(t) => Some(t.hitch_height),
             UnitSpec::Trailer(t) => t.rear_hitch_height,
         }
     }
@@ -74,6 +78,7 @@ impl UnitSpec {
     pub fn validate(&self) -> Result<(), ParamError> {
         match self {
             UnitSpec::Tractor(t) => t.validate(),
+            UnitSpec::Articulated(t) => t.validate(),
             UnitSpec::Trailer(t) => t.validate(),
         }
     }
@@ -82,8 +87,8 @@ impl UnitSpec {
     /// tractor's wheels 11 and 12, `rear_tyre` for 21 and 22, `tyre` on a trailer).
     pub fn tyre_key(&self, wheel: usize) -> &'static str {
         match self {
-            UnitSpec::Tractor(_) if wheel < 2 => "front_tyre",
-            UnitSpec::Tractor(_) => "rear_tyre",
+            UnitSpec::Tractor(_) | UnitSpec::Articulated(_) if wheel < 2 => "front_tyre",
+            UnitSpec::Tractor(_) | UnitSpec::Articulated(_) => "rear_tyre",
             UnitSpec::Trailer(_) => "tyre",
         }
     }
@@ -95,6 +100,7 @@ impl UnitSpec {
         self.validate()?;
         match self {
             UnitSpec::Tractor(t) => Ok(t.build(at.steering.clone(), at.set_speed)),
+            UnitSpec::Articulated(t) => Ok(t.build(at.steering.clone(), at.set_speed)),
             UnitSpec::Trailer(t) => {
                 let front = at
                     .front_hitch_height

@@ -6,6 +6,7 @@
 //! Everything that differs between kinds of unit is a method of [`Unit`]; this folder
 //! is the only place that matches on [`UnitModel`]'s variants.
 
+mod articulated;
 pub(crate) mod channels;
 mod chassis;
 mod hitch;
@@ -18,13 +19,16 @@ mod tractor;
 mod trailer;
 mod wheel;
 
+pub use articulated::{Articulated, HalfFrame, MAX_ARTICULATION};
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
-pub(crate) use motion::{assemble, ChassisMotion};
-pub use motion::{Motion, MotionInput, ToolMotion, WheelMotion};
-pub use outline::{Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
-pub use spec::{DraftSpec, DriveSpec, TractorSpec, TrailerSpec, TyreSpec};
+pub(crate) use motion::{assemble, assemble_placed, ChassisMotion};
+pub use motion::{BodyMotion, Motion, MotionInput, ToolMotion, WheelMotion};
+pub use outline::{HingedOutline, Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
+pub use spec::{
+    ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec, TyreSpec,
+};
 pub use steering::{Steer, Steering};
 pub use tractor::{Drive, Tractor};
 pub use trailer::{Draft, Trailer};
@@ -50,6 +54,10 @@ pub trait Unit {
     fn speeds(&self) -> usize;
     /// Chassis with wheels.
     fn chassis(&self) -> &Chassis;
+    /// A second body hinged to the chassis (an articulated tractor's front half-frame).
+    fn hinged(&self) -> Option<&HalfFrame>;
+    /// Mass of every body of the unit [kg].
+    fn mass(&self) -> f64;
     /// Rear hitch point, body coordinates, if the unit has one.
     fn rear_hitch(&self) -> Option<Vector3<f64>>;
     /// Krylov angles (α, β, γ) stored in q.
@@ -78,10 +86,11 @@ pub trait Unit {
     fn outline(&self) -> Outline;
 }
 
-/// One unit of any kind. An articulated tractor will be another variant.
+/// One unit of any kind.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum UnitModel {
     Tractor(Tractor),
+    Articulated(Articulated),
     Trailer(Trailer),
 }
 
@@ -90,7 +99,7 @@ impl UnitModel {
     pub fn as_tractor(&self) -> Option<&Tractor> {
         match self {
             UnitModel::Tractor(t) => Some(t),
-            UnitModel::Trailer(_) => None,
+            UnitModel::Articulated(_) | UnitModel::Trailer(_) => None,
         }
     }
 
@@ -98,7 +107,15 @@ impl UnitModel {
     pub fn as_trailer(&self) -> Option<&Trailer> {
         match self {
             UnitModel::Trailer(t) => Some(t),
-            UnitModel::Tractor(_) => None,
+            UnitModel::Tractor(_) | UnitModel::Articulated(_) => None,
+        }
+    }
+
+    /// The articulated tractor, if this unit is one.
+    pub fn as_articulated(&self) -> Option<&Articulated> {
+        match self {
+            UnitModel::Articulated(t) => Some(t),
+            UnitModel::Tractor(_) | UnitModel::Trailer(_) => None,
         }
     }
 
@@ -116,6 +133,7 @@ impl UnitModel {
         }
         match self {
             UnitModel::Tractor(t) => t.validate(),
+            UnitModel::Articulated(t) => t.validate(),
             UnitModel::Trailer(t) => t.validate(),
         }
     }
@@ -125,6 +143,7 @@ macro_rules! dispatch {
     ($self:ident, $u:ident => $e:expr) => {
         match $self {
             UnitModel::Tractor($u) => $e,
+            UnitModel::Articulated($u) => $e,
             UnitModel::Trailer($u) => $e,
         }
     };
@@ -139,6 +158,12 @@ impl Unit for UnitModel {
     }
     fn chassis(&self) -> &Chassis {
         dispatch!(self, u => u.chassis())
+    }
+    fn hinged(&self) -> Option<&HalfFrame> {
+        dispatch!(self, u => u.hinged())
+    }
+    fn mass(&self) -> f64 {
+        dispatch!(self, u => u.mass())
     }
     fn rear_hitch(&self) -> Option<Vector3<f64>> {
         dispatch!(self, u => u.rear_hitch())

@@ -64,9 +64,27 @@ pub struct Motion<T> {
     pub wheels: Vec<WheelMotion<T>>,
     pub rear_hitch: Option<HitchMotion<T>>,
     pub tool: Option<ToolMotion<T>>,
+    /// The body hinged to the chassis (an articulated tractor's front half-frame).
+    pub hinged: Option<BodyMotion<T>>,
     /// Coordinate rates q̇ (the kinematic equations).
     pub qdot: Vec<T>,
 }
+
+/// Motion of a rigid body other than the chassis, world frame.
+#[derive(Clone, Debug)]
+pub struct BodyMotion<T> {
+    /// Rotation, body → world.
+    pub rotation: Matrix3<T>,
+    /// CM position and velocity.
+    pub cm: Vector3<T>,
+    pub v_cm: Vector3<T>,
+    /// Angular velocity, world axes.
+    pub omega: Vector3<T>,
+}
+
+/// Where a wheel centre sits relative to the chassis: `None` for a point fixed in it,
+/// else its arm from the CM and its velocity relative to the chassis (body axes).
+pub(crate) type Placed<T> = Option<(Vector3<T>, Vector3<T>)>;
 
 /// The chassis part of a unit's motion, from which [`assemble`] completes the rest.
 pub(crate) struct ChassisMotion<T> {
@@ -83,6 +101,19 @@ pub(crate) fn assemble<T: Scalar>(
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> (T, T),
+    rear_hitch: Option<&Vector3<f64>>,
+    tool: Option<&Vector3<f64>>,
+) -> Motion<T> {
+    assemble_placed(chassis, body, steer, |_| None, rear_hitch, tool)
+}
+
+/// [`assemble`] for wheels that may move relative to the chassis: `place(i)` says where
+/// wheel i is (see [`Placed`]), as an articulated tractor's front wheels swing with θ.
+pub(crate) fn assemble_placed<T: Scalar>(
+    chassis: &Chassis,
+    body: ChassisMotion<T>,
+    steer: impl Fn(usize) -> (T, T),
+    place: impl Fn(usize) -> Placed<T>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
@@ -107,7 +138,13 @@ pub(crate) fn assemble<T: Scalar>(
             let (delta, delta_dot) = steer(i);
             let (h, a) = Wheel::frame(delta);
             let (heading, axle) = (rotation * h, rotation * a);
-            let (centre, velocity) = point(&w.centre);
+            let (centre, velocity) = match place(i) {
+                None => point(&w.centre),
+                Some((arm, relative)) => {
+                    let arm = rotation * arm;
+                    (cm + arm, v_cm + omega.cross(&arm) + rotation * relative)
+                }
+            };
             let rolling = velocity.dot(&heading) / centre.z;
             let spin = rolling - omega.dot(&axle);
             WheelMotion {
@@ -144,6 +181,7 @@ pub(crate) fn assemble<T: Scalar>(
         wheels,
         rear_hitch,
         tool,
+        hinged: None,
         qdot,
     }
 }

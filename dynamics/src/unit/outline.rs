@@ -22,6 +22,21 @@ pub struct Outline {
     pub rear_hitch: Option<Vector3<f64>>,
     /// The implement's tool line: centre and working width.
     pub tool: Option<(Vector3<f64>, f64)>,
+    /// A half-frame hinged to this body (an articulated tractor's front), drawn turned
+    /// by the steering input about the hinge; the body box above is then the rear one.
+    pub hinged: Option<HingedOutline>,
+}
+
+/// A hinged half-frame as drawn, in the straight pose (body coordinates of the unit).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HingedOutline {
+    /// The hinge point; the half-frame turns about the body z through it.
+    pub hinge: Vector3<f64>,
+    /// Centre and half-size of its box.
+    pub body_centre: Vector3<f64>,
+    pub body_half: Vector3<f64>,
+    /// The wheels it carries (indices into [`Outline::wheels`]).
+    pub wheels: Vec<usize>,
 }
 
 /// One wheel as drawn.
@@ -72,6 +87,34 @@ impl Outline {
             front_hitch,
             rear_hitch,
             tool,
+            hinged: None,
         }
+    }
+
+    /// This outline split at `hinge` (body x) into a rear box and a front half-frame
+    /// carrying `wheels`, each box reaching from its wheels to the hinge.
+    pub(crate) fn hinged(mut self, hinge: Vector3<f64>, wheels: &[usize]) -> Self {
+        let span = |front: bool| {
+            let (mut x0, mut x1) = (hinge.x, hinge.x);
+            for (i, w) in self.wheels.iter().enumerate() {
+                if wheels.contains(&i) == front {
+                    x0 = x0.min(w.centre.x - w.radius);
+                    x1 = x1.max(w.centre.x + w.radius);
+                }
+            }
+            (x0, x1)
+        };
+        let (r0, r1) = span(false);
+        let (f0, f1) = span(true);
+        let (z, h) = (self.body_centre.z, self.body_half);
+        self.body_centre.x = 0.5 * (r0 + r1);
+        self.body_half.x = 0.5 * (r1 - r0);
+        self.hinged = Some(HingedOutline {
+            hinge,
+            body_centre: Vector3::new(0.5 * (f0 + f1), 0.0, z),
+            body_half: Vector3::new(0.5 * (f1 - f0), h.y, h.z),
+            wheels: wheels.to_vec(),
+        });
+        self
     }
 }

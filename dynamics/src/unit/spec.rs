@@ -4,7 +4,7 @@
 
 use super::steering::{Steer, Steering};
 use super::wheel::Wheel;
-use super::{Chassis, Draft, Drive, Tractor, Trailer, UnitModel};
+use super::{Articulated, Chassis, Draft, Drive, HalfFrame, Tractor, Trailer, UnitModel};
 use crate::error::{shown, ParamError};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -63,6 +63,50 @@ pub struct TractorSpec {
     pub front_tyre: TyreSpec,
     pub rear_tyre: TyreSpec,
     pub drive: DriveSpec,
+}
+
+/// One half-frame of an articulated tractor: its own body, wheels included.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HalfFrameSpec {
+    /// Mass with its wheels [kg].
+    pub mass: f64,
+    /// Principal moments Jx, Jy, Jz about its CM, its own axes [kg·m²].
+    pub inertia: [f64; 3],
+    /// CM from the half-frame's axle toward the hinge [m] and its height [m].
+    pub cm_toward_hinge: f64,
+    pub cm_height: f64,
+}
+
+/// Which axles of an articulated tractor the governor drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Driven {
+    Rear,
+    Front,
+    Both,
+}
+
+/// An articulated tractor: two half-frames on a vertical hinge, unsteered wheels
+/// (docs/model.md §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArticulatedSpec {
+    /// Wheelbase l = l_r + l_f in the straight pose [m].
+    pub wheelbase: f64,
+    /// Hinge ahead of the rear axle, l_r [m] (0 < l_r < l).
+    pub hinge_ahead_of_rear_axle: f64,
+    /// Track b [m].
+    pub track: f64,
+    /// Drawbar hitch behind the rear axle [m] and its height [m].
+    pub hitch_behind_rear_axle: f64,
+    pub hitch_height: f64,
+    pub rear_frame: HalfFrameSpec,
+    pub front_frame: HalfFrameSpec,
+    pub front_tyre: TyreSpec,
+    pub rear_tyre: TyreSpec,
+    pub drive: DriveSpec,
+    pub driven: Driven,
 }
 
 /// A single-axle trailer.
@@ -173,9 +217,14 @@ fn check_all(prefix: &str, checks: &[(&str, f64, Must, Size)]) -> Result<(), Par
 
 /// Mass and principal moments of inertia: positive amounts.
 fn check_body(mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
-    check("", "mass", mass, Must::Positive, Size::Amount)?;
+    check_body_at("", mass, inertia)
+}
+
+/// [`check_body`] for keys under `prefix` (`rear_frame.mass`).
+fn check_body_at(prefix: &str, mass: f64, inertia: &[f64; 3]) -> Result<(), ParamError> {
+    check(prefix, "mass", mass, Must::Positive, Size::Amount)?;
     for (axis, j) in ["x", "y", "z"].iter().zip(inertia) {
-        check("", "inertia", *j, Must::Positive, Size::Amount).map_err(|e| ParamError {
+        check(prefix, "inertia", *j, Must::Positive, Size::Amount).map_err(|e| ParamError {
             reason: format!("J{axis}: {}", e.reason),
             ..e
         })?;
@@ -359,6 +408,119 @@ impl TractorSpec {
                 rear.x - self.hitch_behind_rear_axle,
                 0.0,
                 self.hitch_height - self.cm_height,
+            )),
+            steering,
+            drive: Drive {
+                set_speed,
+                kp: self.drive.kp,
+                ki: self.drive.ki,
+                max_power: self.drive.max_power,
+                max_torque: self.drive.max_torque,
+            },
+        })
+    }
+}
+
+impl HalfFrameSpec {
+    /// What is wrong with this half-frame, if anything; keys under `prefix`.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_body_at(prefix, self.mass, &self.inertia)?;
+        check_all(
+            prefix,
+            &[
+                ("cm_toward_hinge", self.cm_toward_hinge, Finite, Length),
+                ("cm_height", self.cm_height, Finite, Length),
+            ],
+        )
+    }
+}
+
+impl ArticulatedSpec {
+    /// What is wrong with this description, if anything; keys as a scenario writes them.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use {Must::*, Size::*};
+        check_all(
+            "",
+            &[
+                ("wheelbase", self.wheelbase, Positive, Length),
+                (
+                    "hinge_ahead_of_rear_axle",
+                    self.hinge_ahead_of_rear_axle,
+                    Finite,
+                    Length,
+                ),
+                ("track", self.track, Positive, Length),
+                (
+                    "hitch_behind_rear_axle",
+                    self.hitch_behind_rear_axle,
+                    Finite,
+                    Length,
+                ),
+                ("hitch_height", self.hitch_height, Finite, Length),
+            ],
+        )?;
+        let l_r = self.hinge_ahead_of_rear_axle;
+        if !(l_r > 0.0 && l_r < self.wheelbase) {
+            return Err(ParamError::new(
+                "hinge_ahead_of_rear_axle",
+                format!(
+                    "{} m puts the hinge outside the wheelbase: it must lie between the axles (0 to {} m)",
+                    shown(l_r),
+                    shown(self.wheelbase)
+                ),
+            ));
+        }
+        self.rear_frame.validate("rear_frame")?;
+        self.front_frame.validate("front_frame")?;
+        self.front_tyre.validate("front_tyre")?;
+        self.rear_tyre.validate("rear_tyre")?;
+        self.drive.validate()
+    }
+
+    /// Body-frame model, origin at the rear half-frame's CM; the front half-frame's
+    /// points in the straight pose. Wheels named as the steered tractor's (11, 12 front;
+    /// 21, 22 rear). The hinge sits at rear-axle height (its axis is vertical, so its
+    /// height enters nothing).
+    pub fn build(&self, steering: Steering, set_speed: f64) -> UnitModel {
+        let (rf, ff) = (&self.rear_frame, &self.front_frame);
+        let h = rf.cm_height;
+        let x_b = -rf.cm_toward_hinge;
+        let rear = centre_line(x_b, self.rear_tyre.radius, h);
+        let front = centre_line(x_b + self.wheelbase, self.front_tyre.radius, h);
+        let hinge = centre_line(x_b + self.hinge_ahead_of_rear_axle, self.rear_tyre.radius, h);
+        let front_cm = centre_line(x_b + self.wheelbase - ff.cm_toward_hinge, ff.cm_height, h);
+        let half = Vector3::new(0.0, 0.5 * self.track, 0.0);
+        let (f, r) = match self.driven {
+            Driven::Rear => (false, true),
+            Driven::Front => (true, false),
+            Driven::Both => (true, true),
+        };
+        let wheels = vec![
+            wheel("11".into(), front + half, &self.front_tyre, Steer::None, f),
+            wheel("12".into(), front - half, &self.front_tyre, Steer::None, f),
+            wheel("21".into(), rear + half, &self.rear_tyre, Steer::None, r),
+            wheel("22".into(), rear - half, &self.rear_tyre, Steer::None, r),
+        ];
+        UnitModel::Articulated(Articulated {
+            chassis: Chassis {
+                mass: rf.mass,
+                inertia: inertia(rf.inertia),
+                wheels,
+            },
+            front: HalfFrame {
+                mass: ff.mass,
+                inertia: inertia(ff.inertia),
+                cm: front_cm,
+                wheels: vec![0, 1],
+            },
+            hinge,
+            rear_axle: rear,
+            front_axle: front,
+            rear_hitch: Some(Vector3::new(
+                rear.x - self.hitch_behind_rear_axle,
+                0.0,
+                self.hitch_height - h,
             )),
             steering,
             drive: Drive {

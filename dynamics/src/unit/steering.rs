@@ -82,9 +82,15 @@ impl Steering {
         }
     }
 
-    /// What is wrong with the law, if anything; keys under `steering.`
-    /// (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
+    /// What is wrong with the law as a steering angle ψ, if anything; keys under
+    /// `steering.` (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_within(MAX_STEER, "ψ")
+    }
+
+    /// What is wrong with the law as an angle named `symbol` whose magnitude must stay
+    /// below `limit` [rad] (ψ below 60°, the articulation angle θ below 45°).
+    pub fn validate_within(&self, limit: f64, symbol: &str) -> Result<(), ParamError> {
         let bad =
             |key: &str, reason: String| Err(ParamError::new(format!("steering.{key}"), reason));
         let non_finite = "steering values must be finite numbers".to_string();
@@ -129,13 +135,13 @@ impl Steering {
             }
         };
         let max = self.max_abs_angle();
-        if max >= MAX_STEER {
+        if max >= limit {
             return bad(
                 limit_key,
                 format!(
-                    "|ψ| reaches {:.1}°, the limit is below {:.0}°",
+                    "|{symbol}| reaches {:.1}°, the limit is below {:.0}°",
                     max.to_degrees(),
-                    MAX_STEER.to_degrees()
+                    limit.to_degrees()
                 ),
             );
         }

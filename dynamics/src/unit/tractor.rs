@@ -5,7 +5,7 @@
 //! body roll and pitch rates (docs/model.md §3). N1 makes v_By = 0; N2 fixes ω_z.
 
 use super::steering::{Steer, Steering};
-use super::{assemble, Chassis, ChassisMotion, Draft, Motion, MotionInput, Outline, Unit};
+use super::{assemble, Chassis, HalfFrame, ChassisMotion, Draft, Motion, MotionInput, Outline, Unit};
 use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
@@ -29,7 +29,7 @@ pub struct Drive {
 }
 
 impl Drive {
-    fn validate(&self) -> Result<(), ParamError> {
+    pub(super) fn validate(&self) -> Result<(), ParamError> {
         let checks = [
             ("drive.set_speed", self.set_speed, self.set_speed >= 0.0),
             ("drive.kp", self.kp, self.kp >= 0.0),
@@ -116,6 +116,12 @@ impl Unit for Tractor {
     }
     fn chassis(&self) -> &Chassis {
         &self.chassis
+    }
+    fn hinged(&self) -> Option<&HalfFrame> {
+        None
+    }
+    fn mass(&self) -> f64 {
+        self.chassis.mass
     }
     fn rear_hitch(&self) -> Option<Vector3<f64>> {
         self.rear_hitch

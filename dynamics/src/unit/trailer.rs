@@ -4,7 +4,7 @@
 //! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
 //! (no lateral velocity of the axle midpoint) fixes ω_z.
 
-use super::{assemble, Chassis, ChassisMotion, Drive, Motion, MotionInput, Outline, Unit};
+use super::{assemble, Chassis, HalfFrame, ChassisMotion, Drive, Motion, MotionInput, Outline, Unit};
 use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
@@ -68,6 +68,12 @@ impl Unit for Trailer {
     }
     fn chassis(&self) -> &Chassis {
         &self.chassis
+    }
+    fn hinged(&self) -> Option<&HalfFrame> {
+        None
+    }
+    fn mass(&self) -> f64 {
+        self.chassis.mass
     }
     fn coords(&self) -> usize {
         3

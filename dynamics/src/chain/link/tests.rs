@@ -81,7 +81,7 @@ fn channel_values(
     let m = unit.motion(&MotionInput { t, q, u, front });
     let n = 3 * Layout::of(unit).channels;
     let (mut v, mut p) = (DVector::zeros(n), DVector::zeros(n));
-    channels::for_each(unit.chassis(), &m, |c, vc, pc| {
+    channels::for_each(unit, &m, |c, vc, pc| {
         v.fixed_rows_mut::<3>(3 * c).copy_from(vc);
         p.fixed_rows_mut::<3>(3 * c).copy_from(pc);
     });
@@ -97,15 +97,26 @@ fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, rel: f64) {
     );
 }
 
+/// The steering law of the partial-velocity checks: every term of ψ̇ (or θ̇) active.
+const WAVY: Steering = Steering::Harmonic {
+    amplitude: 0.1,
+    omega: 0.5,
+    phase: 0.4,
+    offset: 0.0,
+};
+
 #[test]
 fn dual_partials_match_central_differences() {
-    let steering = Steering::Harmonic {
-        amplitude: 0.1,
-        omega: 0.5,
-        phase: 0.4,
-        offset: 0.0,
-    };
-    let units = presets::paper_train(steering, 3.0, 0);
+    check_dual_partials(presets::paper_train(WAVY, 3.0, 0));
+}
+
+/// The same for the articulated tractor: two half-frames, front wheels swinging with θ.
+#[test]
+fn dual_partials_match_central_differences_articulated() {
+    check_dual_partials(presets::articulated_train(WAVY, 3.0));
+}
+
+fn check_dual_partials(units: Vec<UnitModel>) {
     let t = 1.3;
     // A tilted, turning state with all speeds non-zero.
     let states: Vec<Vec<f64>> = units
