@@ -65,6 +65,8 @@ struct Evaluation {
     x_f: Dirs,
     x_c: SMatrix<f64, DIRECTIONS, 3>,
     front_load: Option<HitchLoad>,
+    /// The rear subtrain's load folded in by the backward pass.
+    rear_load: Option<HitchLoad>,
     /// After the solve.
     udot: Dirs,
     hitch_force: Option<Vector3<f64>>,
@@ -91,6 +93,7 @@ impl Link {
             x_f: Dirs::zeros(),
             x_c: SMatrix::zeros(),
             front_load: None,
+            rear_load: None,
             udot: Dirs::zeros(),
             hitch_force: None,
         };
@@ -253,6 +256,7 @@ impl Link {
     ) -> Result<Option<HitchLoad>, DynamicsError> {
         let (nu, d_b) = (self.layout.speeds, self.directions().1);
         let ev = &mut self.ev;
+        ev.rear_load = rear.copied();
         // Kane's rows over all directions: G ẇ + r with G = Σ ∂Vᵀ ∂Π, r = Σ ∂Vᵀ (Π̇_b − Φ);
         // the u rows read M u̇ + C a_D + g = E_uᵀ F_E, the v_D rows give the front force.
         let mut g = Square::zeros();
@@ -327,10 +331,24 @@ impl Link {
             }
         }
         w[d_b] = 1.0;
+        let a_rear = ev.e * w;
         // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (docs/model.md §5).
-        ev.applied.powers[PowerChannel::Steering] = (0..ev.v.len())
+        let mut steering: f64 = (0..ev.v.len())
             .map(|c| ev.v_free[c].dot(&(ev.jp[c] * w - ev.applied.phi[c])))
             .sum();
+        // Where the steering input moves the rear hitch itself (an articulated tractor),
+        // the subtrain's force there works on that free part too: − v_E,free · F_E.
+        let m = ev.motion.as_ref().expect("solve follows forward");
+        if let (true, Some(load), Some(r)) = (
+            self.unit.steers_rear_hitch(),
+            ev.rear_load,
+            m.rear_hitch.as_ref(),
+        ) {
+            let mut wv = ev.w;
+            wv[d_b] = 0.0;
+            steering -= (r.velocity - ev.e * wv).dot(&load.force(&a_rear));
+        }
+        ev.applied.powers[PowerChannel::Steering] = steering;
 
         let l = &self.layout;
         dy[l.q()].copy_from_slice(&ev.qdot);
@@ -338,12 +356,11 @@ impl Link {
         if let Some(g) = l.governor() {
             dy[g] = ev.applied.governor_rate;
         }
-        let m = ev.motion.as_ref().expect("solve follows forward");
         for (d, w) in dy[l.spin()].iter_mut().zip(&m.wheels) {
             *d = w.spin;
         }
         dy[l.work()].copy_from_slice(&ev.applied.powers.to_array());
-        ev.e * w
+        a_rear
     }
 
     /// Observables at the last evaluated state `y` (after [`Link::solve`]).

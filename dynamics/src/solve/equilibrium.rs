@@ -12,7 +12,9 @@ use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
 use crate::krylov;
 use crate::scalar::Scalar;
-use crate::unit::{channels, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED};
+use crate::unit::{
+    channels, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED,
+};
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};

@@ -106,8 +106,7 @@ impl Articulated {
             ));
         }
         self.drive.validate()?;
-        self.steering
-            .validate_within(MAX_ARTICULATION, "θ")?;
+        self.steering.validate_within(MAX_ARTICULATION, "θ")?;
         let (l_r, l_f) = self.arms();
         if !(l_r > 0.0 && l_f > 0.0) {
             return Err(ParamError::new(
@@ -152,6 +151,10 @@ impl Unit for Articulated {
         Vector3::new(q[3], q[4], q[5])
     }
     fn is_leader(&self) -> bool {
+        true
+    }
+    fn steers_rear_hitch(&self) -> bool {
+        // N2a gives ω_z a part in θ̇: the rear frame turns with the hinge.
         true
     }
     fn drive(&self) -> Option<&Drive> {

@@ -27,7 +27,8 @@ pub(crate) use motion::{assemble, assemble_placed, ChassisMotion};
 pub use motion::{BodyMotion, Motion, MotionInput, ToolMotion, WheelMotion};
 pub use outline::{HingedOutline, Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
 pub use spec::{
-    ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec, TyreSpec,
+    ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec,
+    TyreSpec,
 };
 pub use steering::{Steer, Steering};
 pub use tractor::{Drive, Tractor};
@@ -66,6 +67,10 @@ pub trait Unit {
     fn motion<T: Scalar>(&self, input: &MotionInput<T>) -> Motion<T>;
     /// Whether this unit leads the train (has no front hitch).
     fn is_leader(&self) -> bool;
+    /// Whether the steering input moves the rear hitch by itself (its velocity keeps a
+    /// part at zero speeds): so the subtrain's force there takes part in the steering
+    /// power. True where the hinge turns the frame carrying the drawbar.
+    fn steers_rear_hitch(&self) -> bool;
     /// The drive of a unit that pulls.
     fn drive(&self) -> Option<&Drive>;
     /// The draft of an implement.
@@ -176,6 +181,9 @@ impl Unit for UnitModel {
     }
     fn is_leader(&self) -> bool {
         dispatch!(self, u => u.is_leader())
+    }
+    fn steers_rear_hitch(&self) -> bool {
+        dispatch!(self, u => u.steers_rear_hitch())
     }
     fn drive(&self) -> Option<&Drive> {
         dispatch!(self, u => u.drive())

@@ -488,7 +488,11 @@ impl ArticulatedSpec {
         let x_b = -rf.cm_toward_hinge;
         let rear = centre_line(x_b, self.rear_tyre.radius, h);
         let front = centre_line(x_b + self.wheelbase, self.front_tyre.radius, h);
-        let hinge = centre_line(x_b + self.hinge_ahead_of_rear_axle, self.rear_tyre.radius, h);
+        let hinge = centre_line(
+            x_b + self.hinge_ahead_of_rear_axle,
+            self.rear_tyre.radius,
+            h,
+        );
         let front_cm = centre_line(x_b + self.wheelbase - ff.cm_toward_hinge, ff.cm_height, h);
         let half = Vector3::new(0.0, 0.5 * self.track, 0.0);
         let (f, r) = match self.driven {

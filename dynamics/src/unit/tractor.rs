@@ -5,7 +5,9 @@
 //! body roll and pitch rates (docs/model.md §3). N1 makes v_By = 0; N2 fixes ω_z.
 
 use super::steering::{Steer, Steering};
-use super::{assemble, Chassis, HalfFrame, ChassisMotion, Draft, Motion, MotionInput, Outline, Unit};
+use super::{
+    assemble, Chassis, ChassisMotion, Draft, HalfFrame, Motion, MotionInput, Outline, Unit,
+};
 use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
@@ -132,6 +134,10 @@ impl Unit for Tractor {
 
     fn is_leader(&self) -> bool {
         true
+    }
+    fn steers_rear_hitch(&self) -> bool {
+        // N2 holds ω_z to the speeds alone: ψ̇ moves no point of the chassis.
+        false
     }
     fn drive(&self) -> Option<&Drive> {
         Some(&self.drive)

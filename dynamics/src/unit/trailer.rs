@@ -4,7 +4,9 @@
 //! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
 //! (no lateral velocity of the axle midpoint) fixes ω_z.
 
-use super::{assemble, Chassis, HalfFrame, ChassisMotion, Drive, Motion, MotionInput, Outline, Unit};
+use super::{
+    assemble, Chassis, ChassisMotion, Drive, HalfFrame, Motion, MotionInput, Outline, Unit,
+};
 use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
@@ -64,6 +66,9 @@ impl Trailer {
 
 impl Unit for Trailer {
     fn is_leader(&self) -> bool {
+        false
+    }
+    fn steers_rear_hitch(&self) -> bool {
         false
     }
     fn chassis(&self) -> &Chassis {
