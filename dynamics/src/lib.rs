@@ -36,8 +36,8 @@ pub use unit::{
 };
 pub use unit::{
     Chassis, Draft, DraftSpec, Drive, DriveSpec, Motion, MotionInput, Outline, Placement, Steer,
-    Steering, ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit, UnitModel,
-    UnitSpec, Wheel, WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
+    SteerInput, Steering, ToolMotion, Tractor, TractorSpec, Trailer, TrailerSpec, TyreSpec, Unit,
+    UnitModel, UnitSpec, Wheel, WheelMotion, WheelOutline, TYRE_WIDTH_PER_RADIUS,
 };
 // A unit's state vector and what crosses its hitches.
 pub use solve::Layout;

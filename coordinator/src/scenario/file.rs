@@ -1,7 +1,7 @@
 //! The scenario file's sections as written, before any check (docs/model.md §7 for the
 //! default machines the presets name).
 
-use dynamics::{ForceSwitches, Method, Steering};
+use dynamics::{ForceSwitches, Method, SteerInput, Steering};
 use serde::{Deserialize, Serialize};
 
 /// The top level of a scenario file, as written.
@@ -60,7 +60,10 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 pub(super) struct SteeringSection {
     pub law: Law,
-    /// Constant: ψ = angle [rad].
+    /// The angle the law prescribes, if the file names it: `psi` (a steered tractor's
+    /// ψ) or `theta` (an articulated tractor's θ); the tractor's own when absent.
+    pub input: Option<SteerInput>,
+    /// Constant: ψ (or θ) = angle [rad].
     pub angle: Option<f64>,
     /// Harmonic: ψ = offset + amplitude · sin(omega · t + phase) [rad, rad/s].
     pub amplitude: Option<f64>,

@@ -21,7 +21,9 @@ pub use file::OutputSection;
 pub use limits::Limits;
 pub use resolve::default_role;
 
-use dynamics::{ForceSwitches, Schedule, Start, Steering, Tolerance, UnitModel};
+use dynamics::{
+    ForceSwitches, Schedule, Start, SteerInput, Steering, Tolerance, UnitModel, UnitSpec,
+};
 use places::Places;
 use proto::Role;
 use serde::{Deserialize, Serialize};
@@ -89,8 +91,17 @@ impl Scenario {
             .steering
             .law()
             .map_err(|(k, r)| places.error(&format!("steering.{k}"), r))?;
-        steering
-            .validate()
+        // The law prescribes the leader's angle: ψ of a steered tractor, θ of an
+        // articulated one, each within its own limit.
+        let leader = resolve::leader_kind(&file).and_then(|k| UnitSpec::steered_by(&k));
+        let input = match (leader, file.steering.input) {
+            (Some(own), Some(named)) if own != named => {
+                return Err(places.error("steering.input", wrong_input(own, named)));
+            }
+            (own, named) => own.or(named).unwrap_or(SteerInput::Psi),
+        };
+        input
+            .validate(&steering)
             .map_err(|p| places.problem("steering", p))?;
         let run = &file.run;
         let schedule = Schedule {
@@ -149,8 +160,28 @@ impl Scenario {
         })
     }
 
+    /// The angle the steering law prescribes: ψ, or θ for an articulated tractor.
+    pub fn steer_input(&self) -> SteerInput {
+        self.units[0].model.steered_by().unwrap_or(SteerInput::Psi)
+    }
+
     /// The unit models in train order.
     pub fn models(&self) -> Vec<UnitModel> {
         self.units.iter().map(|u| u.model.clone()).collect()
     }
+}
+
+/// Why a steering law naming `named` cannot steer a tractor steered by `own`.
+fn wrong_input(own: SteerInput, named: SteerInput) -> String {
+    let tractor = match own {
+        SteerInput::Psi => "a steered tractor",
+        SteerInput::Theta => "an articulated tractor",
+    };
+    format!(
+        "`{}` ({}) cannot steer {tractor}: it is steered by {} (input = \"{}\")",
+        named.name(),
+        named.symbol(),
+        own.symbol(),
+        own.name()
+    )
 }

@@ -40,6 +40,16 @@ fn preset(name: &str) -> Option<(&'static str, toml::Table)> {
     Some((spec.kind(), table))
 }
 
+/// The kind of the file's first unit as written (`kind`, or its preset's), if any.
+pub(super) fn leader_kind(file: &File) -> Option<String> {
+    let first = file.unit.first()?;
+    match (first.get("kind"), first.get("preset")) {
+        (Some(toml::Value::String(k)), _) => Some(k.clone()),
+        (None, Some(toml::Value::String(p))) => presets::spec(p).map(|s| s.kind().to_string()),
+        _ => None,
+    }
+}
+
 /// Overlay `over` on `base`, table by table.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {

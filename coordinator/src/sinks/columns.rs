@@ -71,7 +71,7 @@ pub struct EnergyCols {
 pub struct Columns {
     columns: Vec<Column>,
     pub time: Col,
-    /// Steering input ψ [rad].
+    /// Steering input [rad]: ψ (`psi`), or an articulated tractor's θ (`theta`).
     pub psi: Col,
     pub units: Vec<UnitCols>,
     pub drive_force: Col,
@@ -167,7 +167,8 @@ impl Columns {
     pub fn new(scenario: &Scenario) -> Columns {
         let mut b = Builder::default();
         let time = b.unit("time".into(), "s", 0, |s| s.t);
-        let psi = b.unit("psi".into(), "rad", 0, |s| s.steer.unwrap_or(0.0));
+        let input = scenario.steer_input().name();
+        let psi = b.unit(input.into(), "rad", 0, |s| s.steer.unwrap_or(0.0));
         let mut units = Vec::new();
         for (u, entry) in scenario.units.iter().enumerate() {
             let n = &entry.name;

@@ -8,7 +8,7 @@
 //! velocity of A across the front half-frame) fixes ω_z. Front-frame points are stored
 //! in the straight pose (θ = 0), rear body coordinates; at θ they swing about H.
 
-use super::steering::Steering;
+use super::steering::{SteerInput, Steering};
 use super::{assemble_placed, BodyMotion, Chassis, ChassisMotion, Draft, Drive};
 use super::{Motion, MotionInput, Outline, Unit};
 use crate::error::{shown, ParamError};
@@ -106,7 +106,7 @@ impl Articulated {
             ));
         }
         self.drive.validate()?;
-        self.steering.validate_within(MAX_ARTICULATION, "θ")?;
+        SteerInput::Theta.validate(&self.steering)?;
         let (l_r, l_f) = self.arms();
         if !(l_r > 0.0 && l_f > 0.0) {
             return Err(ParamError::new(

@@ -3,7 +3,7 @@
 //! unit is a variant here, so the scenario reader needs no change.
 
 use super::spec::{ArticulatedSpec, TractorSpec, TrailerSpec};
-use super::steering::Steering;
+use super::steering::{SteerInput, Steering};
 use super::UnitModel;
 use crate::error::ParamError;
 use serde::de::Error as _;
@@ -47,6 +47,15 @@ impl UnitSpec {
                 "unknown kind `{k}` ({})",
                 Self::KINDS.join(" or ")
             ))),
+        }
+    }
+
+    /// The angle the steering law prescribes to a unit of kind `kind`, if it leads.
+    pub fn steered_by(kind: &str) -> Option<SteerInput> {
+        match kind {
+            "tractor" => Some(SteerInput::Psi),
+            "articulated" => Some(SteerInput::Theta),
+            _ => None,
         }
     }
 

@@ -30,7 +30,7 @@ pub use spec::{
     ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec,
     TyreSpec,
 };
-pub use steering::{Steer, Steering};
+pub use steering::{Steer, SteerInput, Steering};
 pub use tractor::{Drive, Tractor};
 pub use trailer::{Draft, Trailer};
 pub use wheel::{Wheel, SIGN_SMOOTHING_SPEED};
@@ -113,6 +113,15 @@ impl UnitModel {
         match self {
             UnitModel::Trailer(t) => Some(t),
             UnitModel::Tractor(_) | UnitModel::Articulated(_) => None,
+        }
+    }
+
+    /// The angle its steering law prescribes, if it leads: ψ or θ.
+    pub fn steered_by(&self) -> Option<SteerInput> {
+        match self {
+            UnitModel::Tractor(_) => Some(SteerInput::Psi),
+            UnitModel::Articulated(_) => Some(SteerInput::Theta),
+            UnitModel::Trailer(_) => None,
         }
     }
 

@@ -152,6 +152,46 @@ impl Steering {
 /// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate).
 pub const MAX_STEER: f64 = std::f64::consts::FRAC_PI_3;
 
+/// The angle a steering law prescribes: a steered tractor's ψ, an articulated
+/// tractor's θ (a scenario's `[steering] input`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SteerInput {
+    Psi,
+    Theta,
+}
+
+impl SteerInput {
+    /// As a scenario names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SteerInput::Psi => "psi",
+            SteerInput::Theta => "theta",
+        }
+    }
+
+    /// As docs/model.md writes it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            SteerInput::Psi => "ψ",
+            SteerInput::Theta => "θ",
+        }
+    }
+
+    /// The magnitude it must stay below [rad].
+    pub fn limit(self) -> f64 {
+        match self {
+            SteerInput::Psi => MAX_STEER,
+            SteerInput::Theta => super::articulated::MAX_ARTICULATION,
+        }
+    }
+
+    /// What is wrong with `law` as this angle, if anything; keys under `steering.`.
+    pub fn validate(self, law: &Steering) -> Result<(), ParamError> {
+        law.validate_within(self.limit(), self.symbol())
+    }
+}
+
 /// Indices of the table points bracketing t (equal at either end of the table).
 fn segment(points: &[[f64; 2]], t: f64) -> (usize, usize) {
     let n = points.len();

@@ -163,6 +163,27 @@ impl Painter {
     }
 
     fn setup_unit(&self, rec: &RecordingStream, u: &UnitGeom) -> anyhow::Result<()> {
+        if let Some(h) = &u.outline.hinged {
+            // The front half-frame, in its own frame at the hinge; the hinge pin.
+            rec.log_static(
+                format!("{}/front/body", u.path),
+                &rerun::Boxes3D::from_centers_and_half_sizes(
+                    [f32s(&(h.body_centre - h.hinge))],
+                    [f32s(&h.body_half)],
+                )
+                .with_colors([u.colour])
+                .with_fill_mode(rerun::FillMode::Solid),
+            )?;
+            let pin = vec![vec![[0.0f32, 0.0, -0.4], [0.0, 0.0, 0.6]]];
+            let look = Look::new(0.08, [200, 200, 200]);
+            strips(
+                rec,
+                format!("{}/front/hinge", u.path),
+                pin,
+                look,
+                Some("hinge"),
+            )?;
+        }
         rec.log_static(
             format!("{}/body", u.path),
             &rerun::Boxes3D::from_centers_and_half_sizes(
@@ -249,19 +270,26 @@ impl Painter {
                 u.path.as_str(),
                 &rerun::Transform3D::from_translation_mat3x3(f32s(&s.position), mat3(&r)),
             )?;
+            if let Some((hinge, rz)) = u.hinged_pose(t) {
+                rec.log(
+                    format!("{}/front", u.path),
+                    &rerun::Transform3D::from_translation_mat3x3(f32s(&hinge), mat3(&rz)),
+                )?;
+            }
             let mut contacts = Vec::with_capacity(u.wheels.len());
             let mut loads = Vec::with_capacity(u.wheels.len());
             let wheels = u.wheels.iter().zip(&s.wheels).zip(&mut trails[1..]);
             for (i, ((w, ws), track)) in wheels.enumerate() {
                 let delta = u.wheel_steer(i, t);
+                let centre = u.wheel_centre(i, t);
                 rec.log(
                     w.path.as_str(),
                     &rerun::Transform3D::from_translation_mat3x3(
-                        f32s(&w.centre),
+                        f32s(&centre),
                         mat3(&wheel_rotation(delta, ws.angle)),
                     ),
                 )?;
-                let mut contact = s.position + r * w.centre;
+                let mut contact = s.position + r * centre;
                 contact.z = 0.0;
                 // Load arrows stand beside the tyre, on its outer side, to be seen.
                 let out = w.centre.y.signum() * (0.5 * w.width + 0.15);

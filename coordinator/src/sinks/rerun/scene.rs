@@ -5,7 +5,8 @@
 use crate::scenario::{Scenario, UnitEntry};
 use crate::sinks::plots::PALETTE;
 use crate::sinks::{Col, Columns};
-use dynamics::{Outline, Powers, Steer, Unit, UnitModel};
+use dynamics::{Outline, Powers, Steer, SteerInput, Unit, UnitModel};
+use nalgebra::Matrix3;
 use nalgebra::Vector3;
 
 /// Length of a hitch-force arrow per newton [m/N]: 1 m per 10 kN.
@@ -35,6 +36,8 @@ pub(super) struct UnitGeom {
     /// Body box, hitches and tool line, body coordinates.
     pub outline: Outline,
     pub wheels: Vec<WheelGeom>,
+    /// The angle its steering law prescribes (ψ, or θ of an articulated tractor).
+    pub steer_input: SteerInput,
     /// The unit, for its wheels' steer angles.
     model: UnitModel,
 }
@@ -64,7 +67,27 @@ impl UnitGeom {
             colour: UNIT_COLOURS[index.min(UNIT_COLOURS.len() - 1)],
             outline,
             wheels,
+            steer_input: model.steered_by().unwrap_or(SteerInput::Psi),
             model: model.clone(),
+        }
+    }
+
+    /// The pose of a hinged half-frame at time `t`, in the unit's body frame: the hinge
+    /// point and R_Z(θ) (docs/model.md §2), if the unit has one.
+    pub fn hinged_pose(&self, t: f64) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+        let h = self.outline.hinged.as_ref()?;
+        let (s, c) = self.model.steer_input(t).unwrap_or(0.0).sin_cos();
+        let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        Some((h.hinge, rz))
+    }
+
+    /// Centre of wheel `w` at time `t`, body coordinates: a hinged half-frame's wheels
+    /// swung about the hinge.
+    pub fn wheel_centre(&self, w: usize, t: f64) -> Vector3<f64> {
+        let c = self.wheels[w].centre;
+        match (self.hinged_pose(t), &self.outline.hinged) {
+            (Some((hinge, rz)), Some(h)) if h.wheels.contains(&w) => hinge + rz * (c - hinge),
+            _ => c,
         }
     }
 
@@ -178,7 +201,13 @@ fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
         let title = format!("Fig. 7: CM velocity v_{sub} [m/s]");
         out.push(panel(&title, &format!("fig7_{q}"), series.collect()));
     }
-    let mut steering: Entries = vec![("psi".into(), "ψ [rad]".into(), Value::Column(columns.psi))];
+    // ψ of a steered tractor, θ of an articulated one, where ψ is.
+    let input = units[0].steer_input;
+    let mut steering: Entries = vec![(
+        input.name().into(),
+        format!("{} [rad]", input.symbol()),
+        Value::Column(columns.psi),
+    )];
     for (w, g) in units[0].wheels.iter().enumerate() {
         if g.steered {
             let n = &g.name;
@@ -186,7 +215,11 @@ fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
             steering.push((format!("psi{n}"), name, Value::Steer { unit: 0, wheel: w }));
         }
     }
-    out.push(panel("Steering ψ [rad]", "steering", steering));
+    let title = match input {
+        SteerInput::Psi => "Steering ψ [rad]",
+        SteerInput::Theta => "Articulation θ [rad]",
+    };
+    out.push(panel(title, "steering", steering));
     let mut hitch = Vec::new();
     for u in &columns.units {
         for (k, (q, sub)) in ["fx", "fy", "fz"].iter().zip(["x", "y", "z"]).enumerate() {
