@@ -128,6 +128,17 @@ fn cases() -> Vec<Case> {
         edit("a value of another law", "law = \"constant\"", "law = \"harmonic\"", "steering.angle", "angle", "not a value of law"),
         edit("table times going back", "law = \"constant\"\nangle = 0.0", "law = \"table\"\npoints = [[1.0, 0.0], [0.5, 0.1]]", "steering.points", "points", "increase"),
         edit("empty table", "law = \"constant\"\nangle = 0.0", "law = \"table\"\npoints = []", "steering.points", "points", "at least one point"),
+        // [steering] input and the articulated tractor (scenarios/articulated-turn.toml)
+        edit("θ naming a steered tractor", "law = \"constant\"", "input = \"theta\"\nlaw = \"constant\"", "steering.input", "input", "cannot steer a steered tractor"),
+        edit("unknown steering input", "law = \"constant\"", "input = \"phi\"\nlaw = \"constant\"", "steering.input", "input", "unknown variant"),
+        artic("ψ naming an articulated tractor", Input::Text(artic_psi), "steering.input", "input", "cannot steer an articulated tractor"),
+        artic("θ at 45°", Input::Text(artic_theta_45), "steering.angle", "angle = ", "the limit is below 45°"),
+        artic("θ beyond 45°", Input::Text(artic_theta_60), "steering.angle", "angle = ", "|θ| reaches 60.0°"),
+        artic("hinge behind the rear axle", Input::Text(artic_hinge_behind), "unit[0] (tractor).hinge_ahead_of_rear_axle", "hinge_ahead", "outside the wheelbase"),
+        artic("hinge ahead of the front axle", Input::Text(artic_hinge_ahead), "unit[0] (tractor).hinge_ahead_of_rear_axle", "hinge_ahead", "outside the wheelbase"),
+        artic("rear half-frame without mass", Input::Text(artic_rear_massless), "unit[0] (tractor).rear_frame.mass", "rear_frame", "positive"),
+        artic("front half-frame of negative mass", Input::Text(artic_front_negative), "unit[0] (tractor).front_frame.mass", "front_frame", "positive"),
+        artic("no driven axle named", Input::Text(artic_driven_none), "unit[0] (tractor).driven", "driven", "unknown variant"),
         // [forces], [output]
         edit("force switch as a string", "drive = true", "drive = \"yes\"", "forces.drive", "drive = ", "invalid type"),
         edit("unknown force", "[forces]", "[forces]\nmagic = true", "forces.magic", "magic", "unknown field"),
@@ -211,6 +222,72 @@ fn diverging(text: &str) -> String {
 
 fn second_tractor(text: &str) -> String {
     format!("{text}\n[[unit]]\npreset = \"jd-8345r\"\n")
+}
+
+/// A bad edit of `scenarios/articulated-turn.toml` (made by `input`): its key, where, why.
+const fn artic(
+    name: &'static str,
+    input: Input,
+    key: &'static str,
+    at: &'static str,
+    reason: &'static str,
+) -> Case {
+    Case {
+        key: Some(key),
+        at: Some(at),
+        ..whole(name, input, 2, reason)
+    }
+}
+
+/// `scenarios/articulated-turn.toml` with the first `from` replaced by `to`.
+fn articulated(from: &str, to: &str) -> String {
+    let base = text(&scenario("articulated-turn"));
+    assert!(
+        base.contains(from),
+        "`{from}` is not in articulated-turn.toml"
+    );
+    base.replacen(from, to, 1)
+}
+
+fn artic_psi(_: &str) -> String {
+    articulated("input = \"theta\"", "input = \"psi\"")
+}
+
+fn artic_theta_45(_: &str) -> String {
+    articulated("angle = 0.25 ", "angle = 0.7853981633974483 ")
+}
+
+fn artic_theta_60(_: &str) -> String {
+    articulated("angle = 0.25 ", "angle = 1.0471975511965976 ")
+}
+
+fn artic_hinge_behind(_: &str) -> String {
+    articulated(
+        "hinge_ahead_of_rear_axle = 1.93",
+        "hinge_ahead_of_rear_axle = -0.2",
+    )
+}
+
+fn artic_hinge_ahead(_: &str) -> String {
+    articulated(
+        "hinge_ahead_of_rear_axle = 1.93",
+        "hinge_ahead_of_rear_axle = 3.86",
+    )
+}
+
+fn artic_rear_massless(_: &str) -> String {
+    articulated("rear_frame = { mass = 10000.0", "rear_frame = { mass = 0.0")
+}
+
+fn artic_front_negative(_: &str) -> String {
+    articulated(
+        "front_frame = { mass = 12000.0",
+        "front_frame = { mass = -12000.0",
+    )
+}
+
+fn artic_driven_none(_: &str) -> String {
+    articulated("driven = \"both\"", "driven = \"none\"")
 }
 
 fn without_run(text: &str) -> String {
