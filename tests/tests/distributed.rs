@@ -140,6 +140,23 @@ fn adaptive_distributed_equals_single_process() {
     assert_same(&a, &b);
 }
 
+/// The articulated tractor over the wire: the tractor-node runs whichever kind the
+/// scenario names (its model travels in the Configure message), under RK4 (harmonic θ,
+/// undeformed start) and DOPRI5 (constant θ, equilibrium start), bit for bit.
+#[test]
+fn articulated_distributed_equals_single_process() {
+    let dir = scratch("articulated");
+    for (name, duration) in [("articulated-harmonic", 3.0), ("articulated-turn", 2.0)] {
+        let path = shortened(name, duration, &dir);
+        let s = Scenario::load(&path).unwrap();
+        assert!(s.units[0].model.as_articulated().is_some(), "{name}");
+        let a = run_in_process(&path, dir.join(format!("{name}-ref")));
+        let b = run_distributed(&path, dir.join(format!("{name}-dist")));
+        assert_same(&a, &b);
+        assert!(text(&a.join("timeseries.csv")).starts_with("time,theta,"));
+    }
+}
+
 /// A five-unit train: tractor, hopper and three seeders (the first two with rear hitches).
 fn five_units(dir: &Path) -> PathBuf {
     let mut text = std::fs::read_to_string(shortened("harmonic-steer", 2.0, dir)).unwrap();
