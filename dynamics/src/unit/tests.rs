@@ -141,3 +141,68 @@ fn tyre_keys_follow_the_built_wheels() {
         assert_eq!(w.steer != Steer::None, spec.tyre_key(i) == "front_tyre");
     }
 }
+
+/// The articulated tractor reports θ as its input, turns its front wheels' headings by
+/// θ (not by Ackermann), and steers the rest not at all.
+#[test]
+fn articulated_wheels_head_along_their_half_frame() {
+    let units = presets::articulated_train(presets::HARMONIC, 3.0);
+    let t = units[0].as_articulated().unwrap();
+    assert_eq!(units[0].steered_by(), Some(SteerInput::Theta));
+    assert_eq!(units[0].mass(), t.chassis.mass + t.front.mass);
+    assert!(units[0].hinged().is_some() && units[0].steers_rear_hitch());
+    for time in [0.7, 2.9] {
+        let theta = t.steering.angle(time);
+        assert_eq!(units[0].steer_input(time), Some(theta));
+        assert_eq!(units[0].wheel_steer(0, time), theta);
+        assert_eq!(units[0].wheel_steer(1, time), theta);
+        assert_eq!(units[0].wheel_steer(2, time), 0.0);
+    }
+    assert!(t.chassis.wheels.iter().all(|w| w.steer == Steer::None));
+}
+
+/// Its outline is split at the hinge: a rear box holding the rear wheels, and a front
+/// half-frame box holding the front ones, both reaching the hinge.
+#[test]
+fn articulated_outline_splits_at_the_hinge() {
+    let u = &presets::articulated_train(Steering::STRAIGHT, 3.0)[0];
+    let t = u.as_articulated().unwrap();
+    let o = u.outline();
+    let h = o.hinged.as_ref().expect("a hinged half-frame");
+    assert_eq!(h.hinge, t.hinge);
+    assert_eq!(h.wheels, t.front.wheels);
+    let holds = |c: &Vector3<f64>, half: &Vector3<f64>, x: f64| (x - c.x).abs() <= half.x + 1e-12;
+    for (i, w) in o.wheels.iter().enumerate() {
+        let front = h.wheels.contains(&i);
+        assert_eq!(holds(&h.body_centre, &h.body_half, w.centre.x), front);
+        assert_eq!(holds(&o.body_centre, &o.body_half, w.centre.x), !front);
+    }
+    assert!((o.body_centre.x + o.body_half.x - t.hinge.x).abs() < 1e-12);
+    assert!((h.body_centre.x - h.body_half.x - t.hinge.x).abs() < 1e-12);
+}
+
+/// Its description's bad values are named by their scenario keys.
+#[test]
+fn articulated_specs_name_the_key_of_a_bad_value() {
+    let key = |s: ArticulatedSpec| UnitSpec::Articulated(s).validate().unwrap_err().key;
+    let mut s = presets::jd_9r();
+    s.front_frame.mass = 0.0;
+    assert_eq!(key(s), "front_frame.mass");
+    let mut s = presets::jd_9r();
+    s.rear_frame.inertia[2] = -1.0;
+    assert_eq!(key(s), "rear_frame.inertia");
+    for l_r in [0.0, -1.0, 3.86, 5.0, f64::NAN] {
+        let mut s = presets::jd_9r();
+        s.hinge_ahead_of_rear_axle = l_r;
+        assert_eq!(key(s), "hinge_ahead_of_rear_axle", "{l_r}");
+    }
+    assert!(UnitSpec::Articulated(presets::jd_9r()).validate().is_ok());
+    // The model itself refuses θ at 45°, as a node receiving it would.
+    let m = presets::jd_9r().build(
+        Steering::Constant {
+            angle: MAX_ARTICULATION,
+        },
+        3.0,
+    );
+    assert_eq!(m.validate().unwrap_err().key, "steering.angle");
+}

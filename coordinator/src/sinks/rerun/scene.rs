@@ -288,3 +288,39 @@ fn ground(scenario: &Scenario) -> ([f64; 2], f64, f64) {
         .unwrap_or(1000.0);
     ([scenario.start.x, scenario.start.y], half, spacing)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// An articulated tractor is drawn as two half-frames: its front wheels swing about
+    /// the hinge by θ (their distance to it kept), its rear wheels stay; θ is plotted
+    /// where ψ is.
+    #[test]
+    fn articulated_front_wheels_swing_about_the_hinge() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/articulated-turn.toml");
+        let scenario = Scenario::load(&path).unwrap();
+        let g = UnitGeom::new(&scenario.units[0], 0);
+        assert_eq!(g.steer_input, SteerInput::Theta);
+        let (hinge, rz) = g.hinged_pose(1.0).expect("a hinged half-frame");
+        let theta = rz[(1, 0)].atan2(rz[(0, 0)]);
+        assert!((theta - 0.25).abs() < 1e-12, "θ {theta}");
+        for (i, w) in g.wheels.iter().enumerate() {
+            let c = g.wheel_centre(i, 1.0);
+            if i < 2 {
+                assert!((c - w.centre).norm() > 0.1, "front wheel {i} swung");
+                assert!(((c - hinge).norm() - (w.centre - hinge).norm()).abs() < 1e-12);
+            } else {
+                assert_eq!(c, w.centre);
+            }
+        }
+        let columns = Columns::new(&scenario);
+        let scene = Scene::new(&scenario, &columns);
+        let steering = scene.panels.iter().find(|p| p.origin.ends_with("steering"));
+        let steering = steering.expect("a steering panel");
+        assert_eq!(steering.title, "Articulation θ [rad]");
+        assert!(steering.series[0].path.ends_with("theta"));
+        assert_eq!(columns.get(columns.psi).name, "theta");
+    }
+}
