@@ -387,3 +387,51 @@ fn constraint_residuals_stay_at_rounding() {
     }
     eprintln!("largest N1/N2a residual {worst:e}");
 }
+
+// ---- Drive on either axle --------------------------------------------------------
+
+/// Rear, front or both axles driven, every force on under harmonic θ: the governor
+/// holds the set speed against resistance and draft (within 2 %), and E(t) − E(0)
+/// equals the work of drive, damping, resistance, draft and articulation to RK4's error
+/// (1e-6 of the kinetic energy, as the steered tractor's check).
+#[test]
+fn drive_on_either_axle_or_both() {
+    for driven in [Driven::Rear, Driven::Front, Driven::Both] {
+        let mut units = presets::articulated_train(HARMONIC, 3.0);
+        units[0] = ArticulatedSpec {
+            driven,
+            ..presets::jd_9r()
+        }
+        .build(HARMONIC, 3.0);
+        let driven_wheels: Vec<bool> = units[0].chassis().wheels.iter().map(|w| w.driven).collect();
+        let expect = match driven {
+            Driven::Rear => [false, false, true, true],
+            Driven::Front => [true, true, false, false],
+            Driven::Both => [true; 4],
+        };
+        assert_eq!(driven_wheels, expect);
+        let mut tr = train(units, ForceSwitches::default(), start(3.0, true));
+        let s = run(&mut tr, 0.002, 10.0, 250);
+        let e0 = energy(&s[0]);
+        let k0: f64 = s[0].iter().map(|u| u.kinetic).sum();
+        let mut worst: f64 = 0.0;
+        for row in &s {
+            let work: f64 = row.iter().map(|u| u.work.total()).sum();
+            worst = worst.max((energy(row) - e0 - work).abs() / k0);
+        }
+        let last = &s.last().unwrap()[0];
+        let speed = last.velocity_body.x;
+        let drive = last.work[PowerChannel::Drive];
+        eprintln!(
+            "{driven:?}: balance gap {worst:e}, speed {speed:.4} m/s, drive work {drive:.0} J"
+        );
+        assert!(worst < 1e-6, "{driven:?}: balance gap {worst:e}");
+        assert!(
+            (last.velocity.norm() - 3.0).abs() < 0.06,
+            "{driven:?}: speed {}",
+            last.velocity.norm()
+        );
+        // The drive did real work against the losses.
+        assert!(drive > 0.5 * k0, "{driven:?}: drive work {drive}");
+    }
+}
