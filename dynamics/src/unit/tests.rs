@@ -206,3 +206,52 @@ fn articulated_specs_name_the_key_of_a_bad_value() {
     );
     assert_eq!(m.validate().unwrap_err().key, "steering.angle");
 }
+
+/// The articulated tractor's velocities are the time derivatives of its positions along
+/// its own q̇ (by a dual number in t and q): the rear and front CMs, every wheel centre
+/// (the front ones swinging with θ) and the drawbar, at a tilted, turning state under a
+/// moving θ. This ties the hand-written velocities to the positions they belong to.
+#[test]
+fn articulated_velocities_are_derivatives_of_positions() {
+    use num_dual::Dual64;
+    let u0 = &presets::articulated_train(presets::HARMONIC, 3.0)[0];
+    let (t, q) = (1.1, [1.0, 2.0, 1.25, 0.02, -0.03, 0.4]);
+    let u = [3.0, 0.05, 0.02, -0.03];
+    let m = u0.motion(&MotionInput {
+        t,
+        q: &q,
+        u: &u,
+        front: None,
+    });
+    let qd: Vec<Dual64> = q
+        .iter()
+        .zip(&m.qdot)
+        .map(|(&x, &d)| Dual64::new(x, d))
+        .collect();
+    let ud: Vec<Dual64> = u.iter().map(|&x| Dual64::from(x)).collect();
+    let md = u0.motion(&MotionInput {
+        t: Dual64::new(t, 1.0),
+        q: &qd,
+        u: &ud,
+        front: None,
+    });
+    let rate = |p: &Vector3<Dual64>| p.map(|x| x.eps);
+    let close = |a: Vector3<f64>, b: &Vector3<f64>, what: &str| {
+        assert!(
+            (a - b).norm() < 1e-12 * b.norm().max(1.0),
+            "{what}: {a:?} vs {b:?}"
+        );
+    };
+    close(rate(&md.cm), &m.v_cm, "rear CM");
+    let (front, front_d) = (m.hinged.as_ref().unwrap(), md.hinged.as_ref().unwrap());
+    close(rate(&front_d.cm), &front.v_cm, "front CM");
+    for (i, (w, wd)) in m.wheels.iter().zip(&md.wheels).enumerate() {
+        close(rate(&wd.centre), &w.velocity, &format!("wheel {i}"));
+    }
+    let (r, rd) = (m.rear_hitch.unwrap(), md.rear_hitch.unwrap());
+    close(rate(&rd.position), &r.velocity, "drawbar");
+    // ω_front = ω_rear + θ̇ e_z and R_front = R R_Z(θ): Ṙ_front = [ω_front]× R_front.
+    let rd_f = front_d.rotation.map(|x| x.eps);
+    let expect = front.omega.cross_matrix() * front.rotation;
+    assert!((rd_f - expect).norm() < 1e-12, "front rotation rate");
+}
