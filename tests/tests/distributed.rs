@@ -332,6 +332,19 @@ fn real_binaries_run_and_match_the_reference() {
     assert_same(&reference, &dir.join("inproc"));
 }
 
+/// The real `tractor-node` binary runs an articulated tractor when the scenario names
+/// one, and the run equals the in-process reference bit for bit.
+#[test]
+fn real_binaries_run_an_articulated_tractor() {
+    let dir = scratch("binaries-articulated");
+    let path = shortened("articulated-harmonic", 2.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let out = dir.join("dist");
+    let status = coordinator_cmd(&path, &out).status().unwrap();
+    assert!(status.success(), "coordinator exited with {status}");
+    assert_same(&reference, &out);
+}
+
 /// Children of a process, by their command line.
 fn children_of(pid: u32) -> Vec<(u32, String)> {
     let mut out = Vec::new();
