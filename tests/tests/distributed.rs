@@ -144,6 +144,23 @@ fn adaptive_distributed_equals_single_process() {
     assert_same(&a, &b);
 }
 
+/// The articulated tractor over the wire: the tractor-node runs whichever kind the
+/// scenario names (its model travels in the Configure message), under RK4 (harmonic θ,
+/// undeformed start) and DOPRI5 (constant θ, equilibrium start), bit for bit.
+#[test]
+fn articulated_distributed_equals_single_process() {
+    let dir = scratch("articulated");
+    for (name, duration) in [("articulated-harmonic", 3.0), ("articulated-turn", 2.0)] {
+        let path = shortened(name, duration, &dir);
+        let s = Scenario::load(&path).unwrap();
+        assert!(s.units[0].model.as_articulated().is_some(), "{name}");
+        let a = run_in_process(&path, dir.join(format!("{name}-ref")));
+        let b = run_distributed(&path, dir.join(format!("{name}-dist")));
+        assert_same(&a, &b);
+        assert!(text(&a.join("timeseries.csv")).starts_with("time,theta,"));
+    }
+}
+
 /// A five-unit train: tractor, hopper and three seeders (the first two with rear hitches).
 fn five_units(dir: &Path) -> PathBuf {
     let mut text = std::fs::read_to_string(shortened("harmonic-steer", 2.0, dir)).unwrap();
@@ -317,6 +334,19 @@ fn real_binaries_run_and_match_the_reference() {
         .unwrap();
     assert!(status.success());
     assert_same(&reference, &dir.join("inproc"));
+}
+
+/// The real `tractor-node` binary runs an articulated tractor when the scenario names
+/// one, and the run equals the in-process reference bit for bit.
+#[test]
+fn real_binaries_run_an_articulated_tractor() {
+    let dir = scratch("binaries-articulated");
+    let path = shortened("articulated-harmonic", 2.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let out = dir.join("dist");
+    let status = coordinator_cmd(&path, &out).status().unwrap();
+    assert!(status.success(), "coordinator exited with {status}");
+    assert_same(&reference, &out);
 }
 
 /// Children of a process, by their command line.

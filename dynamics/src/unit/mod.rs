@@ -6,6 +6,7 @@
 //! Everything that differs between kinds of unit is a method of [`Unit`]; this folder
 //! is the only place that matches on [`UnitModel`]'s variants.
 
+mod articulated;
 pub(crate) mod channels;
 mod chassis;
 mod hitch;
@@ -18,14 +19,18 @@ mod tractor;
 mod trailer;
 mod wheel;
 
+pub use articulated::{Articulated, HalfFrame, MAX_ARTICULATION};
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
-pub(crate) use motion::{assemble, ChassisMotion};
-pub use motion::{Motion, MotionInput, ToolMotion, WheelMotion};
-pub use outline::{Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
-pub use spec::{DraftSpec, DriveSpec, TractorSpec, TrailerSpec, TyreSpec};
-pub use steering::{Steer, Steering};
+pub(crate) use motion::{assemble, assemble_placed, ChassisMotion};
+pub use motion::{BodyMotion, Motion, MotionInput, ToolMotion, WheelMotion};
+pub use outline::{HingedOutline, Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
+pub use spec::{
+    ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec,
+    TyreSpec,
+};
+pub use steering::{Steer, SteerInput, Steering};
 pub use tractor::{Drive, Tractor};
 pub use trailer::{Draft, Trailer};
 pub use wheel::{Wheel, SIGN_SMOOTHING_SPEED};
@@ -50,6 +55,10 @@ pub trait Unit {
     fn speeds(&self) -> usize;
     /// Chassis with wheels.
     fn chassis(&self) -> &Chassis;
+    /// A second body hinged to the chassis (an articulated tractor's front half-frame).
+    fn hinged(&self) -> Option<&HalfFrame>;
+    /// Mass of every body of the unit [kg].
+    fn mass(&self) -> f64;
     /// Rear hitch point, body coordinates, if the unit has one.
     fn rear_hitch(&self) -> Option<Vector3<f64>>;
     /// Krylov angles (α, β, γ) stored in q.
@@ -58,6 +67,10 @@ pub trait Unit {
     fn motion<T: Scalar>(&self, input: &MotionInput<T>) -> Motion<T>;
     /// Whether this unit leads the train (has no front hitch).
     fn is_leader(&self) -> bool;
+    /// Whether the steering input moves the rear hitch by itself (its velocity keeps a
+    /// part at zero speeds): so the subtrain's force there takes part in the steering
+    /// power. True where the hinge turns the frame carrying the drawbar.
+    fn steers_rear_hitch(&self) -> bool;
     /// The drive of a unit that pulls.
     fn drive(&self) -> Option<&Drive>;
     /// The draft of an implement.
@@ -78,10 +91,11 @@ pub trait Unit {
     fn outline(&self) -> Outline;
 }
 
-/// One unit of any kind. An articulated tractor will be another variant.
+/// One unit of any kind.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum UnitModel {
     Tractor(Tractor),
+    Articulated(Articulated),
     Trailer(Trailer),
 }
 
@@ -90,7 +104,7 @@ impl UnitModel {
     pub fn as_tractor(&self) -> Option<&Tractor> {
         match self {
             UnitModel::Tractor(t) => Some(t),
-            UnitModel::Trailer(_) => None,
+            UnitModel::Articulated(_) | UnitModel::Trailer(_) => None,
         }
     }
 
@@ -98,7 +112,24 @@ impl UnitModel {
     pub fn as_trailer(&self) -> Option<&Trailer> {
         match self {
             UnitModel::Trailer(t) => Some(t),
-            UnitModel::Tractor(_) => None,
+            UnitModel::Tractor(_) | UnitModel::Articulated(_) => None,
+        }
+    }
+
+    /// The angle its steering law prescribes, if it leads: ψ or θ.
+    pub fn steered_by(&self) -> Option<SteerInput> {
+        match self {
+            UnitModel::Tractor(_) => Some(SteerInput::Psi),
+            UnitModel::Articulated(_) => Some(SteerInput::Theta),
+            UnitModel::Trailer(_) => None,
+        }
+    }
+
+    /// The articulated tractor, if this unit is one.
+    pub fn as_articulated(&self) -> Option<&Articulated> {
+        match self {
+            UnitModel::Articulated(t) => Some(t),
+            UnitModel::Tractor(_) | UnitModel::Trailer(_) => None,
         }
     }
 
@@ -116,6 +147,7 @@ impl UnitModel {
         }
         match self {
             UnitModel::Tractor(t) => t.validate(),
+            UnitModel::Articulated(t) => t.validate(),
             UnitModel::Trailer(t) => t.validate(),
         }
     }
@@ -125,6 +157,7 @@ macro_rules! dispatch {
     ($self:ident, $u:ident => $e:expr) => {
         match $self {
             UnitModel::Tractor($u) => $e,
+            UnitModel::Articulated($u) => $e,
             UnitModel::Trailer($u) => $e,
         }
     };
@@ -140,6 +173,12 @@ impl Unit for UnitModel {
     fn chassis(&self) -> &Chassis {
         dispatch!(self, u => u.chassis())
     }
+    fn hinged(&self) -> Option<&HalfFrame> {
+        dispatch!(self, u => u.hinged())
+    }
+    fn mass(&self) -> f64 {
+        dispatch!(self, u => u.mass())
+    }
     fn rear_hitch(&self) -> Option<Vector3<f64>> {
         dispatch!(self, u => u.rear_hitch())
     }
@@ -151,6 +190,9 @@ impl Unit for UnitModel {
     }
     fn is_leader(&self) -> bool {
         dispatch!(self, u => u.is_leader())
+    }
+    fn steers_rear_hitch(&self) -> bool {
+        dispatch!(self, u => u.steers_rear_hitch())
     }
     fn drive(&self) -> Option<&Drive> {
         dispatch!(self, u => u.drive())

@@ -82,9 +82,15 @@ impl Steering {
         }
     }
 
-    /// What is wrong with the law, if anything; keys under `steering.`
-    /// (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
+    /// What is wrong with the law as a steering angle ψ, if anything; keys under
+    /// `steering.` (`steering.angle`, `steering.amplitude`, `steering.points`, ...).
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_within(MAX_STEER, "ψ")
+    }
+
+    /// What is wrong with the law as an angle named `symbol` whose magnitude must stay
+    /// below `limit` [rad] (ψ below 60°, the articulation angle θ below 45°).
+    pub fn validate_within(&self, limit: f64, symbol: &str) -> Result<(), ParamError> {
         let bad =
             |key: &str, reason: String| Err(ParamError::new(format!("steering.{key}"), reason));
         let non_finite = "steering values must be finite numbers".to_string();
@@ -129,13 +135,13 @@ impl Steering {
             }
         };
         let max = self.max_abs_angle();
-        if max >= MAX_STEER {
+        if max >= limit {
             return bad(
                 limit_key,
                 format!(
-                    "|ψ| reaches {:.1}°, the limit is below {:.0}°",
+                    "|{symbol}| reaches {:.1}°, the limit is below {:.0}°",
                     max.to_degrees(),
-                    MAX_STEER.to_degrees()
+                    limit.to_degrees()
                 ),
             );
         }
@@ -145,6 +151,46 @@ impl Steering {
 
 /// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate).
 pub const MAX_STEER: f64 = std::f64::consts::FRAC_PI_3;
+
+/// The angle a steering law prescribes: a steered tractor's ψ, an articulated
+/// tractor's θ (a scenario's `[steering] input`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SteerInput {
+    Psi,
+    Theta,
+}
+
+impl SteerInput {
+    /// As a scenario names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SteerInput::Psi => "psi",
+            SteerInput::Theta => "theta",
+        }
+    }
+
+    /// As docs/model.md writes it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            SteerInput::Psi => "ψ",
+            SteerInput::Theta => "θ",
+        }
+    }
+
+    /// The magnitude it must stay below [rad].
+    pub fn limit(self) -> f64 {
+        match self {
+            SteerInput::Psi => MAX_STEER,
+            SteerInput::Theta => super::articulated::MAX_ARTICULATION,
+        }
+    }
+
+    /// What is wrong with `law` as this angle, if anything; keys under `steering.`.
+    pub fn validate(self, law: &Steering) -> Result<(), ParamError> {
+        law.validate_within(self.limit(), self.symbol())
+    }
+}
 
 /// Indices of the table points bracketing t (equal at either end of the table).
 fn segment(points: &[[f64; 2]], t: f64) -> (usize, usize) {
