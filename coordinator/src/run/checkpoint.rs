@@ -55,6 +55,92 @@ pub struct Checkpoint {
     pub resumes: u32,
 }
 
+/// A checkpoint made of borrowed parts, written without copying them: the same fields in
+/// the same order, so its bytes are a [`Checkpoint`]'s (the accumulators of a long run
+/// are tens of MB, which a copy and a buffer would triple).
+#[derive(Serialize)]
+pub struct CheckpointRef<'a> {
+    pub program: &'a str,
+    pub scenario: &'a str,
+    pub name: &'a str,
+    pub planner: &'a PlannerState,
+    pub units: &'a [MemberState],
+    pub rows: u64,
+    #[serde(with = "dynamics::exact")]
+    pub e0: Option<f64>,
+    pub csv_bytes: u64,
+    pub summary: &'a SummaryState,
+    pub plots: Option<&'a Decimated>,
+    pub restarts: &'a [Restart],
+    pub resumes: u32,
+}
+
+impl<'a> From<&'a Checkpoint> for CheckpointRef<'a> {
+    fn from(c: &'a Checkpoint) -> Self {
+        CheckpointRef {
+            program: &c.program,
+            scenario: &c.scenario,
+            name: &c.name,
+            planner: &c.planner,
+            units: &c.units,
+            rows: c.rows,
+            e0: c.e0,
+            csv_bytes: c.csv_bytes,
+            summary: &c.summary,
+            plots: c.plots.as_ref(),
+            restarts: &c.restarts,
+            resumes: c.resumes,
+        }
+    }
+}
+
+/// Hashes what passes through it on the way to the file.
+struct Hashing<W> {
+    out: W,
+    hash: Sha256,
+}
+
+impl<W: Write> Write for Hashing<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.out.write(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl CheckpointRef<'_> {
+    /// Write it into the run folder atomically (a temporary file, synced, renamed), the
+    /// body streamed through the hash, whose place in the header is filled in last.
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        use std::io::{Seek, SeekFrom};
+        let path = Checkpoint::path(dir);
+        let tmp = dir.join(format!("{FILE}.tmp"));
+        let file =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut out = std::io::BufWriter::new(file);
+        out.write_all(MAGIC)?;
+        out.write_all(&FORMAT.to_le_bytes())?;
+        out.write_all(&[0; 32])?;
+        let mut body = Hashing {
+            out,
+            hash: Sha256::new(),
+        };
+        bincode::serde::encode_into_std_write(self, &mut body, config())?;
+        let digest = body.hash.finalize();
+        let mut file = body.out.into_inner().map_err(|e| e.into_error())?;
+        file.seek(SeekFrom::Start((MAGIC.len() + 4) as u64))?;
+        file.write_all(&digest)?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&tmp, &path)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+        Ok(())
+    }
+}
+
 /// A node that failed and the checkpoint the train went back to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Restart {
@@ -144,17 +230,7 @@ impl Checkpoint {
     /// Write it into the run folder atomically: a half-written checkpoint is never
     /// the one a resume finds.
     pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
-        let path = Self::path(dir);
-        let tmp = dir.join(format!("{FILE}.tmp"));
-        let bytes = self.to_bytes()?;
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(&bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, &path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-        Ok(())
+        CheckpointRef::from(self).write(dir)
     }
 
     /// The checkpoint of a run folder.
@@ -236,6 +312,20 @@ mod tests {
         assert_eq!(back.to_bytes().unwrap(), bytes);
         assert_eq!(back.units[0].state[1].to_bits(), (-0.0f64).to_bits());
         assert_eq!(back, ck);
+    }
+
+    #[test]
+    fn the_streamed_file_is_the_checkpoint_s_bytes() {
+        let dir = std::env::temp_dir().join(format!("agritrain-ck-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ck = checkpoint();
+        ck.write(&dir).unwrap();
+        assert_eq!(
+            std::fs::read(Checkpoint::path(&dir)).unwrap(),
+            ck.to_bytes().unwrap()
+        );
+        assert_eq!(Checkpoint::read(&dir).unwrap(), ck);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

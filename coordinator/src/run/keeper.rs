@@ -1,13 +1,13 @@
 //! The keeper of a run's checkpoints: between steps it writes one when it is due (at the
 //! start, then every `[run] checkpoint_every` accepted steps, and at the end), and at a
-//! fault one of the state reached, if the engine can still give it. The latest is
-//! kept in memory too, for a restart (`--restart-nodes`).
+//! fault one of the state reached, if the engine can still give it. A restart
+//! (`--restart-nodes`) reads the latest back from the file, which holds it whole.
 
-use super::checkpoint::{Checkpoint, Restart, PROGRAM};
+use super::checkpoint::{Checkpoint, CheckpointRef, Restart, PROGRAM};
 use super::drive::Engine;
 use crate::scenario::Scenario;
 use crate::sinks::Outputs;
-use dynamics::Planner;
+use dynamics::{Planner, PlannerState};
 use std::path::{Path, PathBuf};
 
 /// Writes a run's checkpoints into its folder.
@@ -18,8 +18,8 @@ pub struct Keeper {
     name: String,
     restarts: Vec<Restart>,
     resumes: u32,
-    /// The latest checkpoint written, if any.
-    latest: Option<Checkpoint>,
+    /// Where the latest checkpoint written stands, if any.
+    latest: Option<PlannerState>,
     /// Why the state at a fault could not be saved.
     unsaved: Option<String>,
 }
@@ -44,14 +44,14 @@ impl Keeper {
         Keeper {
             restarts: ck.restarts.clone(),
             resumes: ck.resumes,
-            latest: Some(ck.clone()),
+            latest: Some(ck.planner),
             ..Self::new(scenario, dir)
         }
     }
 
-    /// The latest checkpoint written.
-    pub fn latest(&self) -> Option<&Checkpoint> {
-        self.latest.as_ref()
+    /// The latest checkpoint written, read back from its file.
+    pub fn latest(&self) -> Option<anyhow::Result<Checkpoint>> {
+        self.latest.map(|_| Checkpoint::read(&self.dir))
     }
 
     /// The restarts so far, for summary.json.
@@ -80,7 +80,7 @@ impl Keeper {
     ) -> anyhow::Result<()> {
         let due = match &self.latest {
             None => true,
-            Some(ck) => self.every > 0 && planner.steps() >= ck.planner.steps + self.every,
+            Some(at) => self.every > 0 && planner.steps() >= at.steps + self.every,
         };
         if due {
             self.save(planner, rows, e0, engine, sinks)?;
@@ -99,11 +99,7 @@ impl Keeper {
         engine: &mut dyn Engine,
         sinks: &dyn Outputs,
     ) {
-        if self
-            .latest
-            .as_ref()
-            .is_some_and(|ck| ck.planner == planner.saved())
-        {
+        if self.latest == Some(planner.saved()) {
             return;
         }
         if let Err(e) = self.save(planner, rows, e0, engine, sinks) {
@@ -113,7 +109,7 @@ impl Keeper {
 
     /// After a run that failed: where it can be continued from, for the user.
     pub fn resumable(&self, step: f64) -> Option<String> {
-        let ck = self.latest.as_ref()?;
+        let at = self.latest?;
         let why = match &self.unsaved {
             Some(e) => format!(" (not the state at the fault: {e})"),
             None => String::new(),
@@ -121,8 +117,8 @@ impl Keeper {
         Some(format!(
             "{} holds step {} at t = {} s{why}; continue with `coordinator resume {}`",
             Checkpoint::path(&self.dir).display(),
-            ck.planner.steps,
-            super::drive::seconds(ck.planner.t, step),
+            at.steps,
+            super::drive::seconds(at.t, step),
             self.dir.display()
         ))
     }
@@ -140,22 +136,35 @@ impl Keeper {
             return Ok(());
         };
         let units = engine.snapshot()?;
-        let ck = Checkpoint {
-            program: PROGRAM.into(),
-            scenario: self.scenario.clone(),
-            name: self.name.clone(),
-            planner: planner.saved(),
-            units,
+        let planner = planner.saved();
+        let ck = CheckpointRef {
+            program: PROGRAM,
+            scenario: &self.scenario,
+            name: &self.name,
+            planner: &planner,
+            units: &units,
             rows,
             e0,
             csv_bytes: state.csv_bytes,
-            summary: state.summary.clone(),
-            plots: state.plots.cloned(),
-            restarts: self.restarts.clone(),
+            summary: state.summary,
+            plots: state.plots,
+            restarts: &self.restarts,
             resumes: self.resumes,
         };
         ck.write(&self.dir)?;
-        self.latest = Some(ck);
+        self.latest = Some(planner);
+        release_free_memory();
         Ok(())
+    }
+}
+
+/// Give freed memory back to the system. The recording's encoder and the checkpoint
+/// itself allocate and free a great deal; glibc keeps what is freed in its arenas, and a
+/// long run's resident size grew with it although its heap did not (docs/checkpoints.md).
+fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free pages of the allocator's arenas to the kernel.
+    unsafe {
+        libc::malloc_trim(0);
     }
 }

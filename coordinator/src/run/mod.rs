@@ -226,8 +226,15 @@ pub fn run_from(
             Err(f) if restarts_left > 0 && f.error.chain().any(|e| e.is::<NodeLost>()) => f,
             other => break other,
         };
-        let Some(ck) = keeper.latest().cloned() else {
-            break Err(failed);
+        let ck = match keeper.latest() {
+            Some(Ok(ck)) => ck,
+            Some(Err(e)) => {
+                break Err(drive::Failed {
+                    error: e.context(format!("restarting after: {:#}", failed.error)),
+                    ..failed
+                })
+            }
+            None => break Err(failed),
         };
         restarts_left -= 1;
         progress.finish();
