@@ -3,7 +3,7 @@
 //! in-process train or the distributed lockstep; the loop neither knows nor cares which.
 
 use super::checkpoint::Checkpoint;
-use super::keeper::Keeper;
+use super::keeper::{At, Keeper};
 use crate::sinks::{Columns, Outputs, Row, Rows, Sink};
 use dynamics::{Decision, MemberState, Planner, Schedule, UnitSample};
 use std::sync::Arc;
@@ -180,7 +180,7 @@ pub fn drive_from(
         let mut attempts = 0u64;
         loop {
             if let Some(k) = keeper.as_deref_mut() {
-                k.between(&planner, rows, make.e0(), engine, sinks)?;
+                k.between(at(&planner, rows, &make), engine, sinks)?;
             }
             let Some(h) = planner.next_step() else {
                 break;
@@ -208,7 +208,7 @@ pub fn drive_from(
             }
         }
         match keeper.as_deref_mut() {
-            Some(k) => k.save(&planner, rows, make.e0(), engine, sinks),
+            Some(k) => k.save(at(&planner, rows, &make), engine, sinks),
             None => Ok(()),
         }
     })();
@@ -221,9 +221,18 @@ pub fn drive_from(
         }),
         Err(e) => {
             if let (true, Some(k)) = (consistent, keeper) {
-                k.at_fault(&planner, rows, make.e0(), engine, sinks);
+                k.at_fault(at(&planner, rows, &make), engine, sinks);
             }
             Err(failed(e, &planner, rows))
         }
+    }
+}
+
+/// Where the loop stands, for the keeper.
+fn at<'a>(planner: &'a Planner, rows: u64, make: &Rows) -> At<'a> {
+    At {
+        planner,
+        rows,
+        e0: make.e0(),
     }
 }

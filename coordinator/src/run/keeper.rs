@@ -10,6 +10,15 @@ use crate::sinks::Outputs;
 use dynamics::{Planner, PlannerState};
 use std::path::{Path, PathBuf};
 
+/// Where the drive loop stands between two steps: the planner, the rows written and
+/// E(0) of the first.
+#[derive(Clone, Copy)]
+pub struct At<'a> {
+    pub planner: &'a Planner,
+    pub rows: u64,
+    pub e0: Option<f64>,
+}
+
 /// Writes a run's checkpoints into its folder.
 pub struct Keeper {
     dir: PathBuf,
@@ -72,18 +81,16 @@ impl Keeper {
     /// Between two steps: write a checkpoint if one is due.
     pub fn between(
         &mut self,
-        planner: &Planner,
-        rows: u64,
-        e0: Option<f64>,
+        at: At<'_>,
         engine: &mut dyn Engine,
         sinks: &dyn Outputs,
     ) -> anyhow::Result<()> {
         let due = match &self.latest {
             None => true,
-            Some(at) => self.every > 0 && planner.steps() >= at.steps + self.every,
+            Some(last) => self.every > 0 && at.planner.steps() >= last.steps + self.every,
         };
         if due {
-            self.save(planner, rows, e0, engine, sinks)?;
+            self.save(at, engine, sinks)?;
         }
         Ok(())
     }
@@ -91,18 +98,11 @@ impl Keeper {
     /// At a fault: a checkpoint of the state reached, if the engine still answers and
     /// the state is newer than the latest. A failure to write it is noted
     /// ([`Keeper::resumable`]), not raised: the fault is the run's error.
-    pub fn at_fault(
-        &mut self,
-        planner: &Planner,
-        rows: u64,
-        e0: Option<f64>,
-        engine: &mut dyn Engine,
-        sinks: &dyn Outputs,
-    ) {
-        if self.latest == Some(planner.saved()) {
+    pub fn at_fault(&mut self, at: At<'_>, engine: &mut dyn Engine, sinks: &dyn Outputs) {
+        if self.latest == Some(at.planner.saved()) {
             return;
         }
-        if let Err(e) = self.save(planner, rows, e0, engine, sinks) {
+        if let Err(e) = self.save(at, engine, sinks) {
             self.unsaved = Some(format!("{e:#}"));
         }
     }
@@ -126,9 +126,7 @@ impl Keeper {
     /// Write a checkpoint of the state now.
     pub fn save(
         &mut self,
-        planner: &Planner,
-        rows: u64,
-        e0: Option<f64>,
+        at: At<'_>,
         engine: &mut dyn Engine,
         sinks: &dyn Outputs,
     ) -> anyhow::Result<()> {
@@ -136,15 +134,15 @@ impl Keeper {
             return Ok(());
         };
         let units = engine.snapshot()?;
-        let planner = planner.saved();
+        let planner = at.planner.saved();
         let ck = CheckpointRef {
             program: PROGRAM,
             scenario: &self.scenario,
             name: &self.name,
             planner: &planner,
             units: &units,
-            rows,
-            e0,
+            rows: at.rows,
+            e0: at.e0,
             csv_bytes: state.csv_bytes,
             summary: state.summary,
             plots: state.plots,
