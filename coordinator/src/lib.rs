@@ -7,10 +7,12 @@
 //! - [`run`]: the drive loop and its engines (in process, lockstep), [`run()`](run::run).
 //! - [`sinks`]: the outputs, all reading one column table ([`Columns`]): CSV, summary,
 //!   PNG figures, the rerun recording.
+//! - [`sweep`]: a base scenario run many times with parameters varied, on every core.
 
 pub mod run;
 pub mod scenario;
 pub mod sinks;
+pub mod sweep;
 
 pub use run::checkpoint::Checkpoint;
 pub use run::drive::{drive, Engine, Failed, Report};

@@ -37,6 +37,28 @@ enum Command {
         #[command(flatten)]
         how: HowArgs,
     },
+    /// Run a base scenario many times with parameters varied (a sweep file, TOML), in
+    /// process on every core; one row per run in sweep.csv, a figure per merit.
+    Sweep {
+        /// The sweep file, e.g. scenarios/sweep-hopper-load.toml.
+        sweep: PathBuf,
+        /// Output folder (default: a new folder under runs/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Keep each run's timeseries.csv, summary.json and scenario.toml (runs/<k>/).
+        #[arg(long)]
+        keep_runs: bool,
+        /// Runs at a time (default: one per core).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
+        jobs: Option<u64>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+        /// Most integrator steps a run may take.
+        #[arg(long, value_name = "N", default_value_t = Limits::default().max_steps,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_steps: u64,
+    },
     /// Make a run's private CA and one identity folder per participant (for --secure).
     Certs {
         /// Where: DIR/coordinator, DIR/unit-0 … DIR/unit-{N-1}, DIR/ca (the CA's key,
@@ -228,6 +250,33 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let (how, job): (HowArgs, Job) = match cli.command {
         Command::Certs { dir, units, force } => return certs(&dir, units, force),
+        Command::Sweep {
+            sweep,
+            out,
+            keep_runs,
+            jobs,
+            quiet,
+            max_steps,
+        } => {
+            let opts = coordinator::sweep::SweepOptions {
+                sweep,
+                out,
+                keep_runs,
+                jobs: jobs.map(|j| j as usize),
+                quiet,
+                limits: Limits {
+                    max_steps,
+                    ..Limits::default()
+                },
+            };
+            return match coordinator::sweep::sweep(&opts) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(exit_code(&e).max(2))
+                }
+            };
+        }
         Command::Run { scenario, out, how } => (
             how,
             Box::new(move |how| {

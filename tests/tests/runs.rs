@@ -17,6 +17,10 @@ mod resume;
 #[path = "runs/checkpoints.rs"]
 mod checkpoints;
 
+/// Sweeps of a base scenario.
+#[path = "runs/sweeps.rs"]
+mod sweeps;
+
 /// A quiet in-process run of a scenario file into `out`, without a recording.
 fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {

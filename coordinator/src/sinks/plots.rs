@@ -39,10 +39,10 @@ pub const PALETTE: [[u8; 3]; 8] = [
     [23, 190, 207],
 ];
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Registers the shipped font with plotters (once per process).
-fn register_font() -> anyhow::Result<()> {
+pub(crate) fn register_font() -> anyhow::Result<()> {
     static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *DONE.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -248,7 +248,7 @@ fn y_range(curves: &[Curve]) -> (f64, f64) {
 }
 
 /// Decimals for tick labels about a tenth of the range apart.
-fn decimals(y0: f64, y1: f64) -> usize {
+pub(crate) fn decimals(y0: f64, y1: f64) -> usize {
     let step = (y1 - y0).abs() / 10.0;
     if step > 0.0 && step.is_finite() {
         (-step.log10().floor()).clamp(0.0, 9.0) as usize
@@ -257,7 +257,7 @@ fn decimals(y0: f64, y1: f64) -> usize {
     }
 }
 
-fn plot_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> anyhow::Error + '_ {
+pub(crate) fn plot_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> anyhow::Error + '_ {
     move |e| anyhow::anyhow!("drawing {}: {e}", path.display())
 }
 
