@@ -19,6 +19,11 @@ mod session;
 mod stream;
 
 pub use claim::RunToken;
+
+/// How long a participant waits for an awaited message before it sends its own last
+/// messages again (a link replaced under load can lose what was in flight on it; the
+/// receivers drop the copies that did arrive as duplicates). Far above a step's time.
+pub const RESEND: std::time::Duration = std::time::Duration::from_secs(1);
 pub use config::UnitConfig;
 pub use drops::{DropKind, Drops};
 pub use edge::{Wire, WireError};

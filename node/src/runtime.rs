@@ -108,6 +108,10 @@ pub fn serve_as(
     result
 }
 
+/// Fault injection for tests: a node started with this variable set to n does not send
+/// its n-th message (counting from Ready), as if the network had lost it.
+pub const LOSE_ENV: &str = "AGRITRAIN_FAULT_LOSE_SEND";
+
 /// Who a message comes from: one stream each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum From {
@@ -162,6 +166,13 @@ struct Node {
     step: u64,
     /// The step number of the latest `Step` taken (ahead of `step` until it commits).
     latest: u64,
+    /// The last message sent on each publisher ([`Node::outputs`]' order), to send again.
+    last_sent: std::cell::RefCell<[Option<Vec<u8>>; 3]>,
+    /// Whether this node has had to send again (warned once).
+    resent: bool,
+    /// Messages sent so far, and the one to lose (fault injection: [`LOSE_ENV`]).
+    sends: std::cell::Cell<u64>,
+    lose: Option<u64>,
 }
 
 impl Node {
@@ -248,6 +259,10 @@ impl Node {
             stream_keys,
             step: 0,
             latest: 0,
+            last_sent: Default::default(),
+            resent: false,
+            sends: Default::default(),
+            lose: std::env::var(LOSE_ENV).ok().and_then(|v| v.parse().ok()),
         };
         node.send_up(0, Body::Ready);
         Ok(node)
@@ -259,10 +274,58 @@ impl Node {
         step: u64,
         body: Body,
     ) -> anyhow::Result<()> {
-        net::send(
-            to,
-            &Envelope::new(self.run, Sender::Unit(self.index), step, body),
-        )
+        let bytes = proto::encode(&Envelope::new(
+            self.run,
+            Sender::Unit(self.index),
+            step,
+            body,
+        ));
+        let slot = self
+            .outputs()
+            .position(|p| std::ptr::eq(p, to))
+            .unwrap_or_default();
+        self.last_sent.borrow_mut()[slot] = Some(bytes.clone());
+        let sent = self.sends.get() + 1;
+        self.sends.set(sent);
+        if self.lose == Some(sent) {
+            // Fault injection (tests): this message is lost on its way.
+            return Ok(());
+        }
+        to.put(bytes)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", to.key_expr()))
+    }
+
+    /// The node's publishers: up, to the unit behind, to the unit ahead.
+    fn outputs(&self) -> impl Iterator<Item = &zenoh::pubsub::Publisher<'static>> {
+        [
+            Some(&self.up),
+            self.to_behind.as_ref(),
+            self.to_ahead.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+    }
+
+    /// Send again the last message on each publisher: after [`net::RESEND`] without
+    /// the awaited message, one of ours may have been lost with a link that was
+    /// replaced; a copy that did arrive is dropped by its receiver as a duplicate.
+    fn resend(&mut self) {
+        if !self.resent {
+            self.resent = true;
+            eprintln!(
+                "warning: {} waited {} ms in vain; sending its last messages again (once per {} ms of waiting)",
+                self.inbox.drops().owner,
+                net::RESEND.as_millis(),
+                net::RESEND.as_millis()
+            );
+        }
+        let last = self.last_sent.borrow().clone();
+        for (p, bytes) in self.outputs().zip(last) {
+            if let Some(b) = bytes {
+                let _ = p.put(b).wait();
+            }
+        }
     }
 
     fn send_up(&self, step: u64, body: Body) {
@@ -309,7 +372,12 @@ impl Node {
         }
         let deadline = net::deadline(Duration::from_millis(limit_ms));
         loop {
-            let Some(event) = self.inbox.next(deadline) else {
+            let slice = deadline.min(std::time::Instant::now() + net::RESEND);
+            let Some(event) = self.inbox.next(slice) else {
+                if std::time::Instant::now() < deadline {
+                    self.resend();
+                    continue;
+                }
                 let what = format!(
                     "no message from {} for {} within {limit_ms} ms",
                     self.describe(from),

@@ -99,6 +99,8 @@ pub struct Lockstep {
     node_drops: BTreeMap<String, BTreeMap<String, u64>>,
     /// A command went unanswered: the nodes may be mid-step, so no snapshot is taken.
     broken: bool,
+    /// The last command sent, to send again after [`net::RESEND`] without an answer.
+    last_command: Option<Vec<u8>>,
     /// What the run was started with, to start it again (`restart`).
     scenario: Scenario,
     opts: Options,
@@ -332,6 +334,7 @@ impl Lockstep {
             sent: Stream::default(),
             node_drops: BTreeMap::new(),
             broken: false,
+            last_command: None,
             saved: None,
             scenario: scenario.clone(),
             opts: opts.clone(),
@@ -370,10 +373,18 @@ impl Lockstep {
         let env = Envelope::new(self.run, Sender::Coordinator, self.step, body);
         let bytes = proto::encode(&env);
         self.sent.record(env.slot(), bytes.clone());
+        self.last_command = Some(bytes.clone());
         self.control
             .put(bytes)
             .wait()
             .map_err(|e| anyhow::anyhow!("sending on {}: {e}", self.control.key_expr()))
+    }
+
+    /// Send the last command again (see [`net::RESEND`]).
+    fn resend(&mut self) {
+        if let Some(bytes) = self.last_command.clone() {
+            let _ = self.control.put(bytes).wait();
+        }
     }
 
     fn who(&self, i: usize) -> String {
@@ -405,6 +416,7 @@ impl Lockstep {
         let mut settle: Option<Instant> = None;
         let deadline = net::deadline(self.step_timeout + REPORT_MARGIN);
         let step = slot.step;
+        let mut quiet_since = Instant::now();
         while got.iter().any(Option::is_none) {
             let until = settle.map_or(deadline, |s| s.min(deadline));
             if Instant::now() >= until {
@@ -413,6 +425,13 @@ impl Lockstep {
             let wait_until = until.min(Instant::now() + Duration::from_millis(200));
             let (key, bytes) = match self.inbox.next(wait_until) {
                 None => {
+                    if quiet_since.elapsed() >= net::RESEND {
+                        // The command or an answer may have been lost with a replaced
+                        // link: the nodes drop a copy they have as a duplicate and
+                        // answer a command they missed.
+                        quiet_since = Instant::now();
+                        self.resend();
+                    }
                     let reported = |name: &str| {
                         self.peers
                             .iter()
@@ -519,7 +538,10 @@ impl Lockstep {
             let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
             let stream = &mut self.streams[i];
             match stream.judge_counted(env, &bytes, (awaited, &[]), self.inbox.drops(), &key) {
-                Judged::Taken(env) => got[i] = Some(env.body),
+                Judged::Taken(env) => {
+                    got[i] = Some(env.body);
+                    quiet_since = Instant::now();
+                }
                 Judged::Later => {}
                 Judged::Conflict(what) => anyhow::bail!(
                     "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md)",

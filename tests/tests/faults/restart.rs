@@ -176,3 +176,34 @@ fn restarts_are_refused_where_nodes_cannot_be_restarted() {
         );
     }
 }
+
+/// A message lost on its way (each node drops one of its own sends, `LOSE_ENV`): after
+/// `net::RESEND` without an answer the senders send their last messages again, and the
+/// run goes on to the reference's bytes.
+#[test]
+fn a_lost_message_is_sent_again_and_changes_nothing() {
+    let dir = scratch("lost-message");
+    let path = shortened("harmonic-steer", 3.0, &dir);
+    let reference = run_in_process(&path, dir.join("reference"));
+    let out = dir.join("run");
+    let began = Instant::now();
+    let result = coordinator_cmd(&path, &out)
+        .args(["--rerun", "off"])
+        .env(node::runtime::LOSE_ENV, "120")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert_same(&reference, &out);
+    let logs: String = ["tractor", "hopper", "seeder"]
+        .iter()
+        .map(|u| std::fs::read_to_string(out.join(format!("nodes/{u}.log"))).unwrap_or_default())
+        .collect();
+    assert!(logs.contains("sending its last messages again"), "{logs}");
+    // Each loss costs about one RESEND, not a deadline.
+    assert!(
+        began.elapsed() < Duration::from_secs(60),
+        "{:?}",
+        began.elapsed()
+    );
+}
