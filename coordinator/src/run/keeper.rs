@@ -5,10 +5,11 @@
 
 use super::checkpoint::{Checkpoint, CheckpointRef, Restart, PROGRAM};
 use super::drive::Engine;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, CHECKPOINT_EVERY, CHECKPOINT_PACE};
 use crate::sinks::Outputs;
 use dynamics::{Planner, PlannerState};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Where the drive loop stands between two steps: the planner, the rows written and
 /// E(0) of the first.
@@ -23,6 +24,9 @@ pub struct At<'a> {
 pub struct Keeper {
     dir: PathBuf,
     every: u64,
+    /// The least wall time between two periodic checkpoints, and when the last was written.
+    pace: Duration,
+    written: Instant,
     scenario: String,
     name: String,
     restarts: Vec<Restart>,
@@ -38,7 +42,12 @@ impl Keeper {
     pub fn new(scenario: &Scenario, dir: &Path) -> Self {
         Keeper {
             dir: dir.to_path_buf(),
-            every: scenario.checkpoint_every,
+            every: scenario.checkpoint_every.unwrap_or(CHECKPOINT_EVERY),
+            pace: match scenario.checkpoint_every {
+                Some(_) => Duration::ZERO,
+                None => CHECKPOINT_PACE,
+            },
+            written: Instant::now(),
             scenario: scenario.text.clone(),
             name: scenario.name.clone(),
             restarts: Vec::new(),
@@ -87,7 +96,11 @@ impl Keeper {
     ) -> anyhow::Result<()> {
         let due = match &self.latest {
             None => true,
-            Some(last) => self.every > 0 && at.planner.steps() >= last.steps + self.every,
+            Some(last) => {
+                self.every > 0
+                    && at.planner.steps() >= last.steps + self.every
+                    && self.written.elapsed() >= self.pace
+            }
         };
         if due {
             self.save(at, engine, sinks)?;
@@ -151,6 +164,7 @@ impl Keeper {
         };
         ck.write(&self.dir)?;
         self.latest = Some(planner);
+        self.written = Instant::now();
         release_free_memory();
         Ok(())
     }

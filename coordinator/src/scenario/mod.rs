@@ -31,12 +31,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Accepted steps between checkpoints unless the scenario says otherwise: a few
-/// seconds of simulated time at usual steps, a small cost beside the steps themselves.
+/// seconds of simulated time at usual steps. Unless the scenario sets the interval, a
+/// checkpoint also waits for [`CHECKPOINT_PACE`] of wall time since the one before, so
+/// that a fast run does not spend its time writing them (one costs ~25 ms here).
 pub const CHECKPOINT_EVERY: u64 = 1000;
-
-fn default_checkpoint_every() -> u64 {
-    CHECKPOINT_EVERY
-}
+pub const CHECKPOINT_PACE: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// One unit of the train, resolved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,9 +60,11 @@ pub struct Scenario {
     pub start: Start,
     pub schedule: Schedule,
     pub steady_from: f64,
-    /// Accepted steps between checkpoints (`[run] checkpoint_every`; 0: only at a fault).
-    #[serde(default = "default_checkpoint_every")]
-    pub checkpoint_every: u64,
+    /// Accepted steps between checkpoints as the scenario sets them (`[run]
+    /// checkpoint_every`; 0: only at the start, the end and a fault), or `None` for
+    /// [`CHECKPOINT_EVERY`] paced by [`CHECKPOINT_PACE`].
+    #[serde(default)]
+    pub checkpoint_every: Option<u64>,
     /// The file as read, kept with the outputs.
     pub text: String,
     /// The limits it was checked against; the run loop holds the adaptive method to
@@ -166,7 +167,7 @@ impl Scenario {
             start,
             schedule,
             steady_from,
-            checkpoint_every: run.checkpoint_every.unwrap_or(CHECKPOINT_EVERY),
+            checkpoint_every: run.checkpoint_every,
             text: text.to_string(),
             limits: *limits,
         })
