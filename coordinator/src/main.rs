@@ -86,6 +86,15 @@ struct HowArgs {
     /// 3 across hosts, 0.8 when starting the nodes here).
     #[arg(long, value_name = "SECONDS")]
     lease: Option<f64>,
+    /// How long to poll for the next message before parking the thread [µs] (default
+    /// 100; 0: park at once); spawned nodes get the same.
+    #[arg(long, value_name = "MICROSECONDS")]
+    spin_us: Option<u64>,
+    /// Zenoh's low-latency transport (QoS off), `true` or `false`: every node of the run
+    /// must agree (start them with --lowlatency). Default: on when the coordinator
+    /// starts the nodes on unix sockets here, off otherwise.
+    #[arg(long, value_name = "BOOL")]
+    lowlatency: Option<bool>,
     /// How long to wait for every node's answer to one step [s].
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
     step_timeout: f64,
@@ -132,6 +141,8 @@ impl HowArgs {
             step_timeout,
             token_file,
             lease,
+            spin_us,
+            lowlatency,
             rerun,
             max_steps,
             max_rows,
@@ -203,6 +214,8 @@ impl HowArgs {
                     config_file: zenoh_config,
                     secure,
                     lease,
+                    spin: spin_us.map(std::time::Duration::from_micros),
+                    lowlatency,
                 },
                 spawn: !no_spawn,
                 node_timeout,

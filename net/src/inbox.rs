@@ -5,6 +5,7 @@
 
 use crate::drops::{DropKind, Drops};
 use proto::{decode, DecodeError, Envelope, RunId};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 use std::time::Instant;
@@ -20,12 +21,34 @@ pub enum Event {
     Liveliness { key: String, alive: bool },
 }
 
+/// How long [`Inbox::next`] polls for a message before it parks the thread, by default
+/// [µs]. Parking and waking a thread costs ~45 µs per hop on a small VM, more than a
+/// zenoh hop itself; most lockstep answers come within this budget, so the waiting
+/// thread is still running when they do (docs/protocol.md, "Waiting").
+pub const DEFAULT_SPIN_US: u64 = 100;
+
+/// The spin budget of this process's inboxes [µs] ([`set_spin`]).
+static SPIN_US: AtomicU64 = AtomicU64::new(DEFAULT_SPIN_US);
+
+/// Set how long the inboxes made from now on in this process poll before parking
+/// (zero: park at once). [`crate::open`] sets it from [`crate::NetOptions::spin`].
+pub fn set_spin(spin: Duration) {
+    SPIN_US.store(spin.as_micros() as u64, Ordering::Relaxed);
+}
+
+/// The spin budget new inboxes get.
+pub fn spin() -> Duration {
+    Duration::from_micros(SPIN_US.load(Ordering::Relaxed))
+}
+
 /// The queue and the subscriptions feeding it.
 pub struct Inbox {
     tx: mpsc::Sender<Event>,
     rx: mpsc::Receiver<Event>,
     subscriptions: Vec<zenoh::pubsub::Subscriber<()>>,
     drops: Drops,
+    /// How long [`Inbox::next`] polls before it blocks.
+    spin: Duration,
 }
 
 impl Inbox {
@@ -36,7 +59,13 @@ impl Inbox {
             rx,
             subscriptions: Vec::new(),
             drops: Drops::new(owner),
+            spin: spin(),
         }
+    }
+
+    /// Poll for `spin` before blocking in [`Inbox::next`] (zero: block at once).
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.spin = spin;
     }
 
     /// Deliver messages published on `key` (may contain wildcards) into this inbox.
@@ -75,8 +104,25 @@ impl Inbox {
         Ok(())
     }
 
-    /// The next event, or `None` once the deadline has passed.
+    /// The next event, or `None` once the deadline has passed. Polls for the spin
+    /// budget first (yielding the core between polls, so that a process with work on
+    /// the same core runs), then blocks.
     pub fn next(&mut self, deadline: Instant) -> Option<Event> {
+        if let Ok(e) = self.rx.try_recv() {
+            return Some(e);
+        }
+        if !self.spin.is_zero() {
+            let until = (Instant::now() + self.spin).min(deadline);
+            loop {
+                std::thread::yield_now();
+                if let Ok(e) = self.rx.try_recv() {
+                    return Some(e);
+                }
+                if Instant::now() >= until {
+                    break;
+                }
+            }
+        }
         let left = deadline.saturating_duration_since(Instant::now());
         self.rx.recv_timeout(left).ok()
     }

@@ -23,7 +23,7 @@ pub use config::UnitConfig;
 pub use drops::{DropKind, Drops};
 pub use edge::{Wire, WireError};
 pub use id::{deadline, new_run_id, random_id, MAX_WAIT};
-pub use inbox::{really_gone, still_alive, Event, Inbox};
+pub use inbox::{really_gone, set_spin, spin, still_alive, Event, Inbox, DEFAULT_SPIN_US};
 pub use publish::{publisher, send, wait_matching};
 pub use session::{
     close_within, exit_now, lease, locators, open, zenoh_config, NetOptions, CONNECT_TIMEOUT_MS,

@@ -21,6 +21,15 @@ pub struct NetOptions {
     /// The transport lease: a peer silent this long is taken for dead and its links
     /// and tokens are dropped ([`LEASE_MS`] if `None`; [`LOCAL_LEASE_MS`] for a local run).
     pub lease: Option<std::time::Duration>,
+    /// How long a participant's inbox polls for the next message before it parks the
+    /// thread ([`crate::DEFAULT_SPIN_US`] if `None`; zero: park at once).
+    pub spin: Option<std::time::Duration>,
+    /// Zenoh's low-latency unicast transport (`transport/unicast/lowlatency`, with QoS
+    /// off, as it requires): a shorter path per message, no priorities, no
+    /// fragmentation (every message must fit in one 64 KB batch). Every peer of a run
+    /// must agree: a session with it on and one with it off do not link. Off if `None`
+    /// (a local run with spawned nodes turns it on).
+    pub lowlatency: Option<bool>,
 }
 
 /// Transport lease across hosts [ms], the default: long enough for a congested link.
@@ -87,6 +96,20 @@ pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
             &CONNECT_TIMEOUT_MS.to_string(),
         )?;
     }
+    if opts.lowlatency == Some(true) {
+        set(&mut c, "transport/unicast/lowlatency", "true")?;
+        set(&mut c, "transport/unicast/qos/enabled", "false")?;
+        // A low-latency transport has one link: when two peers that learnt of each other
+        // by gossip open links to each other at once, each refuses the other's second
+        // link and both transports close (seen in ~1 of 10 spawned runs: the nodes never
+        // matched). Only the peer with the greater zid connects to another peer, so
+        // every peer must be able to reach every other one it links to.
+        set(
+            &mut c,
+            "scouting/gossip/autoconnect_strategy",
+            r#"{ peer: { to_router: "always", to_peer: "greater-zid" } }"#,
+        )?;
+    }
     if let Some(dir) = &opts.secure {
         crate::secure::apply(&mut c, dir)?;
     }
@@ -96,6 +119,9 @@ pub fn zenoh_config(opts: &NetOptions) -> anyhow::Result<Config> {
 /// Open a session.
 pub fn open(opts: &NetOptions) -> anyhow::Result<Session> {
     let c = zenoh_config(opts)?;
+    if let Some(spin) = opts.spin {
+        crate::set_spin(spin);
+    }
     zenoh::open(c)
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))

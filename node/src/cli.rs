@@ -43,6 +43,14 @@ struct Args {
     /// for dead (default 3; spawned nodes get the coordinator's local 0.8).
     #[arg(long, value_name = "SECONDS")]
     lease: Option<f64>,
+    /// How long to poll for the next message before parking the thread [µs]
+    /// (default 100; 0: park at once). Lower it on a machine with few cores.
+    #[arg(long, value_name = "MICROSECONDS")]
+    spin_us: Option<u64>,
+    /// Zenoh's low-latency transport (QoS off): the coordinator and every node of the run
+    /// must agree on it, or they do not link (spawned nodes get the coordinator's).
+    #[arg(long)]
+    lowlatency: bool,
     /// How long to wait for a coordinator to configure this node [s].
     #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
     wait: f64,
@@ -129,6 +137,8 @@ pub fn main(role: Role) -> ExitCode {
         config_file: args.zenoh_config,
         secure: args.secure,
         lease,
+        spin: args.spin_us.map(Duration::from_micros),
+        lowlatency: Some(args.lowlatency),
     };
     let result = net::open(&opts).and_then(|session| {
         let unit = match identity.as_ref().map(|i| i.who()) {

@@ -58,6 +58,10 @@ pub struct Children {
     pub log_dir: Option<PathBuf>,
     /// The transport lease the nodes use, if not their default.
     pub lease: Option<std::time::Duration>,
+    /// The nodes' spin budget, if not their default.
+    pub spin: Option<std::time::Duration>,
+    /// Whether the nodes use zenoh's low-latency transport (as the coordinator does).
+    pub lowlatency: bool,
 }
 
 /// Where the node binaries are: beside the running executable (cargo puts every
@@ -122,6 +126,12 @@ impl Children {
         cmd.env(TOKEN_ENV, token.to_hex());
         if let Some(lease) = self.lease {
             cmd.arg("--lease").arg(lease.as_secs_f64().to_string());
+        }
+        if let Some(spin) = self.spin {
+            cmd.arg("--spin-us").arg(spin.as_micros().to_string());
+        }
+        if self.lowlatency {
+            cmd.arg("--lowlatency");
         }
         cmd.args([
             "--listen",

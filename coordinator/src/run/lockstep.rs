@@ -182,6 +182,8 @@ impl Lockstep {
         let mut children = Children::default();
         children.log_dir = opts.node_logs.clone();
         children.lease = opts.net.lease;
+        children.spin = opts.net.spin;
+        children.lowlatency = opts.net.lowlatency == Some(true);
         // Spawned nodes get a fresh token; others must hold the one given, or the
         // --secure identity's.
         let token = match secure_token {

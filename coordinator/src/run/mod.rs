@@ -141,6 +141,8 @@ fn execute(
             net_opts
                 .lease
                 .get_or_insert(std::time::Duration::from_millis(net::LOCAL_LEASE_MS));
+            // The coordinator configures every node of a spawned run: they all agree.
+            net_opts.lowlatency.get_or_insert(true);
             Some(dir)
         } else {
             None
