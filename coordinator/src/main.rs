@@ -87,12 +87,13 @@ struct HowArgs {
     #[arg(long, value_name = "SECONDS")]
     lease: Option<f64>,
     /// How long to poll for the next message before parking the thread [µs] (default
-    /// 100; 0: park at once); spawned nodes get the same.
+    /// 300; 0: park at once); spawned nodes get the same.
     #[arg(long, value_name = "MICROSECONDS")]
     spin_us: Option<u64>,
-    /// Zenoh's low-latency transport (QoS off), `true` or `false`: every node of the run
-    /// must agree (start them with --lowlatency). Default: on when the coordinator
-    /// starts the nodes on unix sockets here, off otherwise.
+    /// Zenoh's low-latency transport (QoS off), `true` or `false`: give every node the
+    /// same (start them with --lowlatency); a link where one side lacks it is an ordinary
+    /// one. Default: on when the coordinator starts the nodes on unix sockets here, off
+    /// otherwise.
     #[arg(long, value_name = "BOOL")]
     lowlatency: Option<bool>,
     /// How long to wait for every node's answer to one step [s].

@@ -25,7 +25,7 @@ pub enum Event {
 /// [µs]. Parking and waking a thread costs ~45 µs per hop on a small VM, more than a
 /// zenoh hop itself; most lockstep answers come within this budget, so the waiting
 /// thread is still running when they do (docs/protocol.md, "Waiting").
-pub const DEFAULT_SPIN_US: u64 = 100;
+pub const DEFAULT_SPIN_US: u64 = 300;
 
 /// The spin budget of this process's inboxes [µs] ([`set_spin`]).
 static SPIN_US: AtomicU64 = AtomicU64::new(DEFAULT_SPIN_US);

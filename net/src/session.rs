@@ -26,9 +26,10 @@ pub struct NetOptions {
     pub spin: Option<std::time::Duration>,
     /// Zenoh's low-latency unicast transport (`transport/unicast/lowlatency`, with QoS
     /// off, as it requires): a shorter path per message, no priorities, no
-    /// fragmentation (every message must fit in one 64 KB batch). Every peer of a run
-    /// must agree: a session with it on and one with it off do not link. Off if `None`
-    /// (a local run with spawned nodes turns it on).
+    /// fragmentation (every message must fit in one 64 KB batch), and gossip's
+    /// greater-zid autoconnect. Set it the same on every peer of a run: zenoh negotiates
+    /// it per link, and a link where one side has it off is an ordinary (universal) one.
+    /// Off if `None` (a local run with spawned nodes turns it on).
     pub lowlatency: Option<bool>,
 }
 

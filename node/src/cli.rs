@@ -44,11 +44,12 @@ struct Args {
     #[arg(long, value_name = "SECONDS")]
     lease: Option<f64>,
     /// How long to poll for the next message before parking the thread [µs]
-    /// (default 100; 0: park at once). Lower it on a machine with few cores.
+    /// (default 300; 0: park at once, which costs less CPU on a crowded machine).
     #[arg(long, value_name = "MICROSECONDS")]
     spin_us: Option<u64>,
-    /// Zenoh's low-latency transport (QoS off): the coordinator and every node of the run
-    /// must agree on it, or they do not link (spawned nodes get the coordinator's).
+    /// Zenoh's low-latency transport (QoS off): give it to every node of a run whose
+    /// coordinator has it (`--lowlatency true`); a link where one side lacks it is an
+    /// ordinary one (spawned nodes get the coordinator's).
     #[arg(long)]
     lowlatency: bool,
     /// How long to wait for a coordinator to configure this node [s].
