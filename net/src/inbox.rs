@@ -184,3 +184,43 @@ pub fn still_alive(session: &Session, key: &str, within: Duration) -> bool {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(i: u8) -> Event {
+        Event::Message {
+            key: "k".into(),
+            bytes: vec![i],
+        }
+    }
+
+    /// Whatever the budget, `next` returns what arrives (during the spin or after it)
+    /// in order, and `None` at the deadline, also when the deadline comes first.
+    #[test]
+    fn next_takes_messages_in_order_and_keeps_the_deadline() {
+        for spin in [0, 50, 300, 100_000] {
+            let mut inbox = Inbox::new("test");
+            inbox.set_spin(Duration::from_micros(spin));
+            let tx = inbox.tx.clone();
+            let sender = std::thread::spawn(move || {
+                for i in 0..3 {
+                    std::thread::sleep(Duration::from_micros(200 * u64::from(i)));
+                    tx.send(message(i)).unwrap();
+                }
+            });
+            for i in 0..3 {
+                match inbox.next(Instant::now() + Duration::from_secs(5)) {
+                    Some(Event::Message { bytes, .. }) => assert_eq!(bytes, [i]),
+                    other => panic!("spin {spin} µs: {other:?}"),
+                }
+            }
+            sender.join().unwrap();
+            assert!(inbox
+                .next(Instant::now() + Duration::from_millis(1))
+                .is_none());
+            assert!(inbox.next(Instant::now()).is_none());
+        }
+    }
+}

@@ -166,3 +166,28 @@ pub fn close_within(session: Session, limit: std::time::Duration) {
     });
     let _ = rx.recv_timeout(limit);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn get(c: &Config, key: &str) -> String {
+        c.get_json(key).unwrap()
+    }
+
+    #[test]
+    fn lowlatency_turns_qos_off_and_links_one_way() {
+        let off = zenoh_config(&NetOptions::default()).unwrap();
+        assert_eq!(get(&off, "transport/unicast/lowlatency"), "false");
+        assert_eq!(get(&off, "transport/unicast/qos/enabled"), "true");
+        let on = zenoh_config(&NetOptions {
+            lowlatency: Some(true),
+            ..NetOptions::default()
+        })
+        .unwrap();
+        assert_eq!(get(&on, "transport/unicast/lowlatency"), "true");
+        assert_eq!(get(&on, "transport/unicast/qos/enabled"), "false");
+        let strategy = get(&on, "scouting/gossip/autoconnect_strategy");
+        assert!(strategy.contains("greater-zid"), "{strategy}");
+    }
+}
