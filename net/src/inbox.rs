@@ -5,6 +5,7 @@
 
 use crate::drops::{DropKind, Drops};
 use proto::{decode, DecodeError, Envelope, RunId};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 use std::time::Instant;
@@ -20,12 +21,34 @@ pub enum Event {
     Liveliness { key: String, alive: bool },
 }
 
+/// How long [`Inbox::next`] polls for a message before it parks the thread, by default
+/// [µs]. Parking and waking a thread costs ~45 µs per hop on a small VM, more than a
+/// zenoh hop itself; most lockstep answers come within this budget, so the waiting
+/// thread is still running when they do (docs/protocol.md, "Waiting").
+pub const DEFAULT_SPIN_US: u64 = 300;
+
+/// The spin budget of this process's inboxes [µs] ([`set_spin`]).
+static SPIN_US: AtomicU64 = AtomicU64::new(DEFAULT_SPIN_US);
+
+/// Set how long the inboxes made from now on in this process poll before parking
+/// (zero: park at once). [`crate::open`] sets it from [`crate::NetOptions::spin`].
+pub fn set_spin(spin: Duration) {
+    SPIN_US.store(spin.as_micros() as u64, Ordering::Relaxed);
+}
+
+/// The spin budget new inboxes get.
+pub fn spin() -> Duration {
+    Duration::from_micros(SPIN_US.load(Ordering::Relaxed))
+}
+
 /// The queue and the subscriptions feeding it.
 pub struct Inbox {
     tx: mpsc::Sender<Event>,
     rx: mpsc::Receiver<Event>,
     subscriptions: Vec<zenoh::pubsub::Subscriber<()>>,
     drops: Drops,
+    /// How long [`Inbox::next`] polls before it blocks.
+    spin: Duration,
 }
 
 impl Inbox {
@@ -36,7 +59,13 @@ impl Inbox {
             rx,
             subscriptions: Vec::new(),
             drops: Drops::new(owner),
+            spin: spin(),
         }
+    }
+
+    /// Poll for `spin` before blocking in [`Inbox::next`] (zero: block at once).
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.spin = spin;
     }
 
     /// Deliver messages published on `key` (may contain wildcards) into this inbox.
@@ -75,8 +104,25 @@ impl Inbox {
         Ok(())
     }
 
-    /// The next event, or `None` once the deadline has passed.
+    /// The next event, or `None` once the deadline has passed. Polls for the spin
+    /// budget first (yielding the core between polls, so that a process with work on
+    /// the same core runs), then blocks.
     pub fn next(&mut self, deadline: Instant) -> Option<Event> {
+        if let Ok(e) = self.rx.try_recv() {
+            return Some(e);
+        }
+        if !self.spin.is_zero() {
+            let until = (Instant::now() + self.spin).min(deadline);
+            loop {
+                std::thread::yield_now();
+                if let Ok(e) = self.rx.try_recv() {
+                    return Some(e);
+                }
+                if Instant::now() >= until {
+                    break;
+                }
+            }
+        }
         let left = deadline.saturating_duration_since(Instant::now());
         self.rx.recv_timeout(left).ok()
     }
@@ -135,6 +181,46 @@ pub fn still_alive(session: &Session, key: &str, within: Duration) -> bool {
             Ok(Some(r)) if r.result().is_ok_and(|s| s.key_expr().as_str() == key) => return true,
             Ok(Some(_)) => {}
             Ok(None) | Err(_) => return false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(i: u8) -> Event {
+        Event::Message {
+            key: "k".into(),
+            bytes: vec![i],
+        }
+    }
+
+    /// Whatever the budget, `next` returns what arrives (during the spin or after it)
+    /// in order, and `None` at the deadline, also when the deadline comes first.
+    #[test]
+    fn next_takes_messages_in_order_and_keeps_the_deadline() {
+        for spin in [0, 50, 300, 100_000] {
+            let mut inbox = Inbox::new("test");
+            inbox.set_spin(Duration::from_micros(spin));
+            let tx = inbox.tx.clone();
+            let sender = std::thread::spawn(move || {
+                for i in 0..3 {
+                    std::thread::sleep(Duration::from_micros(200 * u64::from(i)));
+                    tx.send(message(i)).unwrap();
+                }
+            });
+            for i in 0..3 {
+                match inbox.next(Instant::now() + Duration::from_secs(5)) {
+                    Some(Event::Message { bytes, .. }) => assert_eq!(bytes, [i]),
+                    other => panic!("spin {spin} µs: {other:?}"),
+                }
+            }
+            sender.join().unwrap();
+            assert!(inbox
+                .next(Instant::now() + Duration::from_millis(1))
+                .is_none());
+            assert!(inbox.next(Instant::now()).is_none());
         }
     }
 }
