@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// Accepted steps between checkpoints unless the scenario says otherwise: a few
 /// seconds of simulated time at usual steps. Unless the scenario sets the interval, a
 /// checkpoint also waits for [`CHECKPOINT_PACE`] of wall time since the one before, so
-/// that a fast run does not spend its time writing them (one costs ~25 ms here).
+/// that a fast run does not spend its time writing them (one costs ~25 ms here, dev profile).
 pub const CHECKPOINT_EVERY: u64 = 1000;
 pub const CHECKPOINT_PACE: std::time::Duration = std::time::Duration::from_secs(5);
 
