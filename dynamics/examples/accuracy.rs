@@ -18,6 +18,7 @@ fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64
             atol: tol,
         },
         max_step: 0.05,
+        coupling: dynamics::Coupling::Exact,
     });
     let began = Instant::now();
     while let Some(h) = planner.next_step() {

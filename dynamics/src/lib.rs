@@ -46,11 +46,14 @@ pub use unit::{HitchLoad, HitchMotion};
 pub use forces::{ForceSwitches, GRAVITY};
 pub use forces::{PowerChannel, Powers};
 // The chain: one unit's passes, a member, the choreography, the train.
-pub use chain::{Exchange, Link, Member, MemberState, Pass, PassStage, Side, StepReport, Train};
+pub use chain::{
+    Exchange, Knot, Link, Member, MemberState, Pass, PassStage, Side, StepReport, Track, Train,
+};
 // Integration, schedule and start.
 pub use solve::{
-    start_states, Controller, Decision, ErrorSum, Method, Planner, PlannerState, Progress,
-    Schedule, Start, Tableau, Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
+    start_states, Controller, Coupling, Decision, ErrorSum, LoadForecast, Method, Planner,
+    PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance, MAX_SPEED, MIN_STEP,
+    MIN_TOLERANCE,
 };
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};

@@ -342,6 +342,7 @@ fn rk4_converges_with_order_four() {
                         atol: 1e-12,
                     },
                     max_step: 0.05,
+                    coupling: dynamics::Coupling::Exact,
                 });
                 while let Some(h) = planner.next_step() {
                     let r = tr

@@ -2,7 +2,9 @@
 //! each. A struct's fields are listed once, in one table that yields both directions,
 //! so the two cannot drift apart; every conversion is bit-exact (floats are copied).
 
-use dynamics::{ErrorSum, HitchLoad, HitchMotion, MemberState, Powers, UnitSample, WheelSample};
+use dynamics::{
+    ErrorSum, HitchLoad, HitchMotion, Knot, MemberState, Powers, UnitSample, WheelSample,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// Why a wire form is not a valid dynamics value.
@@ -117,7 +119,8 @@ macro_rules! wire_struct {
 wire_struct!(HitchMotion => proto::HitchMotion { position, velocity });
 wire_struct!(HitchLoad => proto::HitchLoad { f0, k });
 wire_struct!(ErrorSum => proto::ErrorSum { sum_sq, n });
-wire_struct!(MemberState => proto::Saved { state, rate, t });
+wire_struct!(MemberState => proto::Saved { state, rate, t, memory });
+wire_struct!(Knot => proto::Knot { t, position, velocity, accel });
 wire_struct!(WheelSample => proto::WheelSample { speed, load, angle });
 wire_struct!(UnitSample => proto::Sample {
     t,

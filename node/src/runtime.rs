@@ -6,7 +6,9 @@
 //! Any error sends `Failed` and ends the node.
 
 use crate::lobby::Lobby;
-use dynamics::{Exchange, HitchLoad, HitchMotion, Member, MemberState, Pass, PassStage, Side};
+use dynamics::{
+    Exchange, HitchLoad, HitchMotion, Knot, Member, MemberState, Pass, PassStage, Side, Track,
+};
 use nalgebra::Vector3;
 use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
 use proto::{
@@ -151,6 +153,8 @@ struct Node {
     units: u32,
     member: Member,
     tolerance_adaptive: bool,
+    /// Macro coupling: a Step is a macro step, the unit integrating alone.
+    alone: bool,
     /// Error tolerances of adaptive methods.
     tol: dynamics::Tolerance,
     deadlines: proto::Deadlines,
@@ -194,8 +198,10 @@ impl Node {
             state: cfg.state,
             rate: cfg.rate,
             t: cfg.t0,
+            memory: cfg.memory,
         };
-        let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?;
+        let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?
+            .with_sub_steps(unit.sub_steps);
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {
@@ -247,7 +253,9 @@ impl Node {
             id: lobby.id,
             index,
             units,
-            tolerance_adaptive: member.tableau().e.is_some(),
+            // Macro steps are fixed; each unit controls its own sub-steps.
+            tolerance_adaptive: member.tableau().e.is_some() && unit.sub_steps.is_none(),
+            alone: unit.sub_steps.is_some(),
             tol: unit.tolerance,
             member,
             deadlines: cfg.deadlines,
@@ -491,8 +499,13 @@ impl Node {
                 Body::Step { t, h } => {
                     self.latest = next;
                     self.member.set_time(t);
-                    let stages = self.member.step_stages();
-                    self.exchange(next, stages, h, Evaluation::Step)?;
+                    let (i, n) = (self.index as usize, self.units as usize);
+                    let x = if self.alone {
+                        Exchange::alone(i, n, self.member.macro_stages(), h)
+                    } else {
+                        Exchange::new(i, n, self.member.step_stages(), h)
+                    };
+                    self.exchange(next, x, Evaluation::Step)?;
                     if self.tolerance_adaptive {
                         let error = self.member.error(&self.tol).to_wire();
                         self.send_up(next, Body::Done { error: Some(error) });
@@ -507,7 +520,10 @@ impl Node {
                             ),
                         }
                     } else {
-                        self.member.commit(true);
+                        // A macro step has committed its sub-steps already.
+                        if !self.alone {
+                            self.member.commit(true);
+                        }
                         self.send_up(next, Body::Done { error: None });
                     }
                     self.step = next;
@@ -515,7 +531,8 @@ impl Node {
                 Body::Observe { t } => {
                     self.member.set_time(t);
                     if self.member.needs_evaluation() {
-                        self.exchange(self.step, 0..1, 0.0, Evaluation::Observe)?;
+                        let x = Exchange::new(self.index as usize, self.units as usize, 0..1, 0.0);
+                        self.exchange(self.step, x, Evaluation::Observe)?;
                     }
                     let sample = self.member.observe().to_wire();
                     self.send_up(self.step, Body::Sample(Box::new(sample)));
@@ -535,11 +552,9 @@ impl Node {
     fn exchange(
         &mut self,
         step: u64,
-        stages: std::ops::Range<usize>,
-        h: f64,
+        mut x: Exchange,
         evaluation: Evaluation,
     ) -> anyhow::Result<()> {
-        let mut x = Exchange::new(self.index as usize, self.units as usize, stages, h);
         let mut outbox = Vec::with_capacity(1);
         x.start(&mut self.member, &mut |side, stage, pass| {
             outbox.push((side, stage, pass))
@@ -592,6 +607,11 @@ impl Node {
                 stage,
                 load: load.to_wire(),
             },
+            Pass::Track { accel, track } => Body::Track {
+                stage,
+                accel: accel.map(|a| a.to_wire()),
+                knots: track.knots().to_vec().to_wire(),
+            },
         };
         self.send(to, step, body)
     }
@@ -614,6 +634,10 @@ fn pass_of(body: Body) -> anyhow::Result<Pass> {
             motion: motion.map(HitchMotion::from_wire).transpose()?,
         },
         Body::Backward { load, .. } => Pass::Backward(HitchLoad::from_wire(load)?),
+        Body::Track { accel, knots, .. } => Pass::Track {
+            accel: accel.map(Vector3::from_wire).transpose()?,
+            track: Track::new(Vec::<Knot>::from_wire(knots)?)?,
+        },
         other => anyhow::bail!("expected a hitch pass, got {}", other.kind()),
     })
 }

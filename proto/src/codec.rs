@@ -75,6 +75,7 @@ mod tests {
             state: vec![0.1, 1.0 / 3.0, -7.0, -0.0, 5e-324],
             rate: Some(vec![f64::MAX, -1e-300, 0.0, 2.5, -0.0]),
             t0: 0.0,
+            memory: vec![1e-3, 0.5, -0.0],
             deadlines: Deadlines {
                 neighbour_ms: 1,
                 command_ms: 2,
@@ -198,7 +199,25 @@ mod tests {
                     state: vec![1.0 / 3.0, -0.0, 1e-310],
                     rate: None,
                     t: 0.2,
+                    memory: vec![],
                 })),
+            ),
+            env(
+                unit(0),
+                41,
+                Body::Track {
+                    stage: Stage::new(Evaluation::Step, Phase::Stage(1)),
+                    accel: Some([0.1, -0.2, 1.0 / 3.0]),
+                    knots: vec![
+                        Knot {
+                            t: 2.0,
+                            position: [1.0, 2.0, 0.5],
+                            velocity: [3.0, 0.0, -0.0],
+                            accel: [0.0, 1e-300, 7.0],
+                        };
+                        2
+                    ],
+                },
             ),
             env(
                 Sender::Coordinator,

@@ -18,3 +18,12 @@ pub struct HitchLoad {
     /// Apparent mass [kg], row by row.
     pub k: [[f64; 3]; 3],
 }
+
+/// A hitch point at one instant of a macro step [s, m, m/s, m/s²] (macro coupling).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Knot {
+    pub t: f64,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub accel: [f64; 3],
+}

@@ -14,7 +14,7 @@ pub mod slot;
 pub mod stage;
 
 pub use codec::{decode, encode, DecodeError};
-pub use hitch::{HitchLoad, HitchMotion};
+pub use hitch::{HitchLoad, HitchMotion, Knot};
 pub use keys::Keys;
 pub use message::*;
 pub use report::{ErrorSum, Sample, WheelSample, POWER_CHANNELS};
@@ -25,4 +25,4 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 2: wire types of proto's own, the stage an enum in hitch messages, `Done` without state.
 /// 3: the claim step (`Claim`, `Claimed`, `Refused`, `Configure.proof`) and `Bye`.
 /// 4: checkpoints (`Snapshot`, `Saved`, `Configure.rate`).
-pub const PROTOCOL_VERSION: u16 = 4;
+pub const PROTOCOL_VERSION: u16 = 5;

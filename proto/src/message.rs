@@ -2,7 +2,7 @@
 //! f64 (bincode writes floats as their 8 bytes). Every type here belongs to the protocol:
 //! changing one changes the wire, and `PROTOCOL_VERSION` with it.
 
-use crate::hitch::{HitchLoad, HitchMotion};
+use crate::hitch::{HitchLoad, HitchMotion, Knot};
 use crate::report::{ErrorSum, Sample};
 use crate::stage::Stage;
 use serde::{Deserialize, Serialize};
@@ -94,6 +94,8 @@ pub struct Configure {
     /// (the next step uses it instead of evaluating it, as the uninterrupted run did).
     pub rate: Option<Vec<f64>>,
     pub t0: f64,
+    /// Macro coupling's memory of the last exchanges, from a checkpoint (else empty).
+    pub memory: Vec<f64>,
     pub deadlines: Deadlines,
     /// The coordinator's half of the claim: its proof that it holds the run token, over
     /// the node's nonce of its `Claimed` (`net::claim`).
@@ -107,6 +109,8 @@ pub struct Saved {
     pub state: Vec<f64>,
     pub rate: Option<Vec<f64>>,
     pub t: f64,
+    /// Macro coupling's memory of the last exchanges (empty in exact coupling).
+    pub memory: Vec<f64>,
 }
 
 /// A count of dropped messages of one kind (`net::DropKind` names).
@@ -195,6 +199,13 @@ pub enum Body {
         stage: Stage,
         load: HitchLoad,
     },
+    /// Macro coupling, in place of the forward pass: the previous stage's rear-hitch
+    /// acceleration [m/s²] if any, and the rear hitch's track over the macro step.
+    Track {
+        stage: Stage,
+        accel: Option<[f64; 3]>,
+        knots: Vec<Knot>,
+    },
 }
 
 impl Body {
@@ -218,13 +229,16 @@ impl Body {
             Body::Failed { .. } => "failed",
             Body::Forward { .. } => "forward",
             Body::Backward { .. } => "backward",
+            Body::Track { .. } => "track",
         }
     }
 
     /// The stage of a hitch message; other messages have none.
     pub fn stage(&self) -> Option<Stage> {
         match self {
-            Body::Forward { stage, .. } | Body::Backward { stage, .. } => Some(*stage),
+            Body::Forward { stage, .. }
+            | Body::Backward { stage, .. }
+            | Body::Track { stage, .. } => Some(*stage),
             _ => None,
         }
     }

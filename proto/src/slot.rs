@@ -49,7 +49,9 @@ impl Body {
             Body::Configure(_) => Place::Configure,
             Body::Ready => Place::Ready,
             Body::Step { .. } => Place::Step,
-            Body::Forward { stage, .. } | Body::Backward { stage, .. } => Place::Pass(*stage),
+            Body::Forward { stage, .. }
+            | Body::Backward { stage, .. }
+            | Body::Track { stage, .. } => Place::Pass(*stage),
             Body::Done { .. } => Place::Done,
             Body::Commit { .. } => Place::Commit,
             Body::Observe { .. } => Place::Observe,

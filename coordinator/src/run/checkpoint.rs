@@ -289,6 +289,7 @@ mod tests {
                 state: vec![1.0 / 3.0, -0.0, f64::MIN_POSITIVE],
                 rate: Some(vec![2.0, f64::MAX, 5e-324]),
                 t: 0.1 + 0.2,
+                memory: vec![0.1 + 0.2, -0.0, 1.0 / 3.0],
             }],
             rows: 13,
             e0: Some(-1.0 / 7.0),

@@ -2,7 +2,7 @@
 
 use super::drive::Engine;
 use crate::scenario::Scenario;
-use dynamics::Decision;
+use dynamics::{Coupling, Decision};
 use dynamics::{MemberState, Planner, Train, UnitSample};
 
 /// The train integrated here.
@@ -14,12 +14,13 @@ impl InProcess {
     pub fn new(scenario: &Scenario) -> anyhow::Result<Self> {
         let units = scenario.models();
         let states = dynamics::start_states(&units, &scenario.start, &scenario.forces)?;
-        let train = Train::new(
+        let train = Train::coupled(
             units,
             scenario.forces,
             states,
             scenario.schedule.method,
             0.0,
+            scenario.schedule.sub_steps(),
         )?;
         Ok(Self { train })
     }
@@ -31,6 +32,7 @@ impl InProcess {
             scenario.forces,
             saved,
             scenario.schedule.method,
+            scenario.schedule.sub_steps(),
         )?;
         Ok(Self { train })
     }
@@ -38,9 +40,12 @@ impl InProcess {
 
 impl Engine for InProcess {
     fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
-        let r = self
-            .train
-            .step(h, planner.tolerance(), planner.controller())?;
+        let r = match planner.coupling() {
+            Coupling::Exact => self
+                .train
+                .step(h, planner.tolerance(), planner.controller())?,
+            Coupling::Macro { .. } => self.train.step_alone(h)?,
+        };
         Ok(Decision {
             accept: r.accepted,
             h_next: r.h_next,

@@ -268,6 +268,7 @@ impl Lockstep {
                     state,
                     rate: None,
                     t: 0.0,
+                    memory: Vec::new(),
                 })
                 .collect(),
         };
@@ -289,6 +290,7 @@ impl Lockstep {
                 tolerance: scenario.schedule.tolerance,
                 forces: scenario.forces,
                 unit: model,
+                sub_steps: scenario.schedule.sub_steps(),
             };
             let cfg = Configure {
                 node: p.node,
@@ -299,6 +301,7 @@ impl Lockstep {
                 state: state.state,
                 rate: state.rate,
                 t0: state.t,
+                memory: state.memory,
                 deadlines,
                 proof: token.proof(
                     Side::Coordinator,
@@ -325,7 +328,7 @@ impl Lockstep {
             peers,
             step: 0,
             t: t0,
-            adaptive: scenario.schedule.method.tableau().e.is_some(),
+            adaptive: dynamics::Planner::new(scenario.schedule).adaptive(),
             step_timeout: opts.node_timeout.max(opts.step_timeout),
             children,
             _token: alive,

@@ -1,7 +1,7 @@
 //! The scenario file's sections as written, before any check (docs/model.md §7 for the
 //! default machines the presets name).
 
-use dynamics::{ForceSwitches, Method, SteerInput, Steering};
+use dynamics::{ForceSwitches, LoadForecast, Method, SteerInput, Steering};
 use serde::{Deserialize, Serialize};
 
 /// The top level of a scenario file, as written.
@@ -33,6 +33,20 @@ pub(super) struct RunSection {
     pub max_step: Option<f64>,
     /// Accepted steps between checkpoints (0: none but at a fault).
     pub checkpoint_every: Option<u64>,
+    /// "exact" (default) or "macro" (docs/model.md §6).
+    pub coupling: Option<CouplingKind>,
+    /// The macro step H [s] (macro coupling only).
+    pub macro_step: Option<f64>,
+    /// How a unit forecasts the load from behind over a macro step (macro only).
+    pub macro_load: Option<LoadForecast>,
+}
+
+/// `[run] coupling`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CouplingKind {
+    Exact,
+    Macro,
 }
 
 /// `[start]`: where the tractor starts [m, rad] and how fast [m/s].

@@ -22,7 +22,8 @@ pub use limits::Limits;
 pub use resolve::default_role;
 
 use dynamics::{
-    ForceSwitches, Schedule, Start, SteerInput, Steering, Tolerance, UnitModel, UnitSpec,
+    Coupling, ForceSwitches, LoadForecast, Schedule, Start, SteerInput, Steering, Tolerance,
+    UnitModel, UnitSpec,
 };
 use places::Places;
 use proto::Role;
@@ -92,6 +93,7 @@ impl Scenario {
     }
 
     /// Check a scenario given as text within `limits`; `path` names it in errors.
+    /// (The coupling keys are read by [`coupling`].)
     pub fn parse_within(
         text: &str,
         path: &Path,
@@ -126,6 +128,7 @@ impl Scenario {
                 atol: run.atol.unwrap_or(Tolerance::default().atol),
             },
             max_step: run.max_step.unwrap_or(0.05),
+            coupling: coupling(run).map_err(|(k, r)| places.error(&format!("run.{k}"), r))?,
         };
         schedule.validate().map_err(|p| places.problem("run", p))?;
         limits.check(&schedule, &places, run.output_interval.is_some())?;
@@ -181,6 +184,30 @@ impl Scenario {
     /// The unit models in train order.
     pub fn models(&self) -> Vec<UnitModel> {
         self.units.iter().map(|u| u.model.clone()).collect()
+    }
+}
+
+/// `[run] coupling`, `macro_step` and `macro_load`: the coupling they ask for, or the key
+/// that is wrong and why. The macro step's own checks are the schedule's.
+fn coupling(run: &file::RunSection) -> Result<Coupling, (&'static str, String)> {
+    use file::CouplingKind;
+    match (run.coupling.unwrap_or(CouplingKind::Exact), run.macro_step) {
+        (CouplingKind::Macro, Some(step)) => Ok(Coupling::Macro {
+            step,
+            load: run.macro_load.unwrap_or(LoadForecast::Linear),
+        }),
+        (CouplingKind::Macro, None) => Err((
+            "macro_step",
+            "coupling = \"macro\" needs the macro step [s]".into(),
+        )),
+        (CouplingKind::Exact, Some(_)) => Err((
+            "macro_step",
+            "is for coupling = \"macro\" (the exact coupling exchanges every stage)".into(),
+        )),
+        (CouplingKind::Exact, None) if run.macro_load.is_some() => {
+            Err(("macro_load", "is for coupling = \"macro\"".into()))
+        }
+        (CouplingKind::Exact, None) => Ok(Coupling::Exact),
     }
 }
 

@@ -11,8 +11,16 @@
 //! and sends its front load ahead. The leader solves at the end of each of its stages.
 //! After the last stage a closing forward pass ([`PassStage::Final`]) carries only the
 //! accelerations. At any time a member waits for exactly one message.
+//!
+//! A macro step ([`Exchange::alone`]) has two stages: 0, the evaluation at the committed
+//! state (only when the member holds none), and 1, where each member in turn
+//! integrates alone over the macro step and sends its rear hitch's [`Track`] behind
+//! ([`Pass::Track`] in place of the forward pass), then the backward pass and the
+//! closing forward pass at the new state, exactly as in an evaluation, give every
+//! member the load it forecasts from over the next macro step.
 
 use super::member::Member;
+use super::track::Track;
 use crate::error::DynamicsError;
 use crate::unit::{HitchLoad, HitchMotion};
 use nalgebra::Vector3;
@@ -33,7 +41,7 @@ pub enum PassStage {
 }
 
 /// What crosses a hitch between two members.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Pass {
     /// Towards the back: the sender's rear-hitch acceleration of the stage it solved
     /// last (none in the first stage) and its rear hitch motion at this stage (none in
@@ -44,6 +52,21 @@ pub enum Pass {
     },
     /// Towards the front: the load of the sender and everything behind it.
     Backward(HitchLoad),
+    /// Towards the back, in a macro step: the sender's rear-hitch acceleration of the
+    /// stage it solved last (if any) and its rear hitch's track over the macro step,
+    /// whose last knot is the motion at the new committed state.
+    Track {
+        accel: Option<Vector3<f64>>,
+        track: Track,
+    },
+}
+
+/// What starts a stage of a member: nothing (the leader), the front hitch's motion, or
+/// its track over a macro step.
+enum Front {
+    None,
+    Motion(HitchMotion),
+    Track(Track),
 }
 
 /// Where a member's messages go: called with the side they go to.
@@ -62,6 +85,8 @@ pub struct Exchange {
     stage: usize,
     end: usize,
     h: f64,
+    /// Whether stage 1 integrates alone over the macro step h ([`Exchange::alone`]).
+    alone: bool,
     /// The message this member waits for.
     waits: Option<(Side, PassStage)>,
     /// Rear-hitch acceleration of the stage solved last, for the next forward pass.
@@ -79,6 +104,7 @@ impl Exchange {
             stage: stages.start,
             end: stages.end,
             h,
+            alone: false,
             waits: None,
             accel: None,
         };
@@ -88,6 +114,25 @@ impl Exchange {
         x
     }
 
+    /// A macro step of size `big_h`: `stages` is [`Member::macro_stages`].
+    pub fn alone(index: usize, units: usize, stages: Range<usize>, big_h: f64) -> Self {
+        Self {
+            alone: true,
+            ..Self::new(index, units, stages, big_h)
+        }
+    }
+
+    /// Start the current stage with what came from ahead.
+    fn open(&mut self, m: &mut Member, front: Front, out: &mut impl Emit) -> Done {
+        match front {
+            Front::Track(track) => self.integrate(m, Some(track), out),
+            Front::Motion(_) | Front::None if self.alone && self.stage == 1 => {
+                self.integrate(m, None, out)
+            }
+            Front::Motion(motion) => self.forward(m, Some(&motion), out),
+            Front::None => self.forward(m, None, out),
+        }
+    }
     /// Run what needs no input (the leader's first forward pass, or everything for a
     /// one-unit train); emits via `out`.
     pub fn start(
@@ -99,7 +144,7 @@ impl Exchange {
             return Ok(());
         }
         if self.stage < self.end {
-            self.forward(m, None, out)
+            self.open(m, Front::None, out)
         } else {
             self.finish(out);
             Ok(())
@@ -136,7 +181,24 @@ impl Exchange {
                 let motion = motion.ok_or_else(|| {
                     DynamicsError::Chain("a forward pass without hitch motion".into())
                 })?;
-                self.forward(m, Some(&motion), out)
+                if self.alone && self.stage == 1 {
+                    return Err(DynamicsError::Chain(
+                        "a forward pass where a macro step's track was due".into(),
+                    ));
+                }
+                self.open(m, Front::Motion(motion), out)
+            }
+            (PassStage::Stage(_), Pass::Track { accel, track }) if from == Side::Ahead => {
+                if !(self.alone && self.stage == 1) {
+                    return Err(DynamicsError::Chain(format!(
+                        "unit {}: a hitch track outside a macro step",
+                        self.index
+                    )));
+                }
+                if let Some(a) = accel {
+                    self.accel = Some(m.solve(Some(&a)));
+                }
+                self.open(m, Front::Track(track), out)
             }
             (PassStage::Final, Pass::Forward { accel: Some(a), .. }) if from == Side::Ahead => {
                 self.accel = Some(m.solve(Some(&a)));
@@ -211,11 +273,28 @@ impl Exchange {
             self.waits = Some((Side::Ahead, self.pass_stage()));
             Ok(())
         } else if self.stage < self.end {
-            self.forward(m, None, out)
+            self.open(m, Front::None, out)
         } else {
             self.finish(out);
             Ok(())
         }
+    }
+
+    /// Stage 1 of a macro step: integrate alone, send the rear hitch's track behind, and
+    /// run pass 1 at the new committed state (the front hitch at the track's end).
+    fn integrate(&mut self, m: &mut Member, front: Option<Track>, out: &mut impl Emit) -> Done {
+        let rear = m.integrate_alone(self.h, front.as_ref(), self.has_behind())?;
+        m.begin_stage(0, 0.0);
+        let motion = front.as_ref().map(|t| t.last().motion());
+        m.forward(motion.as_ref())?;
+        let Some(track) = rear else {
+            return self.backward(m, None, out);
+        };
+        let stage = self.pass_stage();
+        let accel = self.accel.take();
+        out(Side::Behind, stage, Pass::Track { accel, track });
+        self.waits = Some((Side::Behind, stage));
+        Ok(())
     }
 
     /// The closing forward pass: the last stage's rear-hitch acceleration.

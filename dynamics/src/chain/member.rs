@@ -8,10 +8,13 @@ use super::link::Link;
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
-use crate::solve::{ErrorSum, Method, Tableau, Tolerance, UnitIntegrator};
+use crate::solve::{ErrorSum, Method, SubSteps, Tableau, Tolerance, UnitIntegrator};
 use crate::unit::{HitchLoad, HitchMotion, UnitModel};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+
+mod alone;
+use alone::Memory;
 
 /// What a member carries from one step to the next, and so what a checkpoint holds of
 /// it: the committed state, the rate there if it is known, and the committed time.
@@ -24,6 +27,9 @@ pub struct MemberState {
     pub rate: Option<Vec<f64>>,
     #[serde(with = "crate::exact")]
     pub t: f64,
+    /// Macro coupling's memory of the last exchanges (empty in exact coupling).
+    #[serde(with = "crate::exact")]
+    pub memory: Vec<f64>,
 }
 
 /// A unit, its state, and where it stands in the current step.
@@ -39,6 +45,11 @@ pub struct Member {
     h: f64,
     /// Whether the link's last evaluation was at the committed state.
     at_committed: bool,
+    /// Macro coupling: how to sub-step alone, and what the last exchanges left.
+    sub: Option<SubSteps>,
+    memory: Memory,
+    /// The rear hitch motion of the latest forward pass.
+    rear: Option<HitchMotion>,
 }
 
 impl Member {
@@ -67,7 +78,16 @@ impl Member {
             stage: 0,
             h: 0.0,
             at_committed: false,
+            sub: None,
+            memory: Memory::default(),
+            rear: None,
         })
+    }
+
+    /// In macro coupling: integrate alone over each macro step with these sub-steps.
+    pub fn with_sub_steps(mut self, sub: Option<SubSteps>) -> Self {
+        self.sub = sub;
+        self
     }
 
     /// A member continued from `saved` (a checkpoint's, taken between steps).
@@ -89,6 +109,7 @@ impl Member {
             let y = me.integ.state().to_vec();
             me.integ = UnitIntegrator::resumed(y, Some(rate), method.tableau().stages());
         }
+        me.memory = Memory::from_slice(&saved.memory)?;
         Ok(me)
     }
 
@@ -98,6 +119,11 @@ impl Member {
             state: self.integ.state().to_vec(),
             rate: self.integ.rate().map(<[f64]>::to_vec),
             t: self.t,
+            memory: if self.sub.is_some() {
+                self.memory.to_vec()
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -148,7 +174,9 @@ impl Member {
         let tab = self.method.tableau();
         let t = self.t + tab.c[self.stage] * self.h;
         let y = self.integ.stage_state(tab, self.stage, self.h);
-        self.link.forward(t, y, front)
+        let rear = self.link.forward(t, y, front)?;
+        self.rear = rear;
+        Ok(rear)
     }
 
     /// Pass 2 of the selected stage.
@@ -156,6 +184,9 @@ impl Member {
         &mut self,
         rear: Option<&HitchLoad>,
     ) -> Result<Option<HitchLoad>, DynamicsError> {
+        if let (Some(_), 0, Some(load)) = (self.sub, self.stage, rear) {
+            self.memory.record(self.t, *load);
+        }
         self.link.backward(rear)
     }
 
@@ -163,6 +194,9 @@ impl Member {
     pub fn solve(&mut self, a_front: Option<&Vector3<f64>>) -> Vector3<f64> {
         let a = self.link.solve(a_front, self.integ.stage_rate(self.stage));
         self.at_committed = self.stage == 0;
+        if self.sub.is_some() && self.stage == 0 {
+            self.memory.knot = self.rear.map(|m| alone::knot(self.t, &m, a));
+        }
         a
     }
 

@@ -6,9 +6,11 @@
 mod coupling;
 mod link;
 mod member;
+mod track;
 mod train;
 
 pub use coupling::{Exchange, Pass, PassStage, Side};
 pub use link::Link;
 pub use member::{Member, MemberState};
+pub use track::{Knot, Track};
 pub use train::{StepReport, Train};

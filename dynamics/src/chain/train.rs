@@ -8,7 +8,7 @@ use super::member::{Member, MemberState};
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
-use crate::solve::{Controller, ErrorSum, Method, Tolerance};
+use crate::solve::{Controller, ErrorSum, Method, SubSteps, Tolerance};
 use crate::unit::{Unit, UnitModel};
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -59,11 +59,23 @@ impl Train {
         method: Method,
         t0: f64,
     ) -> Result<Self, DynamicsError> {
+        Self::coupled(units, forces, states, method, t0, None)
+    }
+
+    /// [`Train::new`], in macro coupling when `sub` is given.
+    pub fn coupled(
+        units: Vec<UnitModel>,
+        forces: ForceSwitches,
+        states: Vec<Vec<f64>>,
+        method: Method,
+        t0: f64,
+        sub: Option<SubSteps>,
+    ) -> Result<Self, DynamicsError> {
         check_chain(&units)?;
         let members = units
             .into_iter()
             .zip(states)
-            .map(|(u, y)| Member::new(u, forces, y, method, t0))
+            .map(|(u, y)| Member::new(u, forces, y, method, t0).map(|m| m.with_sub_steps(sub)))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self::of(members, method))
     }
@@ -74,6 +86,7 @@ impl Train {
         forces: ForceSwitches,
         saved: Vec<MemberState>,
         method: Method,
+        sub: Option<SubSteps>,
     ) -> Result<Self, DynamicsError> {
         check_chain(&units)?;
         if saved.len() != units.len() {
@@ -86,7 +99,7 @@ impl Train {
         let members = units
             .into_iter()
             .zip(saved)
-            .map(|(u, s)| Member::resume(u, forces, s, method))
+            .map(|(u, s)| Member::resume(u, forces, s, method).map(|m| m.with_sub_steps(sub)))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self::of(members, method))
     }
@@ -129,6 +142,11 @@ impl Train {
         self.exchanges.clear();
         self.exchanges
             .extend((0..n).map(|i| Exchange::new(i, n, stages.clone(), h)));
+        self.deliver()
+    }
+
+    /// Run the exchanges set up, messages delivered in the order they are sent.
+    fn deliver(&mut self) -> Result<(), DynamicsError> {
         self.queue.clear();
         let queue = &mut self.queue;
         for (i, (x, m)) in self.exchanges.iter_mut().zip(&mut self.members).enumerate() {
@@ -186,6 +204,22 @@ impl Train {
             accepted,
             error,
             h_next,
+        })
+    }
+
+    /// Macro coupling: one macro step of size `big_h`, each member integrating alone in
+    /// chain order, then the exchange at the new state. Always accepted.
+    pub fn step_alone(&mut self, big_h: f64) -> Result<StepReport, DynamicsError> {
+        let n = self.members.len();
+        let stages = self.members[0].macro_stages();
+        self.exchanges.clear();
+        self.exchanges
+            .extend((0..n).map(|i| Exchange::alone(i, n, stages.clone(), big_h)));
+        self.deliver()?;
+        Ok(StepReport {
+            accepted: true,
+            error: 0.0,
+            h_next: big_h,
         })
     }
 

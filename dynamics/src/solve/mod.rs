@@ -11,7 +11,10 @@ pub use equilibrium::{start_states, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
-pub use schedule::{Planner, PlannerState, Progress, Schedule, MIN_STEP, MIN_TOLERANCE};
+pub use schedule::{
+    Coupling, LoadForecast, Planner, PlannerState, Progress, Schedule, SubSteps, MIN_STEP,
+    MIN_TOLERANCE,
+};
 
 #[cfg(test)]
 mod tests;

@@ -13,6 +13,41 @@ pub const MIN_STEP: f64 = 1e-9;
 /// is rounding noise and the steps shrink to [`MIN_STEP`].
 pub const MIN_TOLERANCE: f64 = 1e-12;
 
+/// How the units are coupled in time (docs/model.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// Every stage of every step solved exactly across the chain (three passes a stage).
+    Exact,
+    /// One exchange per macro step of `step` seconds; between exchanges each unit
+    /// integrates alone, its sub-steps as `method` and the schedule's step say.
+    Macro { step: f64, load: LoadForecast },
+}
+
+/// What a unit assumes of the load from behind over a macro step, F_E = F0 − K a_E:
+/// (F0, K) from the last exchange held, or extrapolated from the last two.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadForecast {
+    /// Held constant: first order in the macro step.
+    Hold,
+    /// Extrapolated linearly from the last two exchanges: second order.
+    Linear,
+}
+
+/// What a member needs to integrate alone over one macro step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SubSteps {
+    /// The macro step H [s].
+    pub macro_step: f64,
+    pub load: LoadForecast,
+    /// Fixed (RK4) or first (Dormand–Prince) sub-step [s].
+    pub step: f64,
+    /// Largest adaptive sub-step [s].
+    pub max_step: f64,
+    pub tolerance: Tolerance,
+}
+
 /// Duration, step and output interval of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
@@ -27,6 +62,8 @@ pub struct Schedule {
     pub tolerance: Tolerance,
     /// Largest step the adaptive method may take [s].
     pub max_step: f64,
+    /// Exact coupling, or macro steps with each unit sub-stepping alone.
+    pub coupling: Coupling,
 }
 
 impl Schedule {
@@ -86,33 +123,79 @@ impl Schedule {
                 ),
             ));
         }
+        // (key, value, the step it must be a whole number of, that step's name)
+        let mut multiples = Vec::new();
         if self.method == Method::Rk4 {
-            for (k, v) in [
-                ("duration", self.duration),
-                ("output_interval", self.output_interval),
-            ] {
-                let n = v / self.step;
-                if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
-                    return Err(ParamError::new(
-                        k,
-                        format!(
-                            "{} s is not a whole number of steps of {} s",
-                            shown(v),
-                            shown(self.step)
-                        ),
-                    ));
-                }
+            multiples.push(("duration", self.duration, self.step, "steps"));
+            multiples.push(("output_interval", self.output_interval, self.step, "steps"));
+        }
+        if let Coupling::Macro { step: big, .. } = self.coupling {
+            if !(big.is_finite() && big > 0.0) {
+                return Err(ParamError::new(
+                    "macro_step",
+                    format!("{} must be a positive number", shown(big)),
+                ));
+            }
+            if big < self.step {
+                return Err(ParamError::new(
+                    "macro_step",
+                    format!(
+                        "{} s is shorter than the step, {} s",
+                        shown(big),
+                        shown(self.step)
+                    ),
+                ));
+            }
+            if self.method == Method::Rk4 {
+                multiples.push(("macro_step", big, self.step, "steps"));
+            }
+            multiples.push(("duration", self.duration, big, "macro steps"));
+            multiples.push(("output_interval", self.output_interval, big, "macro steps"));
+        }
+        for (k, v, step, name) in multiples {
+            if !whole(v, step) {
+                return Err(ParamError::new(
+                    k,
+                    format!(
+                        "{} s is not a whole number of {name} of {} s",
+                        shown(v),
+                        shown(step)
+                    ),
+                ));
             }
         }
         Ok(())
     }
 
+    /// The step the planner takes when it is fixed: RK4's, or the macro step.
+    fn fixed_step(&self) -> Option<f64> {
+        match (self.coupling, self.method) {
+            (Coupling::Macro { step, .. }, _) => Some(step),
+            (Coupling::Exact, Method::Rk4) => Some(self.step),
+            (Coupling::Exact, Method::Dopri5) => None,
+        }
+    }
+
+    /// What each member needs to sub-step alone, in macro coupling.
+    pub fn sub_steps(&self) -> Option<SubSteps> {
+        match self.coupling {
+            Coupling::Exact => None,
+            Coupling::Macro { step, load } => Some(SubSteps {
+                macro_step: step,
+                load,
+                step: self.step,
+                max_step: self.max_step,
+                tolerance: self.tolerance,
+            }),
+        }
+    }
+
     /// The fewest steps the run takes: all of them for RK4, at `max_step` each for the
     /// adaptive method (which may take more; the run loop caps those).
     pub fn min_steps(&self) -> f64 {
-        match self.method {
-            Method::Rk4 => (self.duration / self.step).round(),
-            Method::Dopri5 => (self.duration / self.max_step).ceil(),
+        match self.fixed_step() {
+            Some(step) => (self.duration / step).round(),
+            None => (self.duration / self.max_step).ceil(),
         }
     }
 
@@ -133,10 +216,18 @@ impl Schedule {
     }
 }
 
+/// Whether `v` is a whole number of `step`s (to rounding).
+fn whole(v: f64, step: f64) -> bool {
+    let n = v / step;
+    (n - n.round()).abs() <= 1e-9 * n.max(1.0)
+}
+
 /// Walks a schedule: the next step to attempt, and what an attempt's outcome means.
 #[derive(Clone, Debug)]
 pub struct Planner {
     schedule: Schedule,
+    /// The fixed step (RK4, or the macro step), or none for adaptive steps.
+    fixed: Option<f64>,
     controller: Controller,
     t: f64,
     steps: u64,
@@ -172,9 +263,12 @@ pub struct Progress {
 
 impl Planner {
     pub fn new(schedule: Schedule) -> Self {
-        let total_steps = (schedule.duration / schedule.step).round() as u64;
-        let stride = ((schedule.output_interval / schedule.step).round() as u64).max(1);
+        let fixed = schedule.fixed_step();
+        let step = fixed.unwrap_or(schedule.step);
+        let total_steps = (schedule.duration / step).round() as u64;
+        let stride = ((schedule.output_interval / step).round() as u64).max(1);
         Self {
+            fixed,
             controller: schedule.controller(),
             schedule,
             t: 0.0,
@@ -194,9 +288,9 @@ impl Planner {
             && (0.0..=schedule.duration).contains(&saved.t)
             && saved.h.is_finite()
             && saved.h > 0.0
-            && match schedule.method {
-                Method::Rk4 => saved.steps <= me.total_steps,
-                Method::Dopri5 => saved.outputs <= (schedule.rows() as u64),
+            && match me.fixed {
+                Some(_) => saved.steps <= me.total_steps,
+                None => saved.outputs <= (schedule.rows() as u64),
             };
         if !fits {
             return Err(format!(
@@ -229,6 +323,16 @@ impl Planner {
         self.schedule.method
     }
 
+    pub fn coupling(&self) -> Coupling {
+        self.schedule.coupling
+    }
+
+    /// Whether a step's outcome waits for the controller's verdict: adaptive steps of
+    /// the exact coupling (macro steps are fixed; each unit controls its sub-steps).
+    pub fn adaptive(&self) -> bool {
+        self.fixed.is_none()
+    }
+
     pub fn tolerance(&self) -> &Tolerance {
         &self.schedule.tolerance
     }
@@ -245,14 +349,14 @@ impl Planner {
     /// The size of the next step to attempt, or `None` when the run is complete.
     pub fn next_step(&mut self) -> Option<f64> {
         let s = &self.schedule;
-        self.attempt = match s.method {
-            Method::Rk4 => {
+        self.attempt = match self.fixed {
+            Some(step) => {
                 if self.steps >= self.total_steps {
                     return None;
                 }
-                s.step
+                step
             }
-            Method::Dopri5 => {
+            None => {
                 let t_out = self.next_output_time();
                 if self.t >= s.duration * (1.0 - 1e-12) {
                     return None;
@@ -269,17 +373,17 @@ impl Planner {
 
     /// Record the outcome of the attempted step.
     pub fn record(&mut self, decision: Decision) -> Progress {
-        match self.schedule.method {
-            Method::Rk4 => {
+        match self.fixed {
+            Some(step) => {
                 self.steps += 1;
-                self.t = self.steps as f64 * self.schedule.step;
+                self.t = self.steps as f64 * step;
                 Progress {
                     t: self.t,
                     output: self.steps.is_multiple_of(self.stride)
                         || self.steps == self.total_steps,
                 }
             }
-            Method::Dopri5 => {
+            None => {
                 if !decision.accept {
                     self.h = decision.h_next;
                     return Progress {

@@ -16,6 +16,7 @@ fn schedule() -> Schedule {
         output_interval: 0.05,
         tolerance: Tolerance::default(),
         max_step: 0.05,
+        coupling: Coupling::Exact,
     }
 }
 
@@ -105,6 +106,7 @@ fn schedule_counts_its_steps_and_rows() {
     let adaptive = Schedule {
         method: Method::Dopri5,
         max_step: 0.03,
+        coupling: Coupling::Exact,
         output_interval: 0.3,
         ..s
     };

@@ -142,6 +142,7 @@ fn saved_states_round_trip_bit_exact() {
             state: (3..12).map(awkward).collect(),
             rate,
             t: awkward(5),
+            memory: (13..27).map(awkward).collect(),
         };
         let back = through_wire(
             &saved,
@@ -202,6 +203,7 @@ fn configs() -> Vec<UnitConfig> {
             tolerance: dynamics::Tolerance::default(),
             forces: dynamics::ForceSwitches::CONSERVATIVE,
             unit,
+            sub_steps: None,
         })
         .collect()
 }
