@@ -26,6 +26,13 @@ enum Command {
         /// Output folder (default: a new folder under runs/ named after the scenario and time).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The coupling of the units, over the scenario's `[run] coupling`: `exact` (every
+        /// stage solved across the chain) or `macro` (one exchange per macro step).
+        #[arg(long, value_name = "exact|macro")]
+        coupling: Option<String>,
+        /// The macro step H [s], over the scenario's `[run] macro_step`.
+        #[arg(long, value_name = "SECONDS")]
+        macro_step: Option<f64>,
         #[command(flatten)]
         how: HowArgs,
     },
@@ -291,13 +298,27 @@ fn main() -> ExitCode {
                 }
             };
         }
-        Command::Run { scenario, out, how } => (
+        Command::Run {
+            scenario,
+            out,
+            coupling,
+            macro_step,
+            how,
+        } => (
             how,
             Box::new(move |how| {
+                let mut set_run: Vec<(&'static str, toml_edit::Value)> = Vec::new();
+                if let Some(c) = &coupling {
+                    set_run.push(("coupling", c.as_str().into()));
+                }
+                if let Some(h) = macro_step {
+                    set_run.push(("macro_step", h.into()));
+                }
                 let opts = coordinator::RunOptions {
                     scenario,
                     out,
                     how: how.clone(),
+                    set_run,
                 };
                 coordinator::run(&opts).map(drop)
             }),

@@ -28,6 +28,10 @@ mod attacks;
 #[path = "faults/restart.rs"]
 mod restart;
 
+/// The macro-step coupling over the wire.
+#[path = "coupling/macro_step.rs"]
+mod macro_step;
+
 /// Node threads, each with its own session, serving the given roles.
 fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
     start_nodes_with(endpoint, roles, &net::RunToken::none())

@@ -32,6 +32,7 @@ fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
             rerun: RerunTarget::Off,
             ..Default::default()
         },
+        set_run: Vec::new(),
     }
 }
 

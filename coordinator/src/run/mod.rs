@@ -64,6 +64,9 @@ pub struct RunOptions {
     pub scenario: PathBuf,
     pub out: Option<PathBuf>,
     pub how: How,
+    /// `[run]` keys set from the command line over the file's (`--coupling`,
+    /// `--macro-step`), TOML values.
+    pub set_run: Vec<(&'static str, toml_edit::Value)>,
 }
 
 /// Outcome of a run: where the files are, and how it went.
@@ -77,7 +80,7 @@ pub struct RunOutcome {
 /// [`ScenarioError`](crate::ScenarioError); any other error is the run's, under the
 /// file's name.
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
-    let scenario = Scenario::load_within(&opts.scenario, &opts.how.limits)?;
+    let scenario = Scenario::load_setting(&opts.scenario, &opts.how.limits, &opts.set_run)?;
     let dir = run_dir(&scenario, opts.out.as_deref());
     (|| {
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -86,6 +86,29 @@ impl Scenario {
         Self::parse_within(&text, path, limits)
     }
 
+    /// [`Scenario::load_within`] with keys of `[run]` set from the command line
+    /// (`--coupling`, `--macro-step`). The text is edited in place, its comments kept, so
+    /// the run folder's copy says what ran and a resumed run does the same.
+    pub fn load_setting(
+        path: &Path,
+        limits: &Limits,
+        run: &[(&str, toml_edit::Value)],
+    ) -> Result<Scenario, ScenarioError> {
+        let text = read::read(path, limits.max_scenario_bytes)?;
+        let edited = match text.parse::<toml_edit::DocumentMut>() {
+            Ok(mut doc) if !run.is_empty() => {
+                let table = doc["run"].or_insert(toml_edit::table());
+                for (key, value) in run {
+                    table[*key] = toml_edit::value(value.clone());
+                }
+                doc.to_string()
+            }
+            // Nothing to set, or a file that does not parse: its own error follows.
+            _ => text,
+        };
+        Self::parse_within(&edited, path, limits)
+    }
+
     /// Check a scenario given as text within the default [`Limits`]; `path` names it in
     /// errors.
     pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {

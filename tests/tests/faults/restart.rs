@@ -111,9 +111,15 @@ fn a_run_resumes_after_its_coordinator_is_killed_in_either_mode() {
 fn a_killed_node_is_restarted_and_the_run_completes_unchanged() {
     let dir = scratch("restart-node");
     let path = scenario_with_checkpoints(&dir);
-    let reference = run_in_process(&path, dir.join("reference"));
+    killed_node_restarts(&dir, &path, 300);
+}
+
+/// Kill the hopper's node of a run of `path` (checkpoints every `every` steps) after 140
+/// rows; with `--restart-nodes 1` the run must complete equal to the in-process run.
+pub(super) fn killed_node_restarts(dir: &Path, path: &Path, every: u64) {
+    let reference = run_in_process(path, dir.join("reference"));
     let out = dir.join("run");
-    let mut child = coordinator_cmd(&path, &out)
+    let mut child = coordinator_cmd(path, &out)
         .args(["--restart-nodes", "1", "--rerun", "off"])
         .stderr(Stdio::piped())
         .spawn()
@@ -154,7 +160,7 @@ fn a_killed_node_is_restarted_and_the_run_completes_unchanged() {
         restarts[0]["failed_at_step"].as_u64().unwrap(),
         restarts[0]["resumed_from_step"].as_u64().unwrap(),
     );
-    assert!(from <= failed && from % 300 == 0, "{s}");
+    assert!(from <= failed && from % every == 0, "{s}");
 }
 
 #[test]
