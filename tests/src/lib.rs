@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests.
 
 pub mod netns;
+pub mod relay;
 
 use std::path::{Path, PathBuf};
 

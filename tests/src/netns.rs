@@ -70,6 +70,11 @@ impl Pair {
         Ok(pair)
     }
 
+    /// The name of side `side`'s namespace (under /var/run/netns).
+    pub fn name(&self, side: usize) -> &str {
+        &self.names[side]
+    }
+
     /// A command that runs `program` inside side `side` (0 or 1).
     pub fn command(&self, side: usize, program: &Path) -> Command {
         let mut c = Command::new("ip");

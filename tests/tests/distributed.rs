@@ -32,6 +32,10 @@ mod restart;
 #[path = "coupling/macro_step.rs"]
 mod macro_step;
 
+/// Both couplings across network namespaces joined by a delayed link.
+#[path = "coupling/delayed.rs"]
+mod delayed;
+
 /// Node threads, each with its own session, serving the given roles.
 fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
     start_nodes_with(endpoint, roles, &net::RunToken::none())
