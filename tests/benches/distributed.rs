@@ -1,8 +1,9 @@
 //! Distributed harmonic run against the messaging floor (numbers for BENCHMARKS.md), open
 //! and with `--secure` (TLS with mutual authentication and access control).
 //!
-//! `cargo bench --workspace --bench distributed` (both), `-- secure open` (those, in that
-//! order)
+//! `cargo bench --workspace --bench distributed` (all three), `-- secure open macro` (those,
+//! in that order); `macro` is the open transport in macro-step coupling (H = 50 ms), and
+//! prints the in-process run of the same coupling beside it.
 //!
 //! 1. The zenoh round trip between two peers on loopback with the configuration the run
 //!    uses (`net`), message size as a hitch message; one-way latency = RTT / 2. The keys
@@ -152,10 +153,20 @@ fn main() {
             name: "secure",
             certs: Some(certs),
         },
+        Variant {
+            name: "macro",
+            certs: None,
+        },
     ];
 
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let s = Scenario::load(&root.join("scenarios/harmonic-steer.toml")).unwrap();
+    let exact = Scenario::load(&root.join("scenarios/harmonic-steer.toml")).unwrap();
+    let mut macro_steps = exact.clone();
+    macro_steps.schedule.coupling = dynamics::Coupling::Macro {
+        step: 0.05,
+        load: dynamics::LoadForecast::Linear,
+    };
+    let s = &exact;
     let n = s.units.len() as f64;
     let stages = s.schedule.method.tableau().stages() as f64;
     let stride = (s.schedule.output_interval / s.schedule.step).round();
@@ -170,10 +181,9 @@ fn main() {
     } else {
         only.iter()
             .map(|o| {
-                variants
-                    .iter()
-                    .find(|v| v.name == o)
-                    .unwrap_or_else(|| panic!("{o:?}: the variants are `open` and `secure`"))
+                variants.iter().find(|v| v.name == o).unwrap_or_else(|| {
+                    panic!("{o:?}: the variants are `open`, `secure` and `macro`")
+                })
             })
             .collect()
     };
@@ -187,7 +197,30 @@ fn main() {
         );
         let out = dir.join(v.name);
         std::fs::create_dir_all(&out).unwrap();
-        let (setup, report) = distributed(v, &s, &out);
+        let alone = v.name == "macro";
+        let s = if alone { &macro_steps } else { &exact };
+        // Macro steps: Step + a track, a backward and a closing pass per hitch + Done, and
+        // an Observe round (Observe + Sample) at every output.
+        let hops = if alone {
+            let stride = (s.schedule.output_interval / 0.05).round();
+            1.0 + 3.0 * (n - 1.0) + 1.0 + 2.0 / stride
+        } else {
+            hops
+        };
+        if alone {
+            let began = Instant::now();
+            let mut engine = coordinator::InProcess::new(s).unwrap();
+            let inproc = dir.join("macro-in-process");
+            std::fs::create_dir_all(&inproc).unwrap();
+            coordinator::run_with(s, &inproc, &mut engine, &coordinator::Extras::none()).unwrap();
+            let wall = began.elapsed().as_secs_f64();
+            println!(
+                "[macro] in process: {:.2} s, {:.1}× real time",
+                wall,
+                s.schedule.duration / wall
+            );
+        }
+        let (setup, report) = distributed(v, s, &out);
         let wall = report.wall.as_secs_f64();
         let steps = report.steps as f64;
         let per = wall / steps;
@@ -198,7 +231,7 @@ fn main() {
             setup.as_secs_f64()
         );
         println!(
-            "[{}] distributed harmonic {} s, RK4 h = {} s: {} steps in {:.2} s: {:.0} steps/s, {:.1}× real time",
+            "[{}] distributed harmonic {} s, RK4 h = {} s: {} (macro) steps in {:.2} s: {:.0} steps/s, {:.1}× real time",
             v.name, s.schedule.duration, s.schedule.step, steps, wall, steps / wall, s.schedule.duration / wall
         );
         println!(

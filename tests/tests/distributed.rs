@@ -233,8 +233,16 @@ fn a_node_that_never_starts_is_named() {
 fn garbage_and_foreign_messages_change_nothing() {
     let dir = scratch("garbage");
     let path = shortened("harmonic-steer", 2.0, &dir);
-    let reference = run_in_process(&path, dir.join("ref"));
-    let s = Scenario::load(&path).unwrap();
+    jammed_run_changes_nothing(&path, &dir);
+}
+
+/// Run `path` distributed while a peer publishes garbage, messages of another protocol
+/// version and a foreign run's well-formed messages (a step, and a hitch track of
+/// non-finite knots) on every key of the run: the CSV must equal the in-process run's
+/// and the drops be counted.
+fn jammed_run_changes_nothing(path: &Path, dir: &Path) {
+    let reference = run_in_process(path, dir.join("ref"));
+    let s = Scenario::load(path).unwrap();
     let (session, ep) = coordinator_session();
     let nodes = start_nodes(&ep, &roles(&s));
     let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
@@ -267,10 +275,27 @@ fn garbage_and_foreign_messages_change_nothing() {
                 );
                 let mut other_version = proto::encode(&env);
                 other_version[2] = 99;
+                let knot = proto::Knot {
+                    t: f64::NAN,
+                    position: [f64::INFINITY; 3],
+                    velocity: [0.0; 3],
+                    accel: [f64::NAN; 3],
+                };
+                let track = proto::Envelope::new(
+                    foreign,
+                    proto::Sender::Unit(0),
+                    1,
+                    proto::Body::Track {
+                        stage: proto::Stage::new(proto::Evaluation::Step, proto::Phase::Stage(1)),
+                        accel: None,
+                        knots: vec![knot; 3],
+                    },
+                );
                 for bytes in [
                     b"\x00garbage\xff".to_vec(),
                     proto::encode(&env),
                     other_version,
+                    proto::encode(&track),
                 ] {
                     s.put(k.clone(), bytes).wait().unwrap();
                     sent += 1;

@@ -106,3 +106,12 @@ fn macro_run_restarts_a_killed_node_unchanged() {
     let path = macro_scenario(&dir, 60.0, "checkpoint_every = 60\n");
     killed_node_restarts(&dir, &path, 60);
 }
+
+/// Garbage, another version's and a foreign run's messages on every key of a macro run
+/// change nothing (as in the exact coupling).
+#[test]
+fn garbage_and_foreign_messages_change_no_macro_run() {
+    let dir = scratch("macro-garbage");
+    let path = macro_scenario(&dir, 2.0, "");
+    super::jammed_run_changes_nothing(&path, &dir);
+}
