@@ -48,6 +48,7 @@ pub use forces::{PowerChannel, Powers};
 // The chain: one unit's passes, a member, the choreography, the train.
 pub use chain::{
     Exchange, Knot, Link, Member, MemberState, Pass, PassStage, Side, StepReport, Track, Train,
+    MAX_SUB_STEPS,
 };
 // Integration, schedule and start.
 pub use solve::{

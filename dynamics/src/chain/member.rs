@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 mod alone;
 use alone::Memory;
+pub use alone::MAX_SUB_STEPS;
 
 /// What a member carries from one step to the next, and so what a checkpoint holds of
 /// it: the committed state, the rate there if it is known, and the committed time.

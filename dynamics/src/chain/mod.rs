@@ -11,6 +11,6 @@ mod train;
 
 pub use coupling::{Exchange, Pass, PassStage, Side};
 pub use link::Link;
-pub use member::{Member, MemberState};
+pub use member::{Member, MemberState, MAX_SUB_STEPS};
 pub use track::{Knot, Track};
 pub use train::{StepReport, Train};

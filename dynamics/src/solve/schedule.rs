@@ -148,6 +148,18 @@ impl Schedule {
             }
             if self.method == Method::Rk4 {
                 multiples.push(("macro_step", big, self.step, "steps"));
+                let subs = (big / self.step).round();
+                if subs > crate::chain::MAX_SUB_STEPS as f64 {
+                    return Err(ParamError::new(
+                        "macro_step",
+                        format!(
+                            "{} s is {subs} steps of {} s, more than the {} a unit takes in one macro step",
+                            shown(big),
+                            shown(self.step),
+                            crate::chain::MAX_SUB_STEPS
+                        ),
+                    ));
+                }
             }
             multiples.push(("duration", self.duration, big, "macro steps"));
             multiples.push(("output_interval", self.output_interval, big, "macro steps"));

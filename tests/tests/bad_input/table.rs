@@ -112,6 +112,7 @@ fn cases() -> Vec<Case> {
         edit("NaN macro step", "integrator = \"rk4\"", "integrator = \"rk4\"\ncoupling = \"macro\"\nmacro_step = nan", "run.macro_step", "macro_step", "positive"),
         edit("macro step below the step", "integrator = \"rk4\"", "integrator = \"rk4\"\ncoupling = \"macro\"\nmacro_step = 0.005", "run.macro_step", "macro_step", "shorter than the step"),
         edit("macro step not whole steps", "integrator = \"rk4\"", "integrator = \"rk4\"\ncoupling = \"macro\"\nmacro_step = 0.015", "run.macro_step", "macro_step", "whole number of steps"),
+        edit("macro step of too many steps", "integrator = \"rk4\"", "integrator = \"rk4\"\ncoupling = \"macro\"\nmacro_step = 200.0", "run.macro_step", "macro_step", "more than the 10000"),
         edit("output not whole macro steps", "integrator = \"rk4\"", "integrator = \"rk4\"\ncoupling = \"macro\"\nmacro_step = 0.02", "run.output_interval", "output_interval", "whole number of macro steps"),
         edit("max_step below the floor", "integrator = \"rk4\"", "integrator = \"dopri5\"\nmax_step = 1e-12", "run.max_step", "max_step", "smallest step"),
         edit("negative rtol", "integrator = \"rk4\"", "integrator = \"dopri5\"\nrtol = -1.0", "run.rtol", "rtol", "positive"),

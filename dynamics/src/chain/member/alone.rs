@@ -13,8 +13,9 @@ use nalgebra::{Matrix3, Vector3};
 
 /// The most sub-steps a member attempts in one macro step before giving up: a bound on
 /// the work of one step, so an adaptive integrator that cannot meet its tolerance fails
-/// by name instead of running on.
-const MAX_SUB_STEPS: usize = 100_000;
+/// by name instead of running on, and on the knots of a track (80 bytes each on the
+/// wire, within a message's 1 MiB).
+pub const MAX_SUB_STEPS: usize = 10_000;
 
 /// What a member keeps between macro steps: the load from behind at the last two
 /// evaluations at a committed state, the rear hitch at the last one, and the next
