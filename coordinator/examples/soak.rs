@@ -115,6 +115,10 @@ impl Engine for Probed {
         self.inner.samples()
     }
 
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>> {
+        self.inner.samples_at(t)
+    }
+
     fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
         self.inner.snapshot()
     }

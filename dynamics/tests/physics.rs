@@ -428,3 +428,75 @@ fn harmonic_steering_response() {
         );
     }
 }
+
+// ---- 7. Dense output -------------------------------------------------------------
+
+/// CM positions at every output instant of an adaptive run, with the rows inside steps
+/// from the dense output, and the number of accepted steps.
+fn dense_run(
+    rtol: f64,
+    output_interval: f64,
+    max_step: f64,
+) -> (Vec<(f64, Vec<Vector3<f64>>)>, u64) {
+    let units = presets::paper_train(HARMONIC, 3.0, 0);
+    let mut tr = train(
+        units,
+        ForceSwitches::default(),
+        start(3.0, true),
+        Method::Dopri5,
+    );
+    let mut planner = Planner::new(Schedule {
+        method: Method::Dopri5,
+        duration: 2.0,
+        step: 1e-3,
+        output_interval,
+        tolerance: Tolerance { rtol, atol: rtol },
+        max_step,
+        coupling: Coupling::Exact,
+    });
+    let pos = |s: Vec<UnitSample>| s.iter().map(|u| u.position).collect::<Vec<_>>();
+    let mut rows = vec![(0.0, pos(tr.samples().unwrap()))];
+    while let Some(h) = planner.next_step() {
+        let r = tr
+            .step(h, planner.tolerance(), planner.controller())
+            .unwrap();
+        let p = planner.record(Decision {
+            accept: r.accepted,
+            h_next: r.h_next,
+        });
+        if r.accepted {
+            tr.set_time(p.t);
+        }
+        for k in p.passed.clone() {
+            let t = planner.output_time(k);
+            rows.push((t, pos(tr.samples_at(t).unwrap())));
+        }
+        if p.output {
+            rows.push((p.t, pos(tr.samples().unwrap())));
+        }
+    }
+    (rows, planner.steps())
+}
+
+/// Output instants no longer cut the adaptive step: with rows every 10 ms and steps of up
+/// to 100 ms, the run takes fewer steps than rows (about 100), and its rows from the dense output
+/// (Dormand–Prince's 4th-order extension) agree with a tight run's at the same instants
+/// within 1e-6 m (the run's rtol is 1e-7; the interpolant adds an error of the same order).
+#[test]
+fn dense_output_rows_match_a_tight_run_between_steps() {
+    let (rows, steps) = dense_run(1e-7, 0.01, 0.1);
+    let (reference, _) = dense_run(1e-12, 0.01, 0.01);
+    assert_eq!(rows.len(), 201);
+    assert_eq!(rows.len(), reference.len());
+    // Steps cut at every output instant would number at least 200.
+    assert!(steps < 200, "{steps} steps for 200 output intervals");
+    let mut worst: f64 = 0.0;
+    for ((t, a), (tr, b)) in rows.iter().zip(&reference) {
+        assert_eq!(t, tr);
+        for (p, q) in a.iter().zip(b) {
+            worst = worst.max((p - q).norm());
+        }
+    }
+    println!("{steps} steps; largest CM gap {worst:.3e} m");
+    assert!(worst < 1e-6, "{worst:.3e} m");
+}

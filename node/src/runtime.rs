@@ -355,9 +355,10 @@ impl Node {
     }
 
     /// The places that may come from the unit ahead before they are awaited: only the
-    /// first pass of the next evaluation (a step, or an observation at the committed
-    /// state), which can overtake its command. Nothing else may come early.
-    fn early(&self) -> [Slot; 3] {
+    /// first pass of the next evaluation (a step, an observation at the committed state,
+    /// or one inside the last step, numbered as the next step), which can overtake its
+    /// command. Nothing else may come early.
+    fn early(&self) -> [Slot; 4] {
         let pass = |step, evaluation, k| {
             Slot::new(step, Place::Pass(Stage::new(evaluation, Phase::Stage(k))))
         };
@@ -365,6 +366,7 @@ impl Node {
             pass(self.latest + 1, Evaluation::Step, 0),
             pass(self.latest + 1, Evaluation::Step, 1),
             pass(self.latest, Evaluation::Observe, 0),
+            pass(self.latest + 1, Evaluation::Observe, 0),
         ]
     }
 
@@ -492,6 +494,7 @@ impl Node {
             let awaited = [
                 Slot::new(next, Place::Step),
                 Slot::new(self.step, Place::Observe),
+                Slot::new(next, Place::Observe),
                 Slot::new(self.step, Place::Snapshot),
             ];
             let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
@@ -528,14 +531,26 @@ impl Node {
                     }
                     self.step = next;
                 }
-                Body::Observe { t } => {
-                    self.member.set_time(t);
-                    if self.member.needs_evaluation() {
-                        let x = Exchange::new(self.index as usize, self.units as usize, 0..1, 0.0);
-                        self.exchange(self.step, x, Evaluation::Observe)?;
+                Body::Observe { t, dense } if !dense || env.step == next => {
+                    // At the step number of the step before it, or numbered as a step of
+                    // its own: inside the last step (dense output), or after another.
+                    let at = env.step;
+                    if at == next {
+                        self.latest = next;
+                        self.step = next;
+                    }
+                    let (i, n) = (self.index as usize, self.units as usize);
+                    if dense {
+                        let x = Exchange::interpolated(i, n, t);
+                        self.exchange(at, x, Evaluation::Observe)?;
+                    } else {
+                        self.member.set_time(t);
+                        if self.member.needs_evaluation() {
+                            self.exchange(at, Exchange::new(i, n, 0..1, 0.0), Evaluation::Observe)?;
+                        }
                     }
                     let sample = self.member.observe().to_wire();
-                    self.send_up(self.step, Body::Sample(Box::new(sample)));
+                    self.send_up(at, Body::Sample(Box::new(sample)));
                 }
                 Body::Snapshot => {
                     let saved = self.member.saved().to_wire();

@@ -156,7 +156,14 @@ mod tests {
                 },
             ),
             env(Sender::Coordinator, 7, Body::Step { t: 0.07, h: 0.01 }),
-            env(Sender::Coordinator, 7, Body::Observe { t: 0.07 }),
+            env(
+                Sender::Coordinator,
+                7,
+                Body::Observe {
+                    t: 0.07,
+                    dense: true,
+                },
+            ),
             env(Sender::Coordinator, 7, Body::Commit { accept: false }),
             env(
                 Sender::Coordinator,

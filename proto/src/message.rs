@@ -139,9 +139,12 @@ pub enum Body {
         t: f64,
         h: f64,
     },
-    /// Evaluate at the committed state at time t [s] and report a sample.
+    /// Evaluate and report a sample: at the committed state at time t [s], or, if
+    /// `dense`, at t inside the last accepted step from the dense output (then the
+    /// observation takes the next step number of its own).
     Observe {
         t: f64,
+        dense: bool,
     },
     /// Adaptive methods: accept or reject the step just computed.
     Commit {

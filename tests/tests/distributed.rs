@@ -146,10 +146,27 @@ fn adaptive_distributed_equals_single_process() {
         "integrator = \"rk4\"",
         "integrator = \"dopri5\"\nrtol = 1e-7\natol = 1e-9",
     );
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, &text).unwrap();
     let a = run_in_process(&path, dir.join("ref"));
     let b = run_distributed(&path, dir.join("dist"));
     assert_same(&a, &b);
+    // Several rows inside one step (steps up to 0.2 s, a row every 0.01 s), each from
+    // the dense output in an observation of its own step number.
+    let dense = text
+        .replace("rtol = 1e-7", "rtol = 1e-5\nmax_step = 0.2")
+        .replace("output_interval = 0.05", "output_interval = 0.01");
+    let path = dir.join("dense.toml");
+    std::fs::write(&path, dense).unwrap();
+    let a = run_in_process(&path, dir.join("dense-ref"));
+    let b = run_distributed(&path, dir.join("dense-dist"));
+    assert_same(&a, &b);
+    assert_eq!(
+        std::fs::read_to_string(a.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        202
+    );
 }
 
 /// The articulated tractor over the wire: the tractor-node runs whichever kind the

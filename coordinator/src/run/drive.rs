@@ -17,6 +17,9 @@ pub trait Engine {
     fn set_time(&mut self, t: f64) -> anyhow::Result<()>;
     /// Every unit's observables at the committed state.
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>>;
+    /// Every unit's observables at time `t` inside the last accepted step, from the
+    /// method's dense output.
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>>;
     /// Every unit's saved state between steps, for a checkpoint.
     fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>>;
     /// Start again from saved states after a node was lost (`--restart-nodes`): only an
@@ -162,20 +165,28 @@ pub fn drive_from(
     };
     // Whether the sinks hold exactly the rows counted (not so if a row failed half-way).
     let mut consistent = true;
-    let mut emit =
-        |engine: &mut dyn Engine, sinks: &mut dyn Outputs, make: &mut Rows, rows: &mut u64| {
-            consistent = false;
-            let row: Row = make.row(engine.samples()?)?;
-            for s in sinks.sinks() {
-                s.write(&row)?;
-            }
-            *rows += 1;
-            consistent = true;
-            anyhow::Ok(())
+    // A row at the committed state (`at` none) or inside the last step (dense output).
+    let mut emit = |engine: &mut dyn Engine,
+                    sinks: &mut dyn Outputs,
+                    make: &mut Rows,
+                    rows: &mut u64,
+                    at: Option<f64>| {
+        consistent = false;
+        let samples = match at {
+            Some(t) => engine.samples_at(t)?,
+            None => engine.samples()?,
         };
+        let row: Row = make.row(samples)?;
+        for s in sinks.sinks() {
+            s.write(&row)?;
+        }
+        *rows += 1;
+        consistent = true;
+        anyhow::Ok(())
+    };
     let result = (|| -> anyhow::Result<()> {
         if matches!(start, Start::Fresh) {
-            emit(engine, sinks, &mut make, &mut rows)?;
+            emit(engine, sinks, &mut make, &mut rows, None)?;
         }
         let mut attempts = 0u64;
         loop {
@@ -203,8 +214,12 @@ pub fn drive_from(
                 engine.set_time(p.t)?;
                 progress(p.t, planner.steps());
             }
+            for k in p.passed.clone() {
+                let t = planner.output_time(k);
+                emit(engine, sinks, &mut make, &mut rows, Some(t))?;
+            }
             if p.output {
-                emit(engine, sinks, &mut make, &mut rows)?;
+                emit(engine, sinks, &mut make, &mut rows, None)?;
             }
         }
         match keeper.as_deref_mut() {

@@ -61,6 +61,10 @@ impl Engine for InProcess {
         Ok(self.train.samples()?)
     }
 
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>> {
+        Ok(self.train.samples_at(t)?)
+    }
+
     fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
         Ok(self.train.saved())
     }

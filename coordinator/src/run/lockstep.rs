@@ -101,6 +101,8 @@ pub struct Lockstep {
     broken: bool,
     /// The last command sent, to send again after [`net::RESEND`] without an answer.
     last_command: Option<Vec<u8>>,
+    /// The step number of the last `Observe`.
+    observed: Option<u64>,
     /// What the run was started with, to start it again (`restart`).
     scenario: Scenario,
     opts: Options,
@@ -340,6 +342,7 @@ impl Lockstep {
             node_drops: BTreeMap::new(),
             broken: false,
             last_command: None,
+            observed: None,
             saved: None,
             scenario: scenario.clone(),
             opts: opts.clone(),
@@ -832,7 +835,24 @@ impl Engine for Lockstep {
     }
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
-        self.command(Body::Observe { t: self.t })?;
+        self.observe(self.t, false)
+    }
+
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>> {
+        self.observe(t, true)
+    }
+}
+
+impl Lockstep {
+    /// `Observe` at t (dense: inside the last step), and every unit's sample. One inside
+    /// the last step, or after another at the same step number, takes a step number of
+    /// its own, so that no two share a place in any stream.
+    fn observe(&mut self, t: f64, dense: bool) -> anyhow::Result<Vec<UnitSample>> {
+        if dense || self.observed == Some(self.step) {
+            self.step += 1;
+        }
+        self.observed = Some(self.step);
+        self.command(Body::Observe { t, dense })?;
         self.collect(Slot::new(self.step, Place::Sample))?
             .into_iter()
             .map(|b| match b {

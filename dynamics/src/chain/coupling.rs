@@ -87,6 +87,8 @@ pub struct Exchange {
     h: f64,
     /// Whether stage 1 integrates alone over the macro step h ([`Exchange::alone`]).
     alone: bool,
+    /// An evaluation at this time inside the last step ([`Exchange::interpolated`]).
+    at: Option<f64>,
     /// The message this member waits for.
     waits: Option<(Side, PassStage)>,
     /// Rear-hitch acceleration of the stage solved last, for the next forward pass.
@@ -105,6 +107,7 @@ impl Exchange {
             end: stages.end,
             h,
             alone: false,
+            at: None,
             waits: None,
             accel: None,
         };
@@ -119,6 +122,15 @@ impl Exchange {
         Self {
             alone: true,
             ..Self::new(index, units, stages, big_h)
+        }
+    }
+
+    /// An evaluation at time `t` inside the last accepted step, at the states of the
+    /// members' dense output (an output instant the step passed over).
+    pub fn interpolated(index: usize, units: usize, t: f64) -> Self {
+        Self {
+            at: Some(t),
+            ..Self::new(index, units, 0..1, 0.0)
         }
     }
 
@@ -235,7 +247,10 @@ impl Exchange {
         front: Option<&HitchMotion>,
         out: &mut impl Emit,
     ) -> Done {
-        m.begin_stage(self.stage, self.h);
+        match self.at {
+            Some(t) => m.begin_interpolated(t)?,
+            None => m.begin_stage(self.stage, self.h),
+        }
         let rear = m.forward(front)?;
         if !self.has_behind() {
             return self.backward(m, None, out);

@@ -51,6 +51,12 @@ pub struct Member {
     memory: Memory,
     /// The rear hitch motion of the latest forward pass.
     rear: Option<HitchMotion>,
+    /// An evaluation at an output instant inside the last step ([`Member::begin_interpolated`]):
+    /// its time, its state from the dense output, and its rate (kept apart from the
+    /// stages, whose first holds the rate at the committed state).
+    observing: Option<f64>,
+    y_obs: Vec<f64>,
+    rate_obs: Vec<f64>,
 }
 
 impl Member {
@@ -82,6 +88,9 @@ impl Member {
             sub: None,
             memory: Memory::default(),
             rear: None,
+            observing: None,
+            y_obs: Vec::new(),
+            rate_obs: Vec::new(),
         })
     }
 
@@ -165,6 +174,34 @@ impl Member {
     pub fn begin_stage(&mut self, s: usize, h: f64) {
         self.stage = s;
         self.h = h;
+        self.observing = None;
+    }
+
+    /// Select an evaluation at time `t` inside the last accepted step, its state from
+    /// the method's dense output (an output instant the step passed over).
+    pub fn begin_interpolated(&mut self, t: f64) -> Result<(), DynamicsError> {
+        let tab = self.method.tableau();
+        let h = self.integ.last_h().ok_or_else(|| {
+            DynamicsError::Chain(format!(
+                "no step with dense output to interpolate at t = {t} s"
+            ))
+        })?;
+        let theta = 1.0 - (self.t - t) / h;
+        if !(0.0..=1.0).contains(&theta) {
+            return Err(DynamicsError::Chain(format!(
+                "t = {t} s lies outside the last step ({} to {} s)",
+                self.t - h,
+                self.t
+            )));
+        }
+        let n = self.integ.state().len();
+        self.y_obs.resize(n, 0.0);
+        self.rate_obs.resize(n, 0.0);
+        self.integ.dense(tab, theta, &mut self.y_obs);
+        self.stage = 0;
+        self.h = 0.0;
+        self.observing = Some(t);
+        Ok(())
     }
 
     /// Pass 1 of the selected stage.
@@ -173,9 +210,13 @@ impl Member {
         front: Option<&HitchMotion>,
     ) -> Result<Option<HitchMotion>, DynamicsError> {
         let tab = self.method.tableau();
-        let t = self.t + tab.c[self.stage] * self.h;
-        let y = self.integ.stage_state(tab, self.stage, self.h);
-        let rear = self.link.forward(t, y, front)?;
+        let rear = if let Some(t) = self.observing {
+            self.link.forward(t, &self.y_obs, front)?
+        } else {
+            let t = self.t + tab.c[self.stage] * self.h;
+            let y = self.integ.stage_state(tab, self.stage, self.h);
+            self.link.forward(t, y, front)?
+        };
         self.rear = rear;
         Ok(rear)
     }
@@ -185,7 +226,7 @@ impl Member {
         &mut self,
         rear: Option<&HitchLoad>,
     ) -> Result<Option<HitchLoad>, DynamicsError> {
-        if let (Some(_), 0, Some(load)) = (self.sub, self.stage, rear) {
+        if let (Some(_), 0, None, Some(load)) = (self.sub, self.stage, self.observing, rear) {
             self.memory.record(self.t, *load);
         }
         self.link.backward(rear)
@@ -193,6 +234,10 @@ impl Member {
 
     /// Pass 3 of the selected stage: stores the stage's rate.
     pub fn solve(&mut self, a_front: Option<&Vector3<f64>>) -> Vector3<f64> {
+        if self.observing.is_some() {
+            self.at_committed = false;
+            return self.link.solve(a_front, &mut self.rate_obs);
+        }
         let a = self.link.solve(a_front, self.integ.stage_rate(self.stage));
         self.at_committed = self.stage == 0;
         if self.sub.is_some() && self.stage == 0 {
@@ -221,6 +266,9 @@ impl Member {
 
     /// Observables at the committed state (after an evaluation there).
     pub fn observe(&self) -> UnitSample {
+        if self.observing.is_some() {
+            return self.link.observe(&self.y_obs);
+        }
         debug_assert!(self.at_committed);
         self.link.observe(self.integ.state())
     }

@@ -175,6 +175,17 @@ impl Train {
         Ok(())
     }
 
+    /// Observables of every unit at time `t` inside the last accepted step, from the
+    /// method's dense output (an output instant the step passed over).
+    pub fn samples_at(&mut self, t: f64) -> Result<Vec<UnitSample>, DynamicsError> {
+        let n = self.members.len();
+        self.exchanges.clear();
+        self.exchanges
+            .extend((0..n).map(|i| Exchange::interpolated(i, n, t)));
+        self.deliver()?;
+        Ok(self.members.iter().map(Member::observe).collect())
+    }
+
     /// Observables of every unit at the committed state.
     pub fn samples(&mut self) -> Result<Vec<UnitSample>, DynamicsError> {
         self.evaluate()?;

@@ -33,6 +33,8 @@ pub struct Tableau {
     pub fsal: bool,
     /// Order of the solution, and of the error estimate's exponent.
     pub order: u32,
+    /// Weights d_j of the dense output's last term, if the method has one.
+    pub dense: Option<&'static [f64]>,
 }
 
 impl Tableau {
@@ -49,6 +51,7 @@ pub static RK4: Tableau = Tableau {
     e: None,
     fsal: false,
     order: 4,
+    dense: None,
 };
 
 /// Weights of Dormand–Prince's 5th-order solution, also the last row of its `a`.
@@ -98,6 +101,16 @@ pub static DOPRI5: Tableau = Tableau {
     ]),
     fsal: true,
     order: 5,
+    // Hairer's DOPRI5 (dense output coefficients d1 … d7).
+    dense: Some(&[
+        -12715105075.0 / 11282082432.0,
+        0.0,
+        87487479700.0 / 32700410799.0,
+        -10690763975.0 / 1880347072.0,
+        701980252875.0 / 199316789632.0,
+        -1453857185.0 / 822651844.0,
+        69997945.0 / 29380423.0,
+    ]),
 };
 
 impl Method {
@@ -117,6 +130,9 @@ pub struct UnitIntegrator {
     k: Vec<Vec<f64>>,
     /// Whether k[0] holds the rate at the current state (FSAL, or an output evaluation).
     k0_valid: bool,
+    /// The last accepted step of a method with dense output: the state before it and
+    /// its size (its stage rates are still in `k` until the next step).
+    before: Option<(Vec<f64>, f64)>,
 }
 
 /// A unit's contribution to the global error norm: Σ (err_i / sc_i)² over n components.
@@ -144,6 +160,7 @@ impl UnitIntegrator {
             y,
             k: vec![vec![0.0; n]; stages],
             k0_valid: false,
+            before: None,
         }
     }
 
@@ -194,6 +211,9 @@ impl UnitIntegrator {
     pub fn stage_rate(&mut self, s: usize) -> &mut [f64] {
         if s == 0 {
             self.k0_valid = true;
+        } else {
+            // A new step's stages: the last step's dense output is gone.
+            self.before = None;
         }
         &mut self.k[s]
     }
@@ -227,9 +247,12 @@ impl UnitIntegrator {
         if tab.fsal {
             // The last stage was evaluated at the new state.
             let ys = self.stage_state_owned(tab, last, h);
-            self.y = ys;
+            let old = std::mem::replace(&mut self.y, ys);
             self.k.swap(0, last);
             self.k0_valid = true;
+            if tab.dense.is_some() {
+                self.before = Some((old, h));
+            }
         } else {
             for (j, &b) in tab.b.iter().enumerate() {
                 for (y, k) in self.y.iter_mut().zip(&self.k[j]) {
@@ -242,6 +265,36 @@ impl UnitIntegrator {
 
     fn stage_state_owned(&mut self, tab: &Tableau, s: usize, h: f64) -> Vec<f64> {
         self.stage_state(tab, s, h).to_vec()
+    }
+
+    /// The size of the last accepted step, while its dense output is at hand (until the
+    /// next step's stages overwrite its rates).
+    pub fn last_h(&self) -> Option<f64> {
+        self.before.as_ref().map(|(_, h)| *h)
+    }
+
+    /// Dense output of the last accepted step at θ ∈ [0, 1] of it, into `out`: Dormand and
+    /// Prince's continuous extension of order 4 (Hairer I, §II.6, and the coefficients of
+    /// Hairer's DOPRI5 code), y(θ) = y0 + θ(Δ + (1 − θ)(B + θ(Δ − h k7 − B + (1 − θ) R)))
+    /// with Δ = y1 − y0, B = h k1 − Δ, R = h Σ d_j k_j. None without one.
+    pub fn dense(&self, tab: &Tableau, theta: f64, out: &mut [f64]) -> Option<()> {
+        let (y0, h) = self.before.as_ref()?;
+        let d = tab.dense?;
+        let last = tab.stages() - 1;
+        // After the step k[0] holds k7 (the rate at the new state) and k[last] k1.
+        let k = |j: usize, i: usize| match j {
+            0 => self.k[last][i],
+            j if j == last => self.k[0][i],
+            j => self.k[j][i],
+        };
+        for (i, o) in out.iter_mut().enumerate() {
+            let delta = self.y[i] - y0[i];
+            let b = h * k(0, i) - delta;
+            let c = delta - h * k(last, i) - b;
+            let r: f64 = h * (0..=last).map(|j| d[j] * k(j, i)).sum::<f64>();
+            *o = y0[i] + theta * (delta + (1.0 - theta) * (b + theta * (c + (1.0 - theta) * r)));
+        }
+        Some(())
     }
 }
 

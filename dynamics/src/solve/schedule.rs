@@ -265,12 +265,15 @@ pub struct PlannerState {
 }
 
 /// Where the run stands after an attempted step.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Progress {
     /// Committed time [s].
     pub t: f64,
     /// Whether an output row is due at this time.
     pub output: bool,
+    /// Output instants the step passed over (adaptive steps), by number: their rows come
+    /// from the dense output at [`Planner::output_time`].
+    pub passed: std::ops::Range<u64>,
 }
 
 impl Planner {
@@ -369,18 +372,19 @@ impl Planner {
                 step
             }
             None => {
-                let t_out = self.next_output_time();
                 if self.t >= s.duration * (1.0 - 1e-12) {
                     return None;
                 }
-                self.h.min(t_out - self.t)
+                // Output instants do not cut the step (dense output); the end does.
+                self.h.min(s.duration - self.t)
             }
         };
         Some(self.attempt)
     }
 
-    fn next_output_time(&self) -> f64 {
-        ((self.outputs + 1) as f64 * self.schedule.output_interval).min(self.schedule.duration)
+    /// The time of output instant `k` (1, 2, …; the last is the end of the run) [s].
+    pub fn output_time(&self, k: u64) -> f64 {
+        (k as f64 * self.schedule.output_interval).min(self.schedule.duration)
     }
 
     /// Record the outcome of the attempted step.
@@ -393,6 +397,7 @@ impl Planner {
                     t: self.t,
                     output: self.steps.is_multiple_of(self.stride)
                         || self.steps == self.total_steps,
+                    passed: 0..0,
                 }
             }
             None => {
@@ -401,21 +406,28 @@ impl Planner {
                     return Progress {
                         t: self.t,
                         output: false,
+                        passed: 0..0,
                     };
                 }
                 self.steps += 1;
-                let t_out = self.next_output_time();
-                // Landed also when the sum rounds onto (or past) the output time, so
-                // the next attempt is never a step of zero or less.
-                let landed = self.attempt >= t_out - self.t || self.t + self.attempt >= t_out;
-                self.t = if landed { t_out } else { self.t + self.attempt };
+                let end = self.schedule.duration;
+                // Landed also when the sum rounds onto (or past) the end, so the next
+                // attempt is never a step of zero or less.
+                let landed = self.attempt >= end - self.t || self.t + self.attempt >= end;
+                self.t = if landed { end } else { self.t + self.attempt };
                 self.h = decision.h_next;
-                if landed {
-                    self.outputs += 1;
+                // The output instants inside the step, then whether one falls on its end.
+                let first = self.outputs + 1;
+                let mut k = first;
+                while self.output_time(k) < self.t {
+                    k += 1;
                 }
+                let output = self.output_time(k) == self.t;
+                self.outputs = if output { k } else { k - 1 };
                 Progress {
                     t: self.t,
-                    output: landed,
+                    output,
+                    passed: first..k,
                 }
             }
         }

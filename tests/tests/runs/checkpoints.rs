@@ -71,6 +71,9 @@ impl Engine for FailsAt {
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         self.inner.samples()
     }
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>> {
+        self.inner.samples_at(t)
+    }
     fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
         self.inner.snapshot()
     }

@@ -446,7 +446,10 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
                     &o.keys.control(),
                     Sender::Coordinator,
                     n,
-                    Body::Observe { t: 7.3 },
+                    Body::Observe {
+                        t: 7.3,
+                        dense: false,
+                    },
                 );
             }),
             Expect::Stopped(&["did not send", "two different", "outside the run"]),
