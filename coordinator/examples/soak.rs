@@ -131,6 +131,7 @@ fn main() -> anyhow::Result<()> {
         rerun: args.rerun.clone(),
         plots: true,
         quiet: true,
+        live: Default::default(),
     };
     println!(
         "{}: {} s simulated, rerun {:?}, into {}",

@@ -16,6 +16,7 @@ pub mod sweep;
 
 pub use run::checkpoint::Checkpoint;
 pub use run::drive::{drive, Engine, Failed, Report};
+pub use run::live::LiveOptions;
 pub use run::lockstep::{self, Lockstep};
 pub use run::{
     resume, run, run_dir, run_from, run_with, Extras, How, InProcess, NetOptions, RunOptions,

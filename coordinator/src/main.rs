@@ -154,6 +154,24 @@ struct HowArgs {
     /// in the run, the train going back to the latest checkpoint; spawned nodes only.
     #[arg(long, value_name = "K", default_value_t = 0)]
     restart_nodes: u32,
+    /// Hold the run to F × wall clock (1: real time; default: as fast as possible);
+    /// every row then records its lateness.
+    #[arg(long, value_name = "F")]
+    pace: Option<f64>,
+    /// Publish every row on agritrain/run/<name>/state (a `live` steering law does so
+    /// by itself; docs/protocol.md, "Live input and state").
+    #[arg(long)]
+    live: bool,
+    /// Endpoint of the live session, where clients reach the live keys (default
+    /// tcp/127.0.0.1:7448).
+    #[arg(long, value_name = "ENDPOINT")]
+    live_listen: Vec<String>,
+    /// Endpoint the live session connects to (a router, or a client that listens).
+    #[arg(long, value_name = "ENDPOINT")]
+    live_connect: Vec<String>,
+    /// <name> in the live keys (default: the scenario's name).
+    #[arg(long, value_name = "NAME")]
+    live_name: Option<String>,
 }
 
 impl HowArgs {
@@ -178,7 +196,22 @@ impl HowArgs {
             max_rows,
             max_scenario_bytes,
             restart_nodes,
+            pace,
+            live,
+            live_listen,
+            live_connect,
+            live_name,
         } = self;
+        if let Some(f) = pace {
+            if !(f.is_finite() && f > 0.0 && f <= 1e6) {
+                return Err(format!(
+                    "--pace {f}: the pace must be a number above 0 and at most 1e6 (1 is real time)"
+                ));
+            }
+        }
+        if let Some(n) = &live_name {
+            net::live::check_name(n).map_err(|e| format!("--live-name: {e}"))?;
+        }
         let lease = lease
             .map(net::lease)
             .transpose()
@@ -260,6 +293,13 @@ impl HowArgs {
                 max_scenario_bytes,
             },
             restart_nodes,
+            live: coordinator::LiveOptions {
+                pace,
+                publish: live,
+                listen: live_listen,
+                connect: live_connect,
+                name: live_name,
+            },
         })
     }
 }

@@ -13,6 +13,7 @@ mod drops;
 mod edge;
 mod id;
 mod inbox;
+pub mod live;
 mod publish;
 pub mod secure;
 mod session;

@@ -174,7 +174,16 @@ mod tests {
     use proto::{Body, Envelope, Place, RunId, Sender};
 
     fn step(n: u64, h: f64) -> (Envelope, Vec<u8>) {
-        let e = Envelope::new(RunId(1), Sender::Coordinator, n, Body::Step { t: 0.0, h });
+        let e = Envelope::new(
+            RunId(1),
+            Sender::Coordinator,
+            n,
+            Body::Step {
+                t: 0.0,
+                h,
+                steer: None,
+            },
+        );
         let b = proto::encode(&e);
         (e, b)
     }

@@ -496,9 +496,12 @@ impl Node {
             ];
             let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
-                Body::Step { t, h } => {
+                Body::Step { t, h, steer } => {
                     self.latest = next;
                     self.member.set_time(t);
+                    if let Some(angle) = steer {
+                        self.member.set_live_steering(angle)?;
+                    }
                     let (i, n) = (self.index as usize, self.units as usize);
                     let x = if self.alone {
                         Exchange::alone(i, n, self.member.macro_stages(), h)
@@ -528,8 +531,11 @@ impl Node {
                     }
                     self.step = next;
                 }
-                Body::Observe { t } => {
+                Body::Observe { t, steer } => {
                     self.member.set_time(t);
+                    if let Some(angle) = steer {
+                        self.member.set_live_steering(angle)?;
+                    }
                     if self.member.needs_evaluation() {
                         let x = Exchange::new(self.index as usize, self.units as usize, 0..1, 0.0);
                         self.exchange(self.step, x, Evaluation::Observe)?;

@@ -155,8 +155,23 @@ mod tests {
                     load,
                 },
             ),
-            env(Sender::Coordinator, 7, Body::Step { t: 0.07, h: 0.01 }),
-            env(Sender::Coordinator, 7, Body::Observe { t: 0.07 }),
+            env(
+                Sender::Coordinator,
+                7,
+                Body::Step {
+                    t: 0.07,
+                    h: 0.01,
+                    steer: Some(0.1),
+                },
+            ),
+            env(
+                Sender::Coordinator,
+                7,
+                Body::Observe {
+                    t: 0.07,
+                    steer: None,
+                },
+            ),
             env(Sender::Coordinator, 7, Body::Commit { accept: false }),
             env(
                 Sender::Coordinator,

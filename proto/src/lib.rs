@@ -25,4 +25,6 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 2: wire types of proto's own, the stage an enum in hitch messages, `Done` without state.
 /// 3: the claim step (`Claim`, `Claimed`, `Refused`, `Configure.proof`) and `Bye`.
 /// 4: checkpoints (`Snapshot`, `Saved`, `Configure.rate`).
-pub const PROTOCOL_VERSION: u16 = 5;
+/// 5: macro coupling (`Track`, `Configure.memory`, `Saved.memory`).
+/// 6: the live steering value in `Step` and `Observe` (`steer`).
+pub const PROTOCOL_VERSION: u16 = 6;

@@ -134,14 +134,18 @@ pub enum Body {
     /// The unit's configuration, once the node has answered the claim.
     Configure(Box<Configure>),
     // coordinator → all nodes (control key)
-    /// Take one step of size h [s] from the committed state at time t [s].
+    /// Take one step of size h [s] from the committed state at time t [s]. `steer`:
+    /// the live steering value in force [rad] (law `live`), held over the step.
     Step {
         t: f64,
         h: f64,
+        steer: Option<f64>,
     },
-    /// Evaluate at the committed state at time t [s] and report a sample.
+    /// Evaluate at the committed state at time t [s] and report a sample; `steer` as
+    /// in `Step`.
     Observe {
         t: f64,
+        steer: Option<f64>,
     },
     /// Adaptive methods: accept or reject the step just computed.
     Commit {

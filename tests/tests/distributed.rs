@@ -36,6 +36,10 @@ mod macro_step;
 #[path = "coupling/delayed.rs"]
 mod delayed;
 
+/// A Python client steering a paced run through the live key.
+#[path = "live/python.rs"]
+mod live;
+
 /// Node threads, each with its own session, serving the given roles.
 fn start_nodes(endpoint: &str, roles: &[Role]) -> Vec<JoinHandle<anyhow::Result<()>>> {
     start_nodes_with(endpoint, roles, &net::RunToken::none())
@@ -271,7 +275,11 @@ fn jammed_run_changes_nothing(path: &Path, dir: &Path) {
                     foreign,
                     proto::Sender::Coordinator,
                     1,
-                    proto::Body::Step { t: 0.0, h: 1.0 },
+                    proto::Body::Step {
+                        t: 0.0,
+                        h: 1.0,
+                        steer: None,
+                    },
                 );
                 let mut other_version = proto::encode(&env);
                 other_version[2] = 99;

@@ -21,6 +21,10 @@ mod checkpoints;
 #[path = "runs/sweeps.rs"]
 mod sweeps;
 
+/// Pacing, live input and its faults, in process.
+#[path = "runs/live.rs"]
+mod live;
+
 /// A quiet in-process run of a scenario file into `out`, without a recording.
 fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {

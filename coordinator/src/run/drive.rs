@@ -4,6 +4,7 @@
 
 use super::checkpoint::Checkpoint;
 use super::keeper::{At, Keeper};
+use super::pace::Clock;
 use crate::sinks::{Columns, Outputs, Row, Rows, Sink};
 use dynamics::{Decision, MemberState, Planner, Schedule, UnitSample};
 use std::sync::Arc;
@@ -15,6 +16,11 @@ pub trait Engine {
     fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision>;
     /// Fix the committed time after an accepted step (exact multiples of the step).
     fn set_time(&mut self, t: f64) -> anyhow::Result<()>;
+    /// The live steering value in force from the committed state on (law `live`).
+    fn steer(&mut self, angle: f64) -> anyhow::Result<()> {
+        let _ = angle;
+        anyhow::bail!("this engine takes no live steering")
+    }
     /// Every unit's observables at the committed state.
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>>;
     /// Every unit's saved state between steps, for a checkpoint.
@@ -81,8 +87,24 @@ pub fn drive(
     engine: &mut dyn Engine,
     schedule: Schedule,
     columns: &Arc<Columns>,
+    sinks: &mut [&mut dyn Sink],
+    max_steps: u64,
+    progress: impl FnMut(f64, u64),
+) -> Result<Report, Failed> {
+    let mut clock = Clock::default();
+    drive_clocked(
+        engine, schedule, columns, sinks, max_steps, &mut clock, progress,
+    )
+}
+
+/// [`drive`] with a clock at every step boundary (a held steering table, a pace).
+pub fn drive_clocked(
+    engine: &mut dyn Engine,
+    schedule: Schedule,
+    columns: &Arc<Columns>,
     mut sinks: &mut [&mut dyn Sink],
     max_steps: u64,
+    clock: &mut Clock,
     progress: impl FnMut(f64, u64),
 ) -> Result<Report, Failed> {
     let result = drive_from(
@@ -93,6 +115,7 @@ pub fn drive(
         max_steps,
         Start::Fresh,
         None,
+        clock,
         progress,
     );
     finish(result, sinks.sinks(), schedule.step)
@@ -127,7 +150,8 @@ pub fn finish(
 /// Run the schedule, making the rows of `columns`, in at most `max_steps` attempted
 /// steps (the adaptive method's count is not known before). Between steps the keeper
 /// writes the checkpoints that are due, and at a fault one of the state reached if the
-/// engine can still give it. The caller finishes the sinks.
+/// engine can still give it. At every step boundary the clock holds the run to its pace
+/// and sets the held steering value. The caller finishes the sinks.
 #[allow(clippy::too_many_arguments)]
 pub fn drive_from(
     engine: &mut dyn Engine,
@@ -137,6 +161,7 @@ pub fn drive_from(
     max_steps: u64,
     start: Start<'_>,
     mut keeper: Option<&mut Keeper>,
+    clock: &mut Clock,
     mut progress: impl FnMut(f64, u64),
 ) -> Result<Report, Failed> {
     let began = std::time::Instant::now();
@@ -174,6 +199,7 @@ pub fn drive_from(
             anyhow::Ok(())
         };
     let result = (|| -> anyhow::Result<()> {
+        make.set_lateness(clock.boundary(planner.time(), engine)?);
         if matches!(start, Start::Fresh) {
             emit(engine, sinks, &mut make, &mut rows)?;
         }
@@ -193,6 +219,9 @@ pub fn drive_from(
                 planner.time()
             );
             let before = planner.time();
+            if attempts == 1 {
+                clock.first_step(before);
+            }
             let decision = engine.step(h, &planner)?;
             let p = planner.record(decision);
             if decision.accept {
@@ -202,6 +231,7 @@ pub fn drive_from(
                 );
                 engine.set_time(p.t)?;
                 progress(p.t, planner.steps());
+                make.set_lateness(clock.boundary(p.t, engine)?);
             }
             if p.output {
                 emit(engine, sinks, &mut make, &mut rows)?;

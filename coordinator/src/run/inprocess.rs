@@ -57,6 +57,10 @@ impl Engine for InProcess {
         Ok(())
     }
 
+    fn steer(&mut self, angle: f64) -> anyhow::Result<()> {
+        Ok(self.train.set_live_steering(angle)?)
+    }
+
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         Ok(self.train.samples()?)
     }

@@ -107,6 +107,8 @@ pub struct Lockstep {
     /// The last snapshot and the step it was taken at (a second request at the same
     /// step would be a duplicate on the wire).
     saved: Option<(u64, Vec<MemberState>)>,
+    /// The live steering value in force, sent with every `Step` and `Observe`.
+    steer: Option<f64>,
 }
 
 fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
@@ -341,6 +343,7 @@ impl Lockstep {
             broken: false,
             last_command: None,
             saved: None,
+            steer: None,
             scenario: scenario.clone(),
             opts: opts.clone(),
         };
@@ -737,7 +740,11 @@ impl Drop for Lockstep {
 impl Engine for Lockstep {
     fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
         self.step += 1;
-        self.command(Body::Step { t: self.t, h })?;
+        self.command(Body::Step {
+            t: self.t,
+            h,
+            steer: self.steer,
+        })?;
         let done = self.collect(Slot::new(self.step, Place::Done))?;
         if !self.adaptive {
             return Ok(Decision {
@@ -782,6 +789,7 @@ impl Engine for Lockstep {
             saved,
         )?;
         next.node_drops = drops;
+        next.steer = self.steer;
         *self = next;
         Ok(())
     }
@@ -800,6 +808,11 @@ impl Engine for Lockstep {
 
     fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
         self.t = t;
+        Ok(())
+    }
+
+    fn steer(&mut self, angle: f64) -> anyhow::Result<()> {
+        self.steer = Some(angle);
         Ok(())
     }
 
@@ -832,7 +845,10 @@ impl Engine for Lockstep {
     }
 
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
-        self.command(Body::Observe { t: self.t })?;
+        self.command(Body::Observe {
+            t: self.t,
+            steer: self.steer,
+        })?;
         self.collect(Slot::new(self.step, Place::Sample))?
             .into_iter()
             .map(|b| match b {

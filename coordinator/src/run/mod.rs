@@ -11,7 +11,9 @@ pub mod inprocess;
 pub mod interrupt;
 pub mod keeper;
 pub mod launch;
+pub mod live;
 pub mod lockstep;
+pub mod pace;
 pub mod progress;
 pub mod secure;
 
@@ -56,6 +58,8 @@ pub struct How {
     /// How many times a lost node may be started again, the train going back to the
     /// latest checkpoint (spawned nodes only).
     pub restart_nodes: u32,
+    /// Pacing and the live keys (`--pace`, `--live…`).
+    pub live: live::LiveOptions,
 }
 
 /// Options of `coordinator run`.
@@ -123,6 +127,7 @@ fn execute(
         rerun: how.rerun.clone(),
         plots: true,
         quiet: how.quiet,
+        live: how.live.clone(),
     };
     if how.in_process {
         let mut engine = match &from {
@@ -200,7 +205,20 @@ pub fn run_from(
     restarts: u32,
 ) -> anyhow::Result<RunOutcome> {
     let quiet = extras.quiet;
-    let columns = Arc::new(Columns::new(scenario));
+    let pacer = extras
+        .live
+        .pace
+        .map(|f| pace::Pacer::new(f, scenario.schedule.step))
+        .transpose()?;
+    let columns = Arc::new(match pacer {
+        Some(_) => Columns::paced(scenario),
+        None => Columns::new(scenario),
+    });
+    let live = live::Live::open(scenario, &extras.live, quiet)?;
+    let mut clock = pace::Clock {
+        steering: live::Steerer::of(scenario, live.as_ref())?,
+        pacer,
+    };
     let (mut sinks, mut keeper) = match &from {
         None => (
             Sinks::open(scenario, &columns, dir, extras)?,
@@ -211,6 +229,9 @@ pub fn run_from(
             Keeper::resumed(scenario, dir, ck),
         ),
     };
+    if let Some(l) = &live {
+        sinks.add(Box::new(l.state_sink(&columns)?));
+    }
     let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
     let began = std::time::Instant::now();
     let mut start = from;
@@ -225,6 +246,7 @@ pub fn run_from(
             scenario.limits.max_steps,
             at,
             Some(&mut keeper),
+            &mut clock,
             |t, steps| progress.update(t, steps),
         );
         let failed = match result {
@@ -279,6 +301,20 @@ pub fn run_from(
         "restarts": keeper.restarts(),
         "resumes": keeper.resumes(),
     });
+    // Only a paced or live run has these: the summary of any other stays as it was.
+    if let Some(p) = &clock.pacer {
+        let s = p.summary();
+        if s["kept_pace"] == false && !quiet {
+            eprintln!(
+                "warning: the run did not keep pace: {} of {} step boundaries more than one step late, at worst {:.3} s",
+                s["late_steps"], s["steps"], s["max_lateness_seconds"].as_f64().unwrap_or(0.0)
+            );
+        }
+        sinks.summary.stats["pace"] = s;
+    }
+    if let Some(l) = &live {
+        sinks.summary.stats["live"] = l.summary();
+    }
     sinks.summary.save()?;
     let report = result.map_err(|f| drive::Failed {
         resume: keeper.resumable(scenario.schedule.step),

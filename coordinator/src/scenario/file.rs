@@ -1,6 +1,7 @@
 //! The scenario file's sections as written, before any check (docs/model.md §7 for the
 //! default machines the presets name).
 
+use super::HeldSteering;
 use dynamics::{ForceSwitches, LoadForecast, Method, SteerInput, Steering};
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +89,13 @@ pub(super) struct SteeringSection {
     pub offset: Option<f64>,
     /// Table: piecewise-linear through `points = [[t, ψ], …]` [s, rad].
     pub points: Option<Vec<[f64; 2]>>,
+    /// Table: `hold = true` holds the value of the last point at or before each step
+    /// boundary over the step (ψ̇ = 0), as a live run did: how one is replayed.
+    pub hold: Option<bool>,
+    /// Live: the value [rad] in force before the first input and whenever none came
+    /// within `timeout` [s of wall time].
+    pub safe: Option<f64>,
+    pub timeout: Option<f64>,
 }
 
 /// The steering laws a scenario may name.
@@ -97,6 +105,8 @@ pub(super) enum Law {
     Constant,
     Harmonic,
     Table,
+    /// The angle comes from the live input key at each step boundary (docs/protocol.md).
+    Live,
 }
 
 impl SteeringSection {
@@ -105,7 +115,8 @@ impl SteeringSection {
         let (name, wanted): (&str, &[&str]) = match self.law {
             Law::Constant => ("constant", &["angle"]),
             Law::Harmonic => ("harmonic", &["amplitude", "omega", "phase", "offset"]),
-            Law::Table => ("table", &["points"]),
+            Law::Table => ("table", &["points", "hold"]),
+            Law::Live => ("live", &["safe", "timeout"]),
         };
         let given = [
             ("angle", self.angle.is_some()),
@@ -114,6 +125,9 @@ impl SteeringSection {
             ("phase", self.phase.is_some()),
             ("offset", self.offset.is_some()),
             ("points", self.points.is_some()),
+            ("hold", self.hold.is_some()),
+            ("safe", self.safe.is_some()),
+            ("timeout", self.timeout.is_some()),
         ];
         if let Some((k, _)) = given.iter().find(|(k, on)| *on && !wanted.contains(k)) {
             return Err((
@@ -135,12 +149,40 @@ impl SteeringSection {
                 phase: self.phase.unwrap_or(0.0),
                 offset: self.offset.unwrap_or(0.0),
             },
-            Law::Table => Steering::Table {
-                points: self.points.clone().ok_or_else(|| missing("points"))?,
+            Law::Table => {
+                let points = self.points.clone().ok_or_else(|| missing("points"))?;
+                match self.held() {
+                    // The coordinator sets the value at each step boundary.
+                    Some(_) => Steering::Live {
+                        angle: points.first().map_or(0.0, |p| p[1]),
+                    },
+                    None => Steering::Table { points },
+                }
+            }
+            Law::Live => Steering::Live {
+                angle: self.safe.unwrap_or(0.0),
             },
         })
     }
+
+    /// Where the value of a law set at each step boundary comes from: the live input, or
+    /// a held table; `None` for a law of time.
+    pub fn held(&self) -> Option<HeldSteering> {
+        match self.law {
+            Law::Live => Some(HeldSteering::Input {
+                safe: self.safe.unwrap_or(0.0),
+                timeout: self.timeout.unwrap_or(DEFAULT_TIMEOUT),
+            }),
+            Law::Table if self.hold == Some(true) => Some(HeldSteering::Table {
+                points: self.points.clone().unwrap_or_default(),
+            }),
+            _ => None,
+        }
+    }
 }
+
+/// Seconds of wall time without a good live input before the safe value takes over.
+pub const DEFAULT_TIMEOUT: f64 = 1.0;
 
 /// `[output]`: output options.
 #[derive(Debug, Clone, Deserialize, Serialize, Default)]

@@ -22,8 +22,8 @@ pub use limits::Limits;
 pub use resolve::default_role;
 
 use dynamics::{
-    Coupling, ForceSwitches, LoadForecast, Schedule, Start, SteerInput, Steering, Tolerance,
-    UnitModel, UnitSpec,
+    Coupling, ForceSwitches, LoadForecast, Method, ParamError, Schedule, Start, SteerInput,
+    Steering, Tolerance, UnitModel, UnitSpec,
 };
 use places::Places;
 use proto::Role;
@@ -72,6 +72,34 @@ pub struct Scenario {
     /// its step limit.
     #[serde(default)]
     pub limits: Limits,
+    /// Where the value of a steering law set at each step boundary comes from (law
+    /// `live`, or a table with `hold = true`); `None` for a law of time.
+    #[serde(default)]
+    pub held: Option<HeldSteering>,
+}
+
+/// The source of a steering value set at each step boundary and held over the step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum HeldSteering {
+    /// The live input key (docs/protocol.md, "Live input and state"): the latest good
+    /// value, or `safe` [rad] when none came within `timeout` [s of wall time].
+    Input { safe: f64, timeout: f64 },
+    /// A held table: the value of the last point at or before the boundary (the first
+    /// point's before them all), as a live run recorded it.
+    Table { points: Vec<[f64; 2]> },
+}
+
+impl HeldSteering {
+    /// A held table's value at step boundary t; `None` for the live input.
+    pub fn table_value(&self, t: f64) -> Option<f64> {
+        match self {
+            HeldSteering::Table { points } => {
+                let i = points.partition_point(|p| p[0] <= t);
+                Some(points[i.saturating_sub(1)][1])
+            }
+            HeldSteering::Input { .. } => None,
+        }
+    }
 }
 
 impl Scenario {
@@ -137,9 +165,25 @@ impl Scenario {
             }
             (own, named) => own.or(named).unwrap_or(SteerInput::Psi),
         };
-        input
-            .validate(&steering)
-            .map_err(|p| places.problem("steering", p))?;
+        let held = file.steering.held();
+        match &held {
+            None => input.validate(&steering),
+            Some(HeldSteering::Table { points }) => input.validate(&Steering::Table {
+                points: points.clone(),
+            }),
+            Some(HeldSteering::Input { safe, timeout }) => {
+                if !(timeout.is_finite() && (0.001..=3600.0).contains(timeout)) {
+                    return Err(places.error(
+                        "steering.timeout",
+                        format!("{timeout} s: the wait for a live input must lie within 0.001 to 3600 s"),
+                    ));
+                }
+                input
+                    .validate(&Steering::Constant { angle: *safe })
+                    .map_err(|p| ParamError::new("steering.safe", p.reason))
+            }
+        }
+        .map_err(|p| places.problem("steering", p))?;
         let run = &file.run;
         let schedule = Schedule {
             method: run.integrator,
@@ -154,6 +198,15 @@ impl Scenario {
             coupling: coupling(run).map_err(|(k, r)| places.error(&format!("run.{k}"), r))?,
         };
         schedule.validate().map_err(|p| places.problem("run", p))?;
+        let every_step = run.output_interval.is_none_or(|o| o == run.step);
+        if matches!(held, Some(HeldSteering::Input { .. }))
+            && (schedule.method != Method::Rk4 || !every_step)
+        {
+            return Err(places.error(
+                "steering.law",
+                "a live value is held over each step and recorded in the row there, so that the run can be replayed: give integrator = \"rk4\" and no output_interval (or one equal to the step)",
+            ));
+        }
         limits.check(&schedule, &places, run.output_interval.is_some())?;
         let start = start::section(&file.start).map_err(|(k, r)| places.error(k, r))?;
         let set_speed = file.start.set_speed.unwrap_or(file.start.speed);
@@ -196,6 +249,7 @@ impl Scenario {
             checkpoint_every: run.checkpoint_every,
             text: text.to_string(),
             limits: *limits,
+            held,
         })
     }
 

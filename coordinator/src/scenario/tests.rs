@@ -153,7 +153,7 @@ fn roles_are_typed_and_default_by_capability() {
 #[test]
 fn shipped_scenarios_use_the_default_machines() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
-    for name in ["straight", "constant-steer", "harmonic-steer"] {
+    for name in ["straight", "constant-steer", "harmonic-steer", "live-steer"] {
         let s = Scenario::load(&dir.join(format!("{name}.toml"))).unwrap();
         let tractor = s.units[0]
             .model
@@ -539,4 +539,48 @@ fn articulated_errors_name_their_key() {
         assert!(e.reason.contains(reason), "{extra}: {e}");
         assert!(e.line.is_some(), "{extra}: {e}");
     }
+}
+
+/// The `live` law and held tables: the model holds a value the coordinator sets; its
+/// keys are checked and named.
+#[test]
+fn live_and_held_laws_are_checked() {
+    let live = |keys: &str| BASE.replace("law = \"constant\"\nangle = 0.0", keys);
+    let s = parse(&live("law = \"live\"\nsafe = 0.05\ntimeout = 0.3")).unwrap();
+    assert_eq!(
+        s.held,
+        Some(HeldSteering::Input {
+            safe: 0.05,
+            timeout: 0.3
+        })
+    );
+    assert_eq!(
+        s.units[0].model.as_tractor().unwrap().steering,
+        Steering::Live { angle: 0.05 }
+    );
+    let s = parse(&live(
+        "law = \"table\"\nhold = true\npoints = [[0.0, 0.1], [0.5, -0.2]]",
+    ))
+    .unwrap();
+    let held = s.held.clone().unwrap();
+    assert_eq!(
+        [0.0, 0.49, 0.5, 9.0].map(|t| held.table_value(t).unwrap()),
+        [0.1, 0.1, -0.2, -0.2]
+    );
+    let e = parse(&live("law = \"live\"\nsafe = 1.2")).unwrap_err();
+    assert_eq!(e.key, "steering.safe", "{e}");
+    let e = parse(&live("law = \"live\"\ntimeout = -1.0")).unwrap_err();
+    assert_eq!(e.key, "steering.timeout", "{e}");
+    let e = parse(&live("law = \"live\"\nangle = 0.1")).unwrap_err();
+    assert_eq!(e.key, "steering.angle", "{e}");
+    let e = parse(&live("law = \"table\"\nhold = true\npoints = [[0.0, 1.2]]")).unwrap_err();
+    assert_eq!(e.key, "steering.points", "{e}");
+    // A live value is recorded in the row of every step, so the run can be replayed.
+    let sparse =
+        live("law = \"live\"").replace("step = 0.01", "step = 0.01\noutput_interval = 0.05");
+    let e = parse(&sparse).unwrap_err();
+    assert_eq!(e.key, "steering.law", "{e}");
+    assert!(e.reason.contains("output_interval"), "{e}");
+    let adaptive = live("law = \"live\"").replace("\"rk4\"", "\"dopri5\"");
+    assert_eq!(parse(&adaptive).unwrap_err().key, "steering.law");
 }

@@ -79,6 +79,9 @@ pub struct Columns {
     /// Power [W] and work [J] of each channel, in [`Powers::NAMES`] order.
     pub power: Vec<Col>,
     pub work: Vec<Col>,
+    /// A paced run's lateness, wall time minus paced time [s] (the last column; absent
+    /// from a run as fast as possible, whose files stay as they were).
+    pub lateness: Option<Col>,
 }
 
 /// Builds the table column by column.
@@ -165,6 +168,15 @@ impl Builder {
 impl Columns {
     /// The columns of a scenario's train (see the README for their meaning).
     pub fn new(scenario: &Scenario) -> Columns {
+        Self::build(scenario, false)
+    }
+
+    /// The columns of a paced run: [`Columns::new`]'s and `lateness` [s].
+    pub fn paced(scenario: &Scenario) -> Columns {
+        Self::build(scenario, true)
+    }
+
+    fn build(scenario: &Scenario, paced: bool) -> Columns {
         let mut b = Builder::default();
         let time = b.unit("time".into(), "s", 0, |s| s.t);
         let input = scenario.steer_input().name();
@@ -224,6 +236,7 @@ impl Columns {
             spring,
             balance: b.total("energy.balance", "J", |t| t.balance),
         };
+        let lateness = paced.then(|| b.total("lateness", "s", |t| t.lateness));
         Columns {
             columns: b.columns,
             time,
@@ -233,6 +246,7 @@ impl Columns {
             energy,
             power,
             work,
+            lateness,
         }
     }
 

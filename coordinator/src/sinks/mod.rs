@@ -35,6 +35,8 @@ pub struct Extras {
     pub plots: bool,
     /// No progress bar and no closing line.
     pub quiet: bool,
+    /// Pacing and the live keys (`--pace`, `--live…`).
+    pub live: crate::run::live::LiveOptions,
 }
 
 impl Extras {
@@ -44,6 +46,7 @@ impl Extras {
             rerun: RerunTarget::Off,
             plots: false,
             quiet: true,
+            live: Default::default(),
         }
     }
 }
@@ -55,6 +58,8 @@ pub struct Sinks {
     csv: CsvSink,
     plots: Option<PlotSink>,
     rerun: Option<RerunSink>,
+    /// Sinks the run adds besides (the live state).
+    extra: Vec<Box<dyn Sink>>,
 }
 
 /// What a checkpoint holds of the sinks.
@@ -78,6 +83,7 @@ impl Sinks {
             plots: extras.plots.then(|| PlotSink::new(scenario, columns, dir)),
             rerun: RerunSink::new(&extras.rerun, scenario, columns, dir)?,
             summary: Summary::new(&dir.join("summary.json"), scenario, columns),
+            extra: Vec::new(),
         })
     }
 
@@ -106,7 +112,13 @@ impl Sinks {
             plots,
             rerun: RerunSink::continuing(&extras.rerun, scenario, columns, dir, ck.rows)?,
             summary,
+            extra: Vec::new(),
         })
+    }
+
+    /// One more sink, after the others.
+    pub fn add(&mut self, sink: Box<dyn Sink>) {
+        self.extra.push(sink);
     }
 
     /// Back to a checkpoint of this run (a restart): the rows after it are written again.
@@ -139,6 +151,9 @@ impl Sinks {
         }
         if let Some(r) = &mut self.rerun {
             all.push(r);
+        }
+        for e in &mut self.extra {
+            all.push(&mut **e);
         }
         all.push(&mut self.summary);
         all

@@ -27,6 +27,8 @@ pub struct Totals {
     pub work: [f64; CHANNELS],
     /// E(t) − E(0) − Σ work [J]: zero up to the integration error.
     pub balance: f64,
+    /// Wall time minus paced time at this instant [s] (a paced run's `lateness`).
+    pub lateness: f64,
 }
 
 impl Totals {
@@ -52,6 +54,7 @@ impl Totals {
             power,
             work,
             balance: energy - e0 - total_work,
+            lateness: 0.0,
         }
     }
 }
@@ -91,16 +94,31 @@ impl std::ops::Index<Col> for Row {
 pub struct Rows {
     columns: Arc<Columns>,
     e0: Option<f64>,
+    /// The lateness of the next row (paced runs).
+    lateness: f64,
 }
 
 impl Rows {
     pub fn new(columns: Arc<Columns>) -> Rows {
-        Rows { columns, e0: None }
+        Rows {
+            columns,
+            e0: None,
+            lateness: 0.0,
+        }
     }
 
     /// Continue a run whose first row had total energy `e0` (a checkpoint's).
     pub fn continuing(columns: Arc<Columns>, e0: Option<f64>) -> Rows {
-        Rows { columns, e0 }
+        Rows {
+            columns,
+            e0,
+            lateness: 0.0,
+        }
+    }
+
+    /// The lateness of the rows from now on, if the run is paced.
+    pub fn set_lateness(&mut self, lateness: Option<f64>) {
+        self.lateness = lateness.unwrap_or(0.0);
     }
 
     /// E(0), once the first row is made.
@@ -112,7 +130,8 @@ impl Rows {
     /// not fit the table.
     pub fn row(&mut self, samples: Vec<UnitSample>) -> anyhow::Result<Row> {
         self.columns.check(&samples)?;
-        let totals = Totals::new(&samples, self.e0);
+        let mut totals = Totals::new(&samples, self.e0);
+        totals.lateness = self.lateness;
         let e0 = *self.e0.get_or_insert(totals.energy);
         let values = self.columns.values(&samples, &totals);
         Ok(Row {

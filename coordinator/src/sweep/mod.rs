@@ -169,12 +169,17 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
     if let Some(c) = &mut csv {
         sinks.push(c);
     }
-    let result = crate::run::drive::drive(
+    let mut clock = crate::run::pace::Clock {
+        steering: crate::run::live::Steerer::of(&s, None)?,
+        pacer: None,
+    };
+    let result = crate::run::drive::drive_clocked(
         &mut engine,
         s.schedule,
         &columns,
         &mut sinks,
         s.limits.max_steps,
+        &mut clock,
         |_, _| {},
     );
     drop(sinks);

@@ -109,6 +109,11 @@ impl Link {
         &self.unit
     }
 
+    /// The unit, to set a live steering value between evaluations.
+    pub(crate) fn unit_mut(&mut self) -> &mut UnitModel {
+        &mut self.unit
+    }
+
     pub fn forces(&self) -> &ForceSwitches {
         &self.forces
     }

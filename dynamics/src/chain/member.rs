@@ -51,6 +51,8 @@ pub struct Member {
     memory: Memory,
     /// The rear hitch motion of the latest forward pass.
     rear: Option<HitchMotion>,
+    /// The live steering value in force (its bits), once one was set.
+    live: Option<u64>,
 }
 
 impl Member {
@@ -82,6 +84,7 @@ impl Member {
             sub: None,
             memory: Memory::default(),
             rear: None,
+            live: None,
         })
     }
 
@@ -112,6 +115,30 @@ impl Member {
         }
         me.memory = Memory::from_slice(&saved.memory)?;
         Ok(me)
+    }
+
+    /// The live steering value in force from now on (between steps; law `live`). Every
+    /// member of the train is given it: when it changes, all forget their rate at the
+    /// committed state alike (it was evaluated with the old value). The leader's law
+    /// must be `live`.
+    pub fn set_live_steering(&mut self, angle: f64) -> Result<(), DynamicsError> {
+        if self.live == Some(angle.to_bits()) {
+            return Ok(());
+        }
+        if let Some(law) = self.link.unit_mut().steering_mut() {
+            if !law.set_live(angle) {
+                return Err(DynamicsError::Chain(format!(
+                    "a live steering value for a tractor whose law is {law:?}"
+                )));
+            }
+        }
+        self.live = Some(angle.to_bits());
+        if self.integ.has_rate() || self.at_committed {
+            let y = self.integ.state().to_vec();
+            self.integ = UnitIntegrator::resumed(y, None, self.method.tableau().stages());
+            self.at_committed = false;
+        }
+        Ok(())
     }
 
     /// What the next step needs of this member (between steps only).

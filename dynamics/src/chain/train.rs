@@ -223,6 +223,14 @@ impl Train {
         })
     }
 
+    /// The live steering value in force from the committed state on (law `live`),
+    /// given to every member as a node of the distributed run is given it.
+    pub fn set_live_steering(&mut self, angle: f64) -> Result<(), DynamicsError> {
+        self.members
+            .iter_mut()
+            .try_for_each(|m| m.set_live_steering(angle))
+    }
+
     /// Set the committed time exactly (avoids drift of t = Σ h in fixed-step runs).
     pub fn set_time(&mut self, t: f64) {
         for m in &mut self.members {

@@ -116,6 +116,15 @@ impl UnitModel {
         }
     }
 
+    /// The steering law of a unit that leads (set from outside when it is `live`).
+    pub fn steering_mut(&mut self) -> Option<&mut Steering> {
+        match self {
+            UnitModel::Tractor(t) => Some(&mut t.steering),
+            UnitModel::Articulated(a) => Some(&mut a.steering),
+            UnitModel::Trailer(_) => None,
+        }
+    }
+
     /// The angle its steering law prescribes, if it leads: ψ or θ.
     pub fn steered_by(&self) -> Option<SteerInput> {
         match self {

@@ -21,16 +21,30 @@ pub enum Steering {
     },
     /// Piecewise-linear through (t, ψ) points, held constant outside the table.
     Table { points: Vec<[f64; 2]> },
+    /// ψ = angle, set from outside at each step boundary and held over the step (ψ̇ = 0):
+    /// a live input, or a held table replaying one (the coordinator sets it).
+    Live { angle: f64 },
 }
 
 impl Steering {
     /// Straight ahead.
     pub const STRAIGHT: Steering = Steering::Constant { angle: 0.0 };
 
+    /// Set the angle of a [`Steering::Live`] law; false (and no change) for any other.
+    pub fn set_live(&mut self, value: f64) -> bool {
+        match self {
+            Steering::Live { angle } => {
+                *angle = value;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// ψ(t).
     pub fn angle<T: Scalar>(&self, t: T) -> T {
         match self {
-            Steering::Constant { angle } => T::c(*angle),
+            Steering::Constant { angle } | Steering::Live { angle } => T::c(*angle),
             Steering::Harmonic {
                 amplitude,
                 omega,
@@ -52,7 +66,7 @@ impl Steering {
     /// ψ̇(t). For a table the slope of the segment (ψ̈ is then zero between breakpoints).
     pub fn rate<T: Scalar>(&self, t: T) -> T {
         match self {
-            Steering::Constant { .. } => T::zero(),
+            Steering::Constant { .. } | Steering::Live { .. } => T::zero(),
             Steering::Harmonic {
                 amplitude,
                 omega,
@@ -74,7 +88,7 @@ impl Steering {
     /// The largest |ψ| the law ever reaches, for validation.
     pub fn max_abs_angle(&self) -> f64 {
         match self {
-            Steering::Constant { angle } => angle.abs(),
+            Steering::Constant { angle } | Steering::Live { angle } => angle.abs(),
             Steering::Harmonic {
                 amplitude, offset, ..
             } => offset.abs() + amplitude.abs(),
@@ -95,7 +109,7 @@ impl Steering {
             |key: &str, reason: String| Err(ParamError::new(format!("steering.{key}"), reason));
         let non_finite = "steering values must be finite numbers".to_string();
         let limit_key = match self {
-            Steering::Constant { angle } => {
+            Steering::Constant { angle } | Steering::Live { angle } => {
                 if !angle.is_finite() {
                     return bad("angle", non_finite);
                 }

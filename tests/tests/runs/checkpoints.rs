@@ -133,6 +133,7 @@ fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
                     rerun: RerunTarget::Off,
                     plots: true,
                     quiet: true,
+                    live: Default::default(),
                 };
                 coordinator::run_with(&s, &out, &mut engine, &extras).unwrap_err()
             }

@@ -324,7 +324,11 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
                             RunId(round),
                             Sender::Coordinator,
                             1,
-                            Body::Step { t: 0.0, h: 1.0 },
+                            Body::Step {
+                                t: 0.0,
+                                h: 1.0,
+                                steer: None,
+                            },
                         );
                         o.put(k, proto::encode(&other));
                     }
@@ -446,7 +450,10 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
                     &o.keys.control(),
                     Sender::Coordinator,
                     n,
-                    Body::Observe { t: 7.3 },
+                    Body::Observe {
+                        t: 7.3,
+                        steer: None,
+                    },
                 );
             }),
             Expect::Stopped(&["did not send", "two different", "outside the run"]),
@@ -459,7 +466,11 @@ fn attacks() -> Vec<(&'static str, Attack, Expect)> {
                     &o.keys.control(),
                     Sender::Coordinator,
                     n + 1,
-                    Body::Step { t: 0.3, h: 0.02 },
+                    Body::Step {
+                        t: 0.3,
+                        h: 0.02,
+                        steer: None,
+                    },
                 );
             }),
             Expect::Stopped(&["did not send", "two different", "outside the run"]),
