@@ -221,7 +221,7 @@ impl Steerer {
             Some(HeldSteering::Input { safe, timeout }) => {
                 let live = live.and_then(|l| Some((l, l.input.as_ref()?)));
                 let Some((live, (state, _))) = live else {
-                    anyhow::bail!("steering law `live` needs the live session (docs/protocol.md)")
+                    anyhow::bail!("steering law `live` takes its input on the live session, which a sweep has not (a held table, law = \"table\" with hold = true, can replay a live run)")
                 };
                 Some(Steerer::Input {
                     state: Arc::clone(state),

@@ -170,7 +170,7 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
         sinks.push(c);
     }
     let mut clock = crate::run::pace::Clock {
-        steering: crate::run::live::Steerer::of(&s, None)?,
+        steering: crate::run::live::Steerer::of(s, None)?,
         pacer: None,
     };
     let result = crate::run::drive::drive_clocked(
