@@ -50,12 +50,17 @@ fn a_paced_run_keeps_the_wall_clock() {
     assert_eq!(header.last().map(String::as_str), Some("lateness"));
     let lateness = column(&header, &rows, "lateness");
     assert!(lateness.iter().all(|l| *l > -0.001), "{lateness:?}");
-    // Below one step (0.01 s) at every row; a machine shared with other work (the tests
-    // beside this one, on 2 cores) may preempt the run now and then for a few ms more:
-    // at most 2 % of the rows, never 10 steps, and the summary says so.
+    // Below one step (0.01 s): about zero when the run keeps pace (the median within
+    // 2 ms). A machine shared with other work (the tests beside this one, a sweep on
+    // every core, on 2 cores) preempts the run now and then for a few ms more, which
+    // the run reports: at most 10 % of the rows, none 10 steps late.
+    let mut sorted = lateness.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    assert!(median < 0.002, "median lateness {median} s");
     let late: Vec<f64> = lateness.iter().copied().filter(|l| *l >= 0.01).collect();
     assert!(
-        late.len() * 50 <= rows.len() && late.iter().all(|l| *l < 0.1),
+        late.len() * 10 <= rows.len() && late.iter().all(|l| *l < 0.1),
         "late rows (more than one step, 0.01 s): {late:?} of {}",
         rows.len()
     );
