@@ -200,11 +200,13 @@ impl Scenario {
         schedule.validate().map_err(|p| places.problem("run", p))?;
         let every_step = run.output_interval.is_none_or(|o| o == run.step);
         if matches!(held, Some(HeldSteering::Input { .. }))
-            && (schedule.method != Method::Rk4 || !every_step)
+            && (schedule.method != Method::Rk4
+                || !every_step
+                || schedule.coupling != Coupling::Exact)
         {
             return Err(places.error(
                 "steering.law",
-                "a live value is held over each step and recorded in the row there, so that the run can be replayed: give integrator = \"rk4\" and no output_interval (or one equal to the step)",
+                "a live value is held over each step and recorded in the row there, so that the run can be replayed: give integrator = \"rk4\", the exact coupling and no output_interval (or one equal to the step)",
             ));
         }
         limits.check(&schedule, &places, run.output_interval.is_some())?;
