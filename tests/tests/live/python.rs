@@ -3,7 +3,7 @@
 //! from the recorded ψ replays the run bit for bit in process.
 
 use super::*;
-use std::io::BufRead;
+use std::io::{BufRead, Write};
 use std::process::{Command, Stdio};
 
 /// Why the Python client cannot run here, if it cannot.
@@ -52,7 +52,11 @@ fn replay_scenario(live: &str, csv: &str) -> String {
 #[test]
 fn a_python_client_steers_a_paced_run_and_the_recorded_table_replays_it() {
     if let Some(why) = python_missing() {
-        eprintln!("skipped a_python_client_steers_a_paced_run…: {why}");
+        // Straight to stderr, past the test harness's capture: a skip is never silent.
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED a_python_client_steers_a_paced_run…: {why}"
+        );
         return;
     }
     let dir = scratch("live-python");
@@ -145,4 +149,30 @@ fn a_python_client_steers_a_paced_run_and_the_recorded_table_replays_it() {
             replayed[i]
         );
     }
+}
+
+/// Without Python too: a held table (the replay of a live run) distributed, its values
+/// sent in `Step` and `Observe`, equals the run in process to the bit.
+#[test]
+fn a_held_table_runs_distributed_as_in_process() {
+    let dir = scratch("held-table");
+    let live = std::fs::read_to_string(scenario("live-steer"))
+        .unwrap()
+        .replace("duration = 60.0", "duration = 1.0")
+        .replace("steady_from = 20.0", "steady_from = 0.5");
+    // A value held from 0.2 s, another from 0.53 s (between rows: held from the next
+    // step boundary on), back to straight at 0.8 s.
+    let csv = "time,psi\n0.0,0.0\n0.2,0.15\n0.53,-0.1\n0.8,0.0\n";
+    let path = dir.join("held.toml");
+    std::fs::write(&path, replay_scenario(&live, csv)).unwrap();
+    let a = run_distributed(&path, dir.join("distributed"));
+    let b = run_in_process(&path, dir.join("in-process"));
+    assert_same(&a, &b);
+    let (header, rows) = read_csv(&b.join("timeseries.csv"));
+    let psi = header.iter().position(|h| h == "psi").unwrap();
+    let at = |t: f64| rows.iter().find(|r| (r[0] - t).abs() < 1e-9).unwrap()[psi];
+    assert_eq!(
+        [at(0.1), at(0.2), at(0.5), at(0.54), at(0.9)],
+        [0.0, 0.15, 0.15, -0.1, 0.0]
+    );
 }
