@@ -136,6 +136,16 @@ fn execute(
         };
         return run_from(scenario, dir, &mut engine, &extras, from, 0);
     }
+    let live_session = how.live.publish
+        || matches!(
+            scenario.held,
+            Some(crate::scenario::HeldSteering::Input { .. })
+        );
+    if how.distributed.net.secure.is_some() && live_session {
+        eprintln!(
+            "warning: the live keys travel on a session of their own that --secure does not cover: whoever reaches the live endpoint can read the state and steer (docs/security.md)"
+        );
+    }
     anyhow::ensure!(
         how.restart_nodes == 0 || how.distributed.spawn,
         "--restart-nodes needs nodes started by the coordinator (not --no-spawn)"
