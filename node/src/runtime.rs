@@ -499,9 +499,12 @@ impl Node {
             ];
             let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
-                Body::Step { t, h } => {
+                Body::Step { t, h, steer } => {
                     self.latest = next;
                     self.member.set_time(t);
+                    if let Some(angle) = steer {
+                        self.member.set_live_steering(angle)?;
+                    }
                     let (i, n) = (self.index as usize, self.units as usize);
                     let x = if self.alone {
                         Exchange::alone(i, n, self.member.macro_stages(), h)
@@ -531,13 +534,16 @@ impl Node {
                     }
                     self.step = next;
                 }
-                Body::Observe { t, dense } if !dense || env.step == next => {
+                Body::Observe { t, dense, steer } if !dense || env.step == next => {
                     // At the step number of the step before it, or numbered as a step of
                     // its own: inside the last step (dense output), or after another.
                     let at = env.step;
                     if at == next {
                         self.latest = next;
                         self.step = next;
+                    }
+                    if let Some(angle) = steer {
+                        self.member.set_live_steering(angle)?;
                     }
                     let (i, n) = (self.index as usize, self.units as usize);
                     if dense {

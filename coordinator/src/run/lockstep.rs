@@ -109,6 +109,8 @@ pub struct Lockstep {
     /// The last snapshot and the step it was taken at (a second request at the same
     /// step would be a duplicate on the wire).
     saved: Option<(u64, Vec<MemberState>)>,
+    /// The live steering value in force, sent with every `Step` and `Observe`.
+    steer: Option<f64>,
 }
 
 fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
@@ -344,6 +346,7 @@ impl Lockstep {
             last_command: None,
             observed: None,
             saved: None,
+            steer: None,
             scenario: scenario.clone(),
             opts: opts.clone(),
         };
@@ -740,7 +743,11 @@ impl Drop for Lockstep {
 impl Engine for Lockstep {
     fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
         self.step += 1;
-        self.command(Body::Step { t: self.t, h })?;
+        self.command(Body::Step {
+            t: self.t,
+            h,
+            steer: self.steer,
+        })?;
         let done = self.collect(Slot::new(self.step, Place::Done))?;
         if !self.adaptive {
             return Ok(Decision {
@@ -785,6 +792,7 @@ impl Engine for Lockstep {
             saved,
         )?;
         next.node_drops = drops;
+        next.steer = self.steer;
         *self = next;
         Ok(())
     }
@@ -803,6 +811,11 @@ impl Engine for Lockstep {
 
     fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
         self.t = t;
+        Ok(())
+    }
+
+    fn steer(&mut self, angle: f64) -> anyhow::Result<()> {
+        self.steer = Some(angle);
         Ok(())
     }
 
@@ -852,7 +865,11 @@ impl Lockstep {
             self.step += 1;
         }
         self.observed = Some(self.step);
-        self.command(Body::Observe { t, dense })?;
+        self.command(Body::Observe {
+            t,
+            dense,
+            steer: self.steer,
+        })?;
         self.collect(Slot::new(self.step, Place::Sample))?
             .into_iter()
             .map(|b| match b {
