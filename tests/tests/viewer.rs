@@ -181,7 +181,6 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
     assert_eq!(names, ["tractor", "hopper", "seeder"]);
     let mut series: Vec<String> = vec![
         "/plots/steering/psi".into(),
-        "/plots/energy/total".into(),
         "/plots/energy/change".into(),
         "/plots/energy/work".into(),
         "/plots/energy_balance/balance".into(),
@@ -189,7 +188,7 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
     for w in &units[0].1 {
         series.push(format!("/plots/fig6_wheel_speeds/omega{w}"));
     }
-    assert_eq!(series.len(), 9, "four tractor wheels");
+    assert_eq!(series.len(), 8, "four tractor wheels");
     for (u, ws) in &units {
         for q in ["vx", "vy", "vz"] {
             series.push(format!("/plots/fig7_{q}/{u}"));
@@ -238,6 +237,31 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
         assert!((5..=20).contains(&points), "{trail}: {points}");
     }
     assert_eq!(count(&rows, "/world/ground", "LineStrips3D:strips"), 1);
+    // The status text at every row; the recent tracks and the seed rows behind the tool.
+    assert_eq!(count(&rows, "/status", "TextDocument:text"), n);
+    let recent = count(&rows, "/world/recent/seeder", "LineStrips3D:strips");
+    assert!((5..=n).contains(&recent), "recent tracks: {recent}");
+    let seeds = count(
+        &rows,
+        "/world/trails/seeder/seed_row0/0",
+        "LineStrips3D:strips",
+    );
+    assert!((5..=20).contains(&seeds), "seed row: {seeds}");
+    assert_eq!(
+        count(&rows, "/world/train/tractor/cab", "Boxes3D:half_sizes"),
+        1
+    );
+    // Every plot panel holds its y-range open with a pair of points, logged at the first
+    // row and again only as the range grows.
+    let ranges: Vec<_> = rows
+        .keys()
+        .filter(|e| e.starts_with("/plots/") && e.ends_with("/range"))
+        .collect();
+    assert_eq!(ranges.len(), 12, "{ranges:?}");
+    for r in ranges {
+        let k = count(&rows, r, "Scalars:scalars");
+        assert!((1..=n).contains(&k), "{r}: {k}");
+    }
     // The layout travels with the file: a viewport and a 3D view tracking the tractor.
     assert!(rows.contains_key("/viewport"));
     let eyes: Vec<_> = rows
@@ -253,7 +277,112 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
         .keys()
         .filter(|e| e.starts_with("/view/") && e.matches('/').count() == 2)
         .count();
-    assert_eq!(views, 2 + 9, "two 3D views and nine plot panels");
+    assert_eq!(
+        views,
+        2 + 1 + 12,
+        "two 3D views, the status text and 12 plot panels"
+    );
+    // Every panel is named, short enough for its header.
+    let mut names: Vec<(String, String)> = table(&file, "/view/")
+        .into_iter()
+        .filter_map(|row| {
+            let class = row.get("ViewBlueprint:class_identifier")?.clone();
+            Some((class, row.get("ViewBlueprint:display_name")?.clone()))
+        })
+        .collect();
+    names.sort();
+    let expected = [
+        ("3D", "Field (from above)"),
+        ("3D", "Train (camera follows the tractor)"),
+        ("TextDocument", "Status"),
+        ("TimeSeries", "Balance / E(0)"),
+        ("TimeSeries", "Energy [kJ]"),
+        ("TimeSeries", "Fig. 6: ω [rpm]"),
+        ("TimeSeries", "Fig. 7: CM v_x [m/s]"),
+        ("TimeSeries", "Fig. 7: CM v_y [m/s]"),
+        ("TimeSeries", "Fig. 7: CM v_z [m/s]"),
+        ("TimeSeries", "Hitch hopper [kN]"),
+        ("TimeSeries", "Hitch seeder [kN]"),
+        ("TimeSeries", "Steering ψ [rad]"),
+        ("TimeSeries", "Tyres hopper [kN]"),
+        ("TimeSeries", "Tyres seeder [kN]"),
+        ("TimeSeries", "Tyres tractor [kN]"),
+    ];
+    let expected: Vec<(String, String)> = expected
+        .iter()
+        .map(|(c, n)| (c.to_string(), n.to_string()))
+        .collect();
+    assert_eq!(names, expected);
+    for (_, name) in &names {
+        assert!(
+            name.chars().count() <= 34,
+            "{name}: too long for a panel header"
+        );
+    }
+    // A series is named by what it is; a file's time panel keeps the viewer's default
+    // play state (it plays from the start).
+    let omega: Vec<_> = table(&file, "/plots/fig6_wheel_speeds/omega11");
+    assert!(
+        omega
+            .iter()
+            .any(|r| r.get("SeriesLines:names").map(String::as_str) == Some("ω11 front-left")),
+        "{omega:?}"
+    );
+    let time = table(&file, "/time_panel");
+    assert_eq!(time.len(), 1, "{time:?}");
+    assert!(
+        !time[0].contains_key("TimePanelBlueprint:play_state"),
+        "{time:?}"
+    );
+    assert_eq!(time[0]["TimePanelBlueprint:timeline"], "sim_time");
+}
+
+/// The data rows of every chunk of the entities whose path starts with `prefix`, from
+/// `rerun rrd print -vvv`: column name → value as printed, brackets stripped.
+fn table(file: &Path, prefix: &str) -> Vec<BTreeMap<String, String>> {
+    let out = rerun()
+        .args(["rrd", "print", "-vvv"])
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "rerun rrd print -vvv {}",
+        file.display()
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let cells = |line: &str| -> Vec<String> {
+        line.trim_matches(|c: char| c == '│' || c.is_whitespace())
+            .split('┆')
+            .map(|c| c.trim().trim_matches('│').trim().to_string())
+            .collect()
+    };
+    let mut rows = Vec::new();
+    let mut inside = false;
+    let mut header: Vec<String> = Vec::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("Chunk(") {
+            let entity = rest.split(" - ").nth(1).unwrap_or("").trim();
+            inside = entity.starts_with(prefix);
+            header.clear();
+        } else if inside && line.contains("RowId") && line.contains('┆') {
+            header = cells(line);
+        } else if inside && line.contains("row_") && line.contains('┆') && !header.is_empty() {
+            let values = cells(line);
+            let row = header
+                .iter()
+                .zip(values)
+                .map(|(h, v)| {
+                    (
+                        h.clone(),
+                        v.trim_matches(|c| c == '[' || c == ']').to_string(),
+                    )
+                })
+                .collect();
+            rows.push(row);
+        }
+    }
+    rows
 }
 
 /// Pixels of exactly this colour.
@@ -571,4 +700,111 @@ fn a_listening_viewer_receives_every_row() {
         );
     }
     assert!(got.contains_key("/viewport"), "the layout was streamed");
+    // A live viewer's time cursor follows the newest row (the file's keeps the default):
+    // rerun prints the enum as its value, PlayState::Following = 3.
+    let time = table(&live, "/time_panel");
+    assert_eq!(time.len(), 1, "{time:?}");
+    assert_eq!(
+        time[0]
+            .get("TimePanelBlueprint:play_state")
+            .map(String::as_str),
+        Some("3"),
+        "{time:?}"
+    );
+}
+
+/// Share of the pixels of a region (fractions of the image: x0, y0, x1, y1) that pass a test.
+fn share(image: &(u32, u32, Vec<u8>), region: [f64; 4], test: impl Fn(&[u8]) -> bool) -> f64 {
+    let (w, h, px) = image;
+    let (w, h) = (*w as usize, *h as usize);
+    let [x0, y0, x1, y1] = region.map(|f| f.clamp(0.0, 1.0));
+    let (xa, xb) = ((x0 * w as f64) as usize, (x1 * w as f64) as usize);
+    let (ya, yb) = ((y0 * h as f64) as usize, (y1 * h as f64) as usize);
+    let mut n = 0usize;
+    for y in ya..yb {
+        for x in xa..xb {
+            let i = 3 * (y * w + x);
+            if test(&px[i..i + 3]) {
+                n += 1;
+            }
+        }
+    }
+    n as f64 / ((xb - xa) * (yb - ya)).max(1) as f64
+}
+
+/// `scripts/screenshot` opens a short recording in a real viewer (Xvfb, software Vulkan)
+/// and writes a picture at two times; each is checked by region: the 3D views on the
+/// soil-coloured background of the layout, the plots dark with coloured curves, and the
+/// pictures differ where the time shows. Skipped, with the reason printed, where the
+/// script cannot install its tools (not root, no apt-get).
+#[test]
+fn screenshots_of_a_real_viewer_are_not_blank() {
+    let _serial = serial();
+    let dir = scratch("viewer-shots");
+    let scenario = Scenario::load(&shortened("harmonic-steer", 2.0, &dir)).unwrap();
+    let columns = Arc::new(Columns::new(&scenario));
+    let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &columns, &dir)
+        .unwrap()
+        .unwrap();
+    run(&scenario, &columns, &mut [&mut rec]);
+    drop(rec);
+    let script = root().join("scripts/screenshot");
+    let out = Command::new(&script)
+        .arg(dir.join("recording.rrd"))
+        .args(["--at", "0.5", "--at", "2", "--out"])
+        .arg(&dir)
+        .args(["--name", "shot", "--timeout", "300"])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("skipped: scripts/screenshot cannot run here: {said}");
+        return;
+    }
+    assert!(out.status.success(), "scripts/screenshot: {said}");
+    let shots: Vec<_> = ["shot-t0.5.png", "shot-t2.png"]
+        .iter()
+        .map(|f| decode(&dir.join(f)))
+        .collect();
+    // The layout: 3D views on the left two fifths (the train above the field), the
+    // status text below them, the plots on the right, the time panel at the bottom.
+    let (train, field) = ([0.0, 0.06, 0.4, 0.4], [0.0, 0.47, 0.4, 0.72]);
+    let plots = [0.41, 0.06, 1.0, 0.83];
+    let soil = |p: &[u8]| p == [118, 92, 62];
+    let dark = |p: &[u8]| p.iter().all(|c| *c < 40);
+    // A curve: a saturated colour (one channel well above another).
+    let curve = |p: &[u8]| {
+        let (max, min) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+        max > 120 && max - min > 80
+    };
+    for (i, shot) in shots.iter().enumerate() {
+        assert_eq!((shot.0, shot.1), (1600, 1000), "shot {i}");
+        let s = share(shot, train, soil);
+        assert!(s > 0.3, "shot {i}: the train view is {s:.2} soil");
+        let s = share(shot, field, soil);
+        assert!(s > 0.3, "shot {i}: the field view is {s:.2} soil");
+        // Something besides the soil in the train view: the train.
+        let s = share(shot, train, |p| {
+            !soil(p) && !p.iter().all(|c| c.abs_diff(p[0]) < 3)
+        });
+        assert!(
+            s > 0.01,
+            "shot {i}: the train view shows {s:.3} of other colours"
+        );
+        let s = share(shot, plots, dark);
+        assert!(s > 0.5, "shot {i}: the plots are {s:.2} dark background");
+        let s = share(shot, plots, curve);
+        assert!(s > 0.005, "shot {i}: the plots show {s:.4} of curves");
+    }
+    // The time moved between them: the status text and the plots' cursors differ.
+    let differ = shots[0]
+        .2
+        .chunks(3)
+        .zip(shots[1].2.chunks(3))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        differ > 2000,
+        "the two pictures differ in {differ} pixels only"
+    );
 }

@@ -1,14 +1,33 @@
-//! The recording's layout (rerun blueprint): the train followed by the camera above
-//! an overview of the field, beside a grid of every plot panel.
+//! The recording's layout (rerun blueprint): the train followed by the camera, the
+//! field from above and the status text, beside a grid of every plot panel.
 
-use super::scene::Scene;
+use super::scene::{Corner, Scene};
 use anyhow::Context;
 use rerun::RecordingStream;
 
+/// What a recording stream feeds, which decides how its time panel starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Feed {
+    /// A file: the viewer's default (it plays from the start).
+    File,
+    /// A live viewer: the time cursor follows the newest row.
+    Live,
+}
+
+/// Soil, the background of the 3D views, and the following view's grid on it.
+const SOIL: [u8; 3] = [118, 92, 62];
+const SOIL_GRID: [u8; 3] = [92, 70, 46];
+/// Columns of the grid of plot panels.
+const PLOT_COLUMNS: u32 = 4;
+
 /// The layout, built by hand so that the 3D view can follow the tractor (the high-level
-/// blueprint API cannot set a view's eye): the train followed by the camera above an
-/// overview of the field, beside a grid of every plot panel; time on `sim_time`.
-pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Result<()> {
+/// blueprint API cannot set a view's eye). Sent after the first row, so that the
+/// timeline it names exists when the viewer reads it.
+pub(super) fn send_blueprint(
+    rec: &RecordingStream,
+    scene: &Scene,
+    feed: Feed,
+) -> anyhow::Result<()> {
     use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
     use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
     use rerun::external::re_sdk_types::blueprint::components as bpc;
@@ -23,11 +42,15 @@ pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Re
         .blueprint()
         .memory()?;
     bp.set_time_sequence("blueprint", 0);
-    let view = |class: &str, name: &str, origin: &str, contents: &[&str]| {
+    let view = |class: &str, name: &str, origin: &str, contents: &[String]| {
         let path = format!("/view/{}", Uuid::new_v4());
         bp.log(
             format!("{path}/ViewContents"),
-            &bpa::ViewContents::new(contents.iter().map(|q| bpc::QueryExpression((*q).into()))),
+            &bpa::ViewContents::new(
+                contents
+                    .iter()
+                    .map(|q| bpc::QueryExpression(q.as_str().into())),
+            ),
         )?;
         bp.log(
             path.as_str(),
@@ -37,16 +60,54 @@ pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Re
         )?;
         anyhow::Ok(path)
     };
+    let soil = |path: &str, grid: bool| {
+        bp.log(
+            format!("{path}/Background"),
+            &bpa::Background::new(bpc::BackgroundKind::SolidColor).with_color(SOIL),
+        )?;
+        bp.log(
+            format!("{path}/LineGrid3D"),
+            &bpa::LineGrid3D::new()
+                .with_visible(grid)
+                .with_color(SOIL_GRID),
+        )?;
+        anyhow::Ok(())
+    };
     let leader = format!("/{}", scene.units[0].path);
     // The following camera keeps a distance set by the view's bounds, so this view holds
-    // the train and its forces only (the viewer's own grid shows the ground passing).
+    // the train, its forces and the last metres of its tracks only (the viewer's own
+    // grid shows the ground passing).
     let follow = view(
         "3D",
         &format!("Train (camera follows the {})", scene.units[0].name),
         "/world",
-        &["+ /world/train/**", "+ /world/forces/**"],
+        &[
+            "+ /world/train/**".into(),
+            "+ /world/forces/**".into(),
+            "+ /world/recent/**".into(),
+        ],
     )?;
-    // The field: from the left of the middle of the longest path, looking down on it.
+    bp.log(
+        format!("{follow}/EyeControls3D"),
+        &bpa::EyeControls3D::new()
+            .with_kind(bpc::Eye3DKind::Orbital)
+            .with_tracking_entity(leader.as_str()),
+    )?;
+    soil(&follow, true)?;
+    // The field from high above, framing every path the run can drive: the middle of
+    // the straight path, seen steeply from its right so that it runs across the view.
+    let mut field_contents = vec![
+        "+ /world/**".to_string(),
+        "- /world/forces/**".into(),
+        "- /world/recent/**".into(),
+    ];
+    for u in &scene.units {
+        // Names at this height would only overlap.
+        for leaf in ["label", "tool_label", "front/hinge"] {
+            field_contents.push(format!("- /{}/{leaf}", u.path));
+        }
+    }
+    let field = view("3D", "Field (from above)", "/world", &field_contents)?;
     let [x, y, h] = scene.start;
     let (f, l) = ([h.cos(), h.sin()], [-h.sin(), h.cos()]);
     let at = |a: f64, b: f64, z: f64| {
@@ -56,25 +117,36 @@ pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Re
             z as f32,
         ]
     };
-    bp.log(
-        format!("{follow}/EyeControls3D"),
-        &bpa::EyeControls3D::new()
-            .with_kind(bpc::Eye3DKind::Orbital)
-            .with_tracking_entity(leader.as_str()),
-    )?;
-    let field = view("3D", "Field", "/world", &["$origin/**"])?;
-    let r = scene.reach.max(20.0);
+    let half = 0.5 * scene.reach + 15.0;
+    let (distance, elevation) = (1.5 * half, 80f64.to_radians());
     bp.log(
         format!("{field}/EyeControls3D"),
         &bpa::EyeControls3D::new()
             .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position(at(0.3 * r, 0.6 * r, 0.4 * r))
-            .with_look_target(at(0.45 * r, 0.0, 0.0))
+            .with_position(at(
+                0.5 * scene.reach,
+                -distance * elevation.cos(),
+                distance * elevation.sin(),
+            ))
+            .with_look_target(at(0.5 * scene.reach, 0.0, 0.0))
             .with_eye_up([0.0, 0.0, 1.0]),
     )?;
+    soil(&field, false)?;
+    let status = view("TextDocument", "Status", "/status", &["+ /status".into()])?;
     let mut plots = Vec::new();
     for p in &scene.panels {
-        plots.push(view("TimeSeries", &p.title, &p.origin, &["$origin/**"])?);
+        let path = view("TimeSeries", &p.title, &p.origin, &["+ $origin/**".into()])?;
+        let legend = match p.legend {
+            Some(corner) => bpa::PlotLegend::new()
+                .with_visible(true)
+                .with_corner(match corner {
+                    Corner::LeftTop => bpc::Corner2D::LeftTop,
+                    Corner::RightTop => bpc::Corner2D::RightTop,
+                }),
+            None => bpa::PlotLegend::new().with_visible(false),
+        };
+        bp.log(format!("{path}/PlotLegend"), &legend)?;
+        plots.push(path);
     }
     let container = |kind: bpc::ContainerKind, items: &[String]| {
         let path = format!("/container/{}", Uuid::new_v4());
@@ -85,10 +157,13 @@ pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Re
         );
         (path, arch)
     };
-    let (left, left_arch) = container(bpc::ContainerKind::Vertical, &[follow, field]);
-    bp.log(left.as_str(), &left_arch.with_row_shares([3.0f32, 2.0]))?;
+    let (left, left_arch) = container(bpc::ContainerKind::Vertical, &[follow, field, status]);
+    bp.log(
+        left.as_str(),
+        &left_arch.with_row_shares([5.0f32, 4.0, 1.4]),
+    )?;
     let (grid, grid_arch) = container(bpc::ContainerKind::Grid, &plots);
-    bp.log(grid.as_str(), &grid_arch.with_grid_columns(3u32))?;
+    bp.log(grid.as_str(), &grid_arch.with_grid_columns(PLOT_COLUMNS))?;
     let root_id = Uuid::new_v4();
     let root = format!("/container/{root_id}");
     bp.log(
@@ -106,10 +181,20 @@ pub(super) fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> anyhow::Re
             .with_root_container(bpc::RootContainer(root_id.into()))
             .with_auto_views(false),
     )?;
-    bp.log(
-        "time_panel",
-        &bpa::TimePanelBlueprint::new().with_timeline(bpc::TimelineName("sim_time".into())),
-    )?;
+    // The plots need the width: the blueprint tree and the selection start folded.
+    for panel in ["blueprint_panel", "selection_panel"] {
+        bp.log(
+            panel,
+            &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
+        )?;
+    }
+    let mut time = bpa::TimePanelBlueprint::new()
+        .with_state(bpc::PanelState::Expanded)
+        .with_timeline(bpc::TimelineName("sim_time".into()));
+    if feed == Feed::Live {
+        time = time.with_play_state(bpc::PlayState::Following);
+    }
+    bp.log("time_panel", &time)?;
     let msgs = storage.take();
     let Some(LogMsg::SetStoreInfo(info)) = msgs.first() else {
         anyhow::bail!("the blueprint stream did not start with its store info");

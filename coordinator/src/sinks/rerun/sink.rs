@@ -4,6 +4,7 @@
 //! waited on for long, so a viewer that is missing, slow or gone can neither stall the
 //! run nor cost the file a row.
 
+use super::blueprint::Feed;
 use super::painter::Painter;
 use super::scene::Scene;
 use super::{listening, viewer_address, RerunTarget, APP_ID, RECORDING_FILE};
@@ -17,8 +18,9 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-/// A row as sent to a recording thread: its index and the row, shared by both threads.
-type Sent = (u64, Arc<Row>);
+/// A row as sent to a recording thread: its index, the row (shared by both threads) and
+/// the wall time since the sink was made [s], for the real-time factor.
+type Sent = (u64, Arc<Row>, f64);
 
 /// Rows the file's channel holds before the run waits for the file: a run faster than
 /// rerun's encoding (in process) would otherwise queue its rows without bound.
@@ -45,6 +47,7 @@ pub struct RerunSink {
     live: Option<Live>,
     path: PathBuf,
     rows: u64,
+    began: std::time::Instant,
 }
 
 impl RerunSink {
@@ -84,7 +87,7 @@ impl RerunSink {
         let path = file_path(&path, rows > 0);
         let rec = save(scenario, &recording, &path)?;
         let (tx, rx) = mpsc::sync_channel::<Sent>(FILE_QUEUE);
-        let painter = Painter::new(Arc::clone(&scene));
+        let painter = Painter::new(Arc::clone(&scene), Feed::File);
         let file_thread = std::thread::Builder::new()
             .name("rerun-file".into())
             .spawn(move || record_file(rec, painter, rx))?;
@@ -95,6 +98,7 @@ impl RerunSink {
             live: live.transpose()?,
             path,
             rows,
+            began: std::time::Instant::now(),
         }))
     }
 
@@ -220,8 +224,8 @@ fn record_file(
     rx: Receiver<Sent>,
 ) -> anyhow::Result<()> {
     painter.setup(&rec)?;
-    for (step, row) in rx {
-        painter.row(&rec, step, &row)?;
+    for (step, row, wall) in rx {
+        painter.row(&rec, step, &row, wall)?;
     }
     rec.flush_blocking()?;
     drop(rec);
@@ -244,13 +248,13 @@ fn spawn_live(
             let Some(rec) = connect(url, builder) else {
                 return;
             };
-            let mut painter = Painter::new(scene);
+            let mut painter = Painter::new(scene, Feed::Live);
             let mut result = painter.setup(&rec);
-            for (step, row) in rx.iter() {
+            for (step, row, wall) in rx.iter() {
                 if result.is_err() {
                     break;
                 }
-                result = painter.row(&rec, step, &row);
+                result = painter.row(&rec, step, &row, wall);
             }
             if let Err(e) = result {
                 eprintln!("rerun: streaming to the viewer stopped: {e:#}");
@@ -300,10 +304,11 @@ impl Sink for RerunSink {
     fn write(&mut self, row: &Row) -> anyhow::Result<()> {
         let step = self.rows;
         let row = Arc::new(row.clone());
+        let wall = self.began.elapsed().as_secs_f64();
         self.rows += 1;
         if let Some(live) = &mut self.live {
             if let Some(tx) = &live.tx {
-                match tx.try_send((step, Arc::clone(&row))) {
+                match tx.try_send((step, Arc::clone(&row), wall)) {
                     Ok(()) => {}
                     Err(TrySendError::Full(_)) => live.skipped += 1,
                     Err(TrySendError::Disconnected(_)) => live.tx = None,
@@ -313,7 +318,7 @@ impl Sink for RerunSink {
         let sent = self
             .file
             .as_ref()
-            .is_some_and(|tx| tx.send((step, Arc::clone(&row))).is_ok());
+            .is_some_and(|tx| tx.send((step, row, wall)).is_ok());
         if !sent {
             // The file's thread has ended: report why.
             self.close()?;
