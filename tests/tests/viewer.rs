@@ -338,7 +338,7 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
 }
 
 /// The data rows of every chunk of the entities whose path starts with `prefix`, from
-/// `rerun rrd print -vvv`: column name → value as printed, brackets stripped.
+/// `rerun rrd print -vvv`: column name → value as printed, without the list's brackets.
 fn table(file: &Path, prefix: &str) -> Vec<BTreeMap<String, String>> {
     let out = rerun()
         .args(["rrd", "print", "-vvv"])
@@ -373,10 +373,9 @@ fn table(file: &Path, prefix: &str) -> Vec<BTreeMap<String, String>> {
                 .iter()
                 .zip(values)
                 .map(|(h, v)| {
-                    (
-                        h.clone(),
-                        v.trim_matches(|c| c == '[' || c == ']').to_string(),
-                    )
+                    // A list of one, `[value]`: its brackets only (a name may end in `]`).
+                    let inner = v.strip_prefix('[').and_then(|v| v.strip_suffix(']'));
+                    (h.clone(), inner.unwrap_or(&v).to_string())
                 })
                 .collect();
             rows.push(row);
