@@ -352,7 +352,7 @@ impl Painter {
             .with_fill_mode(rerun::FillMode::Solid),
         )?;
         // The name above the unit, light text on the label's dark background.
-        let above = Vector3::new(u.outline.body_centre.x, 0.0, u.roof() + 0.8);
+        let above = Vector3::new(u.outline.body_centre.x, 0.0, u.roof() + 0.3);
         label(rec, format!("{}/label", u.path), above, &u.name)?;
         let cm = format!("{}/cm", u.path);
         points(rec, cm, vec![[0.0f32; 3]], Look::new(0.12, [20, 20, 20]))?;
@@ -513,9 +513,10 @@ impl Painter {
                     .with_show_labels(false),
             )?;
             if let (Some(f), Some(h)) = (&s.hitch_force, &u.outline.front_hitch) {
-                // Drawn above the bodies it joins, on a stem from the hitch point.
+                // Drawn above the bodies it joins and their names, on a stem from the
+                // hitch point.
                 let ahead = &scene.units[k.saturating_sub(1)];
-                let lift = u.roof().max(ahead.roof()) + 0.6;
+                let lift = u.roof().max(ahead.roof()) + 1.5;
                 let at = s.position + r * h;
                 let up = Vector3::new(at.x, at.y, lift);
                 rec.log(
