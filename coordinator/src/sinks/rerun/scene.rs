@@ -466,4 +466,31 @@ mod tests {
         assert!(steering.series[0].path.ends_with("theta"));
         assert_eq!(columns.get(columns.psi).name, "theta");
     }
+
+    /// A panel's y-range is at least its resolution wide around the data (roundoff draws
+    /// flat), topped by the legend's band (a sixth of the plot per entry, at most half).
+    #[test]
+    fn y_range_holds_the_resolution_and_the_legend_band() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/straight.toml");
+        let scenario = Scenario::load(&path).unwrap();
+        let columns = Columns::new(&scenario);
+        let scene = Scene::new(&scenario, &columns);
+        assert_eq!(scene.panels.len(), 12, "2n + 6 panels for n = 3 units");
+        let panel = |origin: &str| scene.panels.iter().find(|p| p.origin == origin).unwrap();
+        let vy = panel("/plots/fig7_vy");
+        assert!(vy.legend.is_none(), "the units' colours are the key");
+        let (lo, hi) = vy.y_range(-2.6e-16, 2.6e-16);
+        assert!(
+            (hi - lo - 0.01).abs() < 1e-12 && (lo + hi).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        // Four entries: the band is capped at half the plot, the data fill the lower half.
+        let (lo, hi) = panel("/plots/fig6_wheel_speeds").y_range(30.0, 40.0);
+        assert_eq!(lo, 30.0);
+        assert!((hi - 50.0).abs() < 1e-9, "{hi}");
+        // Two entries: a band of a third of the plot, half the data's range.
+        let (lo, hi) = panel("/plots/tyre_loads/hopper").y_range(80.0, 100.0);
+        assert_eq!(lo, 80.0);
+        assert!((hi - 110.0).abs() < 1e-9, "{hi}");
+    }
 }
