@@ -52,7 +52,7 @@ pub use chain::{
 };
 // Integration, schedule and start.
 pub use solve::{
-    start_states, Controller, Coupling, Decision, ErrorSum, LoadForecast, Method, Planner,
+    start_states, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast, Method, Planner,
     PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance, MAX_SPEED, MIN_STEP,
     MIN_TOLERANCE,
 };

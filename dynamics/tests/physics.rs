@@ -438,17 +438,22 @@ fn dense_run(
     output_interval: f64,
     max_step: f64,
 ) -> (Vec<(f64, Vec<Vector3<f64>>)>, u64) {
+    dense_run_of(Method::Dopri5, 1e-3, rtol, output_interval, max_step)
+}
+
+fn dense_run_of(
+    method: Method,
+    step: f64,
+    rtol: f64,
+    output_interval: f64,
+    max_step: f64,
+) -> (Vec<(f64, Vec<Vector3<f64>>)>, u64) {
     let units = presets::paper_train(HARMONIC, 3.0, 0);
-    let mut tr = train(
-        units,
-        ForceSwitches::default(),
-        start(3.0, true),
-        Method::Dopri5,
-    );
+    let mut tr = train(units, ForceSwitches::default(), start(3.0, true), method);
     let mut planner = Planner::new(Schedule {
-        method: Method::Dopri5,
+        method,
         duration: 2.0,
-        step: 1e-3,
+        step,
         output_interval,
         tolerance: Tolerance { rtol, atol: rtol },
         max_step,
@@ -498,5 +503,27 @@ fn dense_output_rows_match_a_tight_run_between_steps() {
         }
     }
     println!("{steps} steps; largest CM gap {worst:.3e} m");
+    assert!(worst < 1e-6, "{worst:.3e} m");
+}
+
+/// RK4 rows between step ends: an output interval of 15 ms with steps of 10 ms puts
+/// two rows in three inside a step, from RK4's own cubic extension (order 3). Against a
+/// tight Dormand–Prince run at the same instants the rows stay within 1e-6 m (RK4's own
+/// error at this step and the cubic's, 9e-8 m measured, with a margin of ten).
+#[test]
+fn rk4_rows_between_steps_match_a_tight_run() {
+    let (rows, steps) = dense_run_of(Method::Rk4, 0.01, 1e-7, 0.015, 0.05);
+    let (reference, _) = dense_run(1e-12, 0.015, 0.01);
+    assert_eq!(steps, 200);
+    assert_eq!(rows.len(), 135, "0 … 1.995 s every 15 ms, and the end");
+    assert_eq!(rows.len(), reference.len());
+    let mut worst: f64 = 0.0;
+    for ((t, a), (tr, b)) in rows.iter().zip(&reference) {
+        assert_eq!(t, tr);
+        for (p, q) in a.iter().zip(b) {
+            worst = worst.max((p - q).norm());
+        }
+    }
+    println!("RK4 rows between steps: largest CM gap {worst:.3e} m");
     assert!(worst < 1e-6, "{worst:.3e} m");
 }

@@ -171,6 +171,15 @@ fn adaptive_distributed_equals_single_process() {
             .count(),
         202
     );
+    // RK4 with rows between step ends (every 15 ms, steps of 10 ms): the cubic extension.
+    let rk4 = std::fs::read_to_string(shortened("harmonic-steer", 2.0, &dir))
+        .unwrap()
+        .replace("output_interval = 0.05", "output_interval = 0.015");
+    let path = dir.join("rk4-between.toml");
+    std::fs::write(&path, rk4).unwrap();
+    let a = run_in_process(&path, dir.join("rk4-ref"));
+    let b = run_distributed(&path, dir.join("rk4-dist"));
+    assert_same(&a, &b);
 }
 
 /// The articulated tractor over the wire: the tractor-node runs whichever kind the

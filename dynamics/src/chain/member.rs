@@ -55,6 +55,8 @@ pub struct Member {
     /// its time, its state from the dense output, and its rate (kept apart from the
     /// stages, whose first holds the rate at the committed state).
     observing: Option<f64>,
+    /// Where the last accepted step started [s].
+    step_start: f64,
     y_obs: Vec<f64>,
     rate_obs: Vec<f64>,
     /// The live steering value in force (its bits), once one was set.
@@ -91,6 +93,7 @@ impl Member {
             memory: Memory::default(),
             rear: None,
             observing: None,
+            step_start: t0,
             y_obs: Vec::new(),
             rate_obs: Vec::new(),
             live: None,
@@ -213,12 +216,14 @@ impl Member {
                 "no step with dense output to interpolate at t = {t} s"
             ))
         })?;
-        let theta = 1.0 - (self.t - t) / h;
+        // From the step's start, which both modes set alike (the committed time after
+        // it may differ in its last bit: the sum t + h here, the planner's count there).
+        let theta = (t - self.step_start) / h;
         if !(0.0..=1.0).contains(&theta) {
             return Err(DynamicsError::Chain(format!(
                 "t = {t} s lies outside the last step ({} to {} s)",
-                self.t - h,
-                self.t
+                self.step_start,
+                self.step_start + h
             )));
         }
         let n = self.integ.state().len();
@@ -284,6 +289,7 @@ impl Member {
         let tab = self.tableau();
         // A rejected step leaves the state as it is: k[0] still holds its rate.
         if accept {
+            self.step_start = self.t;
             self.integ.advance(tab, self.h);
             self.t += self.h;
             // With FSAL the last stage was evaluated at the new state.

@@ -33,8 +33,19 @@ pub struct Tableau {
     pub fsal: bool,
     /// Order of the solution, and of the error estimate's exponent.
     pub order: u32,
-    /// Weights d_j of the dense output's last term, if the method has one.
-    pub dense: Option<&'static [f64]>,
+    /// The method's dense output (a continuous extension over the step), if any.
+    pub dense: Option<Dense>,
+}
+
+/// A continuous extension y(t + θh) of a step, from its stage rates.
+#[derive(Debug, Clone, Copy)]
+pub enum Dense {
+    /// Classical RK4's own cubic, y0 + h Σ b_j(θ) k_j with b1 = θ − 3θ²/2 + 2θ³/3,
+    /// b2 = b3 = θ² − 2θ³/3, b4 = −θ²/2 + 2θ³/3 (Hairer I, §II.6): order 3, C¹ across
+    /// steps, exact at both ends.
+    Rk4Cubic,
+    /// Dormand and Prince's of order 4, with the weights d_j of its last term.
+    Dopri5(&'static [f64]),
 }
 
 impl Tableau {
@@ -51,7 +62,7 @@ pub static RK4: Tableau = Tableau {
     e: None,
     fsal: false,
     order: 4,
-    dense: None,
+    dense: Some(Dense::Rk4Cubic),
 };
 
 /// Weights of Dormand–Prince's 5th-order solution, also the last row of its `a`.
@@ -102,7 +113,7 @@ pub static DOPRI5: Tableau = Tableau {
     fsal: true,
     order: 5,
     // Hairer's DOPRI5 (dense output coefficients d1 … d7).
-    dense: Some(&[
+    dense: Some(Dense::Dopri5(&[
         -12715105075.0 / 11282082432.0,
         0.0,
         87487479700.0 / 32700410799.0,
@@ -110,7 +121,7 @@ pub static DOPRI5: Tableau = Tableau {
         701980252875.0 / 199316789632.0,
         -1453857185.0 / 822651844.0,
         69997945.0 / 29380423.0,
-    ]),
+    ])),
 };
 
 impl Method {
@@ -211,10 +222,9 @@ impl UnitIntegrator {
     pub fn stage_rate(&mut self, s: usize) -> &mut [f64] {
         if s == 0 {
             self.k0_valid = true;
-        } else {
-            // A new step's stages: the last step's dense output is gone.
-            self.before = None;
         }
+        // Another evaluation's rates: the last step's dense output is gone.
+        self.before = None;
         &mut self.k[s]
     }
 
@@ -254,6 +264,9 @@ impl UnitIntegrator {
                 self.before = Some((old, h));
             }
         } else {
+            if tab.dense.is_some() {
+                self.before = Some((self.y.clone(), h));
+            }
             for (j, &b) in tab.b.iter().enumerate() {
                 for (y, k) in self.y.iter_mut().zip(&self.k[j]) {
                     *y += h * b * k;
@@ -273,26 +286,45 @@ impl UnitIntegrator {
         self.before.as_ref().map(|(_, h)| *h)
     }
 
-    /// Dense output of the last accepted step at θ ∈ [0, 1] of it, into `out`: Dormand and
-    /// Prince's continuous extension of order 4 (Hairer I, §II.6, and the coefficients of
-    /// Hairer's DOPRI5 code), y(θ) = y0 + θ(Δ + (1 − θ)(B + θ(Δ − h k7 − B + (1 − θ) R)))
-    /// with Δ = y1 − y0, B = h k1 − Δ, R = h Σ d_j k_j. None without one.
+    /// Dense output of the last accepted step at θ ∈ [0, 1] of it, into `out`; none when
+    /// the method has none or another evaluation came since.
+    ///
+    /// Dormand–Prince: the continuous extension of order 4 (Hairer I, §II.6, and the
+    /// coefficients of Hairer's DOPRI5 code), y(θ) = y0 + θ(Δ + (1 − θ)(B + θ(Δ − h k7 − B
+    /// + (1 − θ) R))) with Δ = y1 − y0, B = h k1 − Δ, R = h Σ d_j k_j. RK4: [`Dense::Rk4Cubic`].
     pub fn dense(&self, tab: &Tableau, theta: f64, out: &mut [f64]) -> Option<()> {
         let (y0, h) = self.before.as_ref()?;
-        let d = tab.dense?;
-        let last = tab.stages() - 1;
-        // After the step k[0] holds k7 (the rate at the new state) and k[last] k1.
-        let k = |j: usize, i: usize| match j {
-            0 => self.k[last][i],
-            j if j == last => self.k[0][i],
-            j => self.k[j][i],
-        };
-        for (i, o) in out.iter_mut().enumerate() {
-            let delta = self.y[i] - y0[i];
-            let b = h * k(0, i) - delta;
-            let c = delta - h * k(last, i) - b;
-            let r: f64 = h * (0..=last).map(|j| d[j] * k(j, i)).sum::<f64>();
-            *o = y0[i] + theta * (delta + (1.0 - theta) * (b + theta * (c + (1.0 - theta) * r)));
+        match tab.dense? {
+            Dense::Rk4Cubic => {
+                let (t2, t3) = (theta * theta, theta * theta * theta);
+                let b = [
+                    theta - 1.5 * t2 + t3 * (2.0 / 3.0),
+                    t2 - t3 * (2.0 / 3.0),
+                    t2 - t3 * (2.0 / 3.0),
+                    -0.5 * t2 + t3 * (2.0 / 3.0),
+                ];
+                for (i, o) in out.iter_mut().enumerate() {
+                    let sum: f64 = (0..4).map(|j| b[j] * self.k[j][i]).sum();
+                    *o = y0[i] + h * sum;
+                }
+            }
+            Dense::Dopri5(d) => {
+                let last = tab.stages() - 1;
+                // After the step k[0] holds k7 (the rate at the new state) and k[last] k1.
+                let k = |j: usize, i: usize| match j {
+                    0 => self.k[last][i],
+                    j if j == last => self.k[0][i],
+                    j => self.k[j][i],
+                };
+                for (i, o) in out.iter_mut().enumerate() {
+                    let delta = self.y[i] - y0[i];
+                    let b = h * k(0, i) - delta;
+                    let c = delta - h * k(last, i) - b;
+                    let r: f64 = h * (0..=last).map(|j| d[j] * k(j, i)).sum::<f64>();
+                    *o = y0[i]
+                        + theta * (delta + (1.0 - theta) * (b + theta * (c + (1.0 - theta) * r)));
+                }
+            }
         }
         Some(())
     }

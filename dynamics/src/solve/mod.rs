@@ -9,7 +9,7 @@ mod schedule;
 
 pub use equilibrium::{start_states, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
-pub use integrator::{Controller, Decision, ErrorSum, Method, Tableau, Tolerance};
+pub use integrator::{Controller, Decision, Dense, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
 pub use schedule::{
     Coupling, LoadForecast, Planner, PlannerState, Progress, Schedule, SubSteps, MIN_STEP,

@@ -126,8 +126,8 @@ impl Schedule {
         // (key, value, the step it must be a whole number of, that step's name)
         let mut multiples = Vec::new();
         if self.method == Method::Rk4 {
+            // (An output instant between steps is a row from the dense output.)
             multiples.push(("duration", self.duration, self.step, "steps"));
-            multiples.push(("output_interval", self.output_interval, self.step, "steps"));
         }
         if let Coupling::Macro { step: big, .. } = self.coupling {
             if !(big.is_finite() && big > 0.0) {
@@ -240,6 +240,9 @@ pub struct Planner {
     schedule: Schedule,
     /// The fixed step (RK4, or the macro step), or none for adaptive steps.
     fixed: Option<f64>,
+    /// Fixed steps whose output instants fall between step ends: rows from the dense
+    /// output (an output interval that is not a whole number of RK4 steps).
+    between: bool,
     controller: Controller,
     t: f64,
     steps: u64,
@@ -284,6 +287,7 @@ impl Planner {
         let stride = ((schedule.output_interval / step).round() as u64).max(1);
         Self {
             fixed,
+            between: fixed.is_some() && !whole(schedule.output_interval, step),
             controller: schedule.controller(),
             schedule,
             t: 0.0,
@@ -382,6 +386,23 @@ impl Planner {
         Some(self.attempt)
     }
 
+    /// Count the output instants up to the committed time: those strictly inside the
+    /// last step, by number, and whether one falls on its end.
+    /// On the run's last step the last instant (the end) is on the step's end whatever
+    /// the rounding of the committed time.
+    fn pass_outputs(&mut self, last_step: bool) -> (std::ops::Range<u64>, bool) {
+        let last = self.schedule.rows() as u64 - 1;
+        let first = self.outputs + 1;
+        let at_end = |k: u64| last_step && k == last;
+        let mut k = first;
+        while k <= last && self.output_time(k) < self.t && !at_end(k) {
+            k += 1;
+        }
+        let on_end = k <= last && (self.output_time(k) == self.t || at_end(k));
+        self.outputs = if on_end { k } else { k - 1 };
+        (first..k, on_end)
+    }
+
     /// The time of output instant `k` (1, 2, …; the last is the end of the run) [s].
     pub fn output_time(&self, k: u64) -> f64 {
         (k as f64 * self.schedule.output_interval).min(self.schedule.duration)
@@ -390,6 +411,16 @@ impl Planner {
     /// Record the outcome of the attempted step.
     pub fn record(&mut self, decision: Decision) -> Progress {
         match self.fixed {
+            Some(step) if self.between => {
+                self.steps += 1;
+                self.t = self.steps as f64 * step;
+                let (passed, on_end) = self.pass_outputs(self.steps == self.total_steps);
+                Progress {
+                    t: self.t,
+                    output: on_end || self.steps == self.total_steps,
+                    passed,
+                }
+            }
             Some(step) => {
                 self.steps += 1;
                 self.t = self.steps as f64 * step;
@@ -416,18 +447,11 @@ impl Planner {
                 let landed = self.attempt >= end - self.t || self.t + self.attempt >= end;
                 self.t = if landed { end } else { self.t + self.attempt };
                 self.h = decision.h_next;
-                // The output instants inside the step, then whether one falls on its end.
-                let first = self.outputs + 1;
-                let mut k = first;
-                while self.output_time(k) < self.t {
-                    k += 1;
-                }
-                let output = self.output_time(k) == self.t;
-                self.outputs = if output { k } else { k - 1 };
+                let (passed, output) = self.pass_outputs(landed);
                 Progress {
                     t: self.t,
                     output,
-                    passed: first..k,
+                    passed,
                 }
             }
         }

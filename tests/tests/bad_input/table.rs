@@ -97,7 +97,6 @@ fn cases() -> Vec<Case> {
         edit("zero step", STEP, "step = 0.0 ", "run.step", "step =", "positive"),
         edit("step not dividing the duration", STEP, "step = 0.035 ", "run.duration", "duration", "whole number"),
         edit("output_interval below the step", "output_interval = 0.05", "output_interval = 0.001", "run.output_interval", "output_interval", "shorter than the step"),
-        edit("output_interval not whole", "output_interval = 0.05", "output_interval = 0.015", "run.output_interval", "output_interval", "whole number"),
         edit("integrator euler", "integrator = \"rk4\"", "integrator = \"euler\"", "run.integrator", "integrator", "unknown variant"),
         edit("integrator as a number", "integrator = \"rk4\"", "integrator = 4", "run.integrator", "integrator", "wanted string"),
         edit("unknown key in [run]", "[run]", "[run]\ntolerance = 1", "run.tolerance", "tolerance", "unknown field"),
