@@ -431,13 +431,16 @@ fn harmonic_steering_response() {
 
 // ---- 7. Dense output -------------------------------------------------------------
 
+/// Rows of CM positions: (t, one per unit).
+type Timed = Vec<(f64, Vec<Vector3<f64>>)>;
+
 /// CM positions at every output instant of an adaptive run, with the rows inside steps
 /// from the dense output, and the number of accepted steps.
 fn dense_run(
     rtol: f64,
     output_interval: f64,
     max_step: f64,
-) -> (Vec<(f64, Vec<Vector3<f64>>)>, u64) {
+) -> (Timed, u64) {
     dense_run_of(Method::Dopri5, 1e-3, rtol, output_interval, max_step)
 }
 
@@ -447,7 +450,7 @@ fn dense_run_of(
     rtol: f64,
     output_interval: f64,
     max_step: f64,
-) -> (Vec<(f64, Vec<Vector3<f64>>)>, u64) {
+) -> (Timed, u64) {
     let units = presets::paper_train(HARMONIC, 3.0, 0);
     let mut tr = train(units, ForceSwitches::default(), start(3.0, true), method);
     let mut planner = Planner::new(Schedule {
