@@ -3,7 +3,7 @@
 //! γ is the heading; α and β tilt the body about world axes. The paper's matrix (11)
 //! is Rᵀ.
 
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
 /// Orientation angles in the paper's order of storage: (α, β, γ).
@@ -18,7 +18,7 @@ pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
     let ry = Matrix3::new(cb, z, sb, z, o, z, -sb, z, cb);
     let rx = Matrix3::new(o, z, z, z, ca, -sa, z, sa, ca);
     let rz = Matrix3::new(cg, -sg, z, sg, cg, z, z, z, o);
-    ry * rx * rz
+    scalar::mat_mul(&scalar::mat_mul(&ry, &rx), &rz)
 }
 
 /// Body angular velocity from angle rates (docs/model.md §1):

@@ -1,9 +1,14 @@
-//! The scalar type the kinematics is written over.
+//! The scalar type the kinematics is written over, and the small products of it.
 //!
 //! Every kinematic function is generic over [`Scalar`], so the same code runs on `f64`
 //! for values and on `num_dual::Dual64` for exact partial velocities (docs/model.md §5).
+//!
+//! [`mul`], [`tr_mul`] and [`mat_mul`] are nalgebra's 3 × 3 products (`m * v`,
+//! `m.transpose() * v`, `a * b`) written out: the same operations in the same order, so
+//! the same bits, without the generic path's products by one (`1 · m_ij · v_j + 1 · y_i`,
+//! exact but not free: on dual numbers they were the largest cost of an evaluation).
 
-use nalgebra::RealField;
+use nalgebra::{Matrix3, RealField, Vector3};
 
 /// A real field usable by value: `f64` or a dual number.
 pub trait Scalar: RealField + Copy {
@@ -15,3 +20,97 @@ pub trait Scalar: RealField + Copy {
 }
 
 impl<T: RealField + Copy> Scalar for T {}
+
+/// m v. nalgebra sums column by column: y_i = m_i0 v_0, then y_i = m_ij v_j + y_i.
+#[inline]
+pub fn mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        m[(0, 2)] * v[2] + (m[(0, 1)] * v[1] + m[(0, 0)] * v[0]),
+        m[(1, 2)] * v[2] + (m[(1, 1)] * v[1] + m[(1, 0)] * v[0]),
+        m[(2, 2)] * v[2] + (m[(2, 1)] * v[1] + m[(2, 0)] * v[0]),
+    )
+}
+
+/// mᵀ v, as nalgebra's `m.transpose() * v` (the transposed matrix, then [`mul`]).
+#[inline]
+pub fn tr_mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        m[(2, 0)] * v[2] + (m[(1, 0)] * v[1] + m[(0, 0)] * v[0]),
+        m[(2, 1)] * v[2] + (m[(1, 1)] * v[1] + m[(0, 1)] * v[0]),
+        m[(2, 2)] * v[2] + (m[(1, 2)] * v[1] + m[(0, 2)] * v[0]),
+    )
+}
+
+/// a b, as nalgebra's `a * b`: column j is a times column j of b.
+#[inline]
+pub fn mat_mul<T: Scalar>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let c0 = mul(a, &b.column(0).into_owned());
+    let c1 = mul(a, &b.column(1).into_owned());
+    let c2 = mul(a, &b.column(2).into_owned());
+    Matrix3::from_columns(&[c0, c1, c2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_dual::{Derivative, DualSVec64};
+
+    type D = DualSVec64<3>;
+
+    fn d(re: f64, e: [f64; 3]) -> D {
+        D::new(re, Derivative::some(nalgebra::SVector::from(e)))
+    }
+
+    /// Bit for bit nalgebra's products, on f64 and on dual numbers, signed zeros
+    /// and constants (no derivative part) included.
+    #[test]
+    fn products_equal_nalgebras_to_the_bit() {
+        let vals = [0.3, -1.7, 0.0, -0.0, 2.5e-3, 1.0, -4.25, 7.0e5, 1.0 / 3.0];
+        let f = |k: usize| vals[k % vals.len()] * (1.0 + 0.1 * k as f64);
+        let m = Matrix3::from_fn(|i, j| f(3 * i + j));
+        let b = Matrix3::from_fn(|i, j| f(3 * i + j + 5));
+        let v = Vector3::new(f(2), f(7), f(4));
+        let same = |x: &Matrix3<f64>, y: &Matrix3<f64>| {
+            x.iter()
+                .zip(y.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        let samev = |x: Vector3<f64>, y: Vector3<f64>| {
+            same(
+                &Matrix3::from_columns(&[x, x, x]),
+                &Matrix3::from_columns(&[y, y, y]),
+            )
+        };
+        assert!(samev(mul(&m, &v), m * v));
+        assert!(samev(tr_mul(&m, &v), m.transpose() * v));
+        assert!(same(&mat_mul(&m, &b), &(m * b)));
+        // Dual numbers: every other entry a constant.
+        let dm = Matrix3::from_fn(|i, j| {
+            if (i + j) % 2 == 0 {
+                D::from(f(3 * i + j))
+            } else {
+                d(f(3 * i + j), [f(i), -f(j), f(i + j + 1)])
+            }
+        });
+        let dv = Vector3::new(
+            d(f(1), [1.0, 0.0, -0.0]),
+            D::from(f(3)),
+            d(-0.0, [f(5), f(6), 0.0]),
+        );
+        let bits = |x: &D| {
+            let e = x
+                .eps
+                .0
+                .map(|e| e.iter().map(|y| y.to_bits()).collect::<Vec<_>>());
+            (x.re.to_bits(), e)
+        };
+        let samed = |x: &[D], y: &[D]| x.iter().zip(y).all(|(a, b)| bits(a) == bits(b));
+        assert!(samed(mul(&dm, &dv).as_slice(), (dm * dv).as_slice()));
+        assert!(samed(
+            tr_mul(&dm, &dv).as_slice(),
+            (dm.transpose() * dv).as_slice()
+        ));
+        let db = dm.map(|x| x * D::from(0.7) - D::from(0.2));
+        assert!(samed(mat_mul(&dm, &db).as_slice(), (dm * db).as_slice()));
+    }
+}

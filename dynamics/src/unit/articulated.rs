@@ -13,7 +13,7 @@ use super::{assemble_placed, BodyMotion, Chassis, ChassisMotion, Draft, Drive};
 use super::{Motion, MotionInput, Outline, Unit};
 use crate::error::{shown, ParamError};
 use crate::krylov;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +73,7 @@ impl Articulated {
     /// A front-frame point `p0` (straight pose) at articulation θ, θ̇: its arm from the
     /// rear CM and its velocity relative to the rear frame, θ̇ e_z × R_Z(θ)(p0 − H).
     fn swing<T: Scalar>(&self, p0: &Vector3<f64>, theta: T, rate: T) -> (Vector3<T>, Vector3<T>) {
-        let r = rot_z(theta) * (p0 - self.hinge).map(T::c);
+        let r = scalar::mul(&rot_z(theta), &(p0 - self.hinge).map(T::c));
         let relative = Vector3::new(-r.y * rate, r.x * rate, T::zero());
         (self.hinge.map(T::c) + r, relative)
     }
@@ -213,19 +213,22 @@ impl Unit for Articulated {
         let omega_body = Vector3::new(w_x, w_y, w_z);
         // N1: v_B has no body-y component.
         let v_b = Vector3::new(v_bx, T::zero(), v_bz);
-        let v_cm = rotation * (v_b - omega_body.cross(&self.rear_axle.map(T::c)));
+        let v_cm = scalar::mul(
+            &rotation,
+            &(v_b - omega_body.cross(&self.rear_axle.map(T::c))),
+        );
         let cm = Vector3::new(q[0], q[1], q[2]);
         let rates = krylov::angle_rates(&angles, &omega_body);
         let qdot = vec![v_cm.x, v_cm.y, v_cm.z, rates.x, rates.y, rates.z];
         // The front half-frame: R_front = R R_Z(θ), ω_front = ω + θ̇ e_z (body axes).
-        let omega = rotation * omega_body;
+        let omega = scalar::mul(&rotation, &omega_body);
         let (arm, relative) = self.swing(&self.front.cm, theta, theta_dot);
-        let arm_world = rotation * arm;
+        let arm_world = scalar::mul(&rotation, &arm);
         let front = BodyMotion {
-            rotation: rotation * rot_z(theta),
+            rotation: scalar::mat_mul(&rotation, &rot_z(theta)),
             cm: cm + arm_world,
-            v_cm: v_cm + omega.cross(&arm_world) + rotation * relative,
-            omega: rotation * Vector3::new(w_x, w_y, w_z + theta_dot),
+            v_cm: v_cm + omega.cross(&arm_world) + scalar::mul(&rotation, &relative),
+            omega: scalar::mul(&rotation, &Vector3::new(w_x, w_y, w_z + theta_dot)),
         };
         let mut motion = assemble_placed(
             &self.chassis,

@@ -8,7 +8,7 @@
 //! Σ_channels (∂V/∂u)ᵀ (Π̇ − Φ) = (rear hitch terms), Φ the applied force or torque.
 
 use super::{Motion, Unit, UnitModel};
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::Vector3;
 
 /// Number of channels of a unit with `wheels` wheels, an optional tool point and an
@@ -54,7 +54,10 @@ pub(crate) fn for_each<T: Scalar>(
     f(0, &m.v_cm, &(m.v_cm * T::c(chassis.mass)));
     // H = R J Rᵀ ω about the CM, world axes.
     let j = chassis.inertia.map(T::c);
-    let h = m.rotation * (j * (m.rotation.transpose() * m.omega));
+    let h = scalar::mul(
+        &m.rotation,
+        &scalar::mul(&j, &scalar::tr_mul(&m.rotation, &m.omega)),
+    );
     f(1, &m.omega, &h);
     for (w, (wheel, wm)) in chassis.wheels.iter().zip(&m.wheels).enumerate() {
         f(wheel_centre(w), &wm.velocity, &zero);
@@ -71,7 +74,10 @@ pub(crate) fn for_each<T: Scalar>(
         let c = hinged_cm(m.wheels.len(), m.tool.is_some());
         f(c, &bm.v_cm, &(bm.v_cm * T::c(body.mass)));
         let j = body.inertia.map(T::c);
-        let h = bm.rotation * (j * (bm.rotation.transpose() * bm.omega));
+        let h = scalar::mul(
+            &bm.rotation,
+            &scalar::mul(&j, &scalar::tr_mul(&bm.rotation, &bm.omega)),
+        );
         f(c + 1, &bm.omega, &h);
     }
 }

@@ -7,7 +7,7 @@
 use super::chassis::Chassis;
 use super::hitch::HitchMotion;
 use super::wheel::Wheel;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
 /// Inputs of the kinematics of one unit at one instant.
@@ -124,10 +124,10 @@ pub(crate) fn assemble_placed<T: Scalar>(
         omega_body,
         qdot,
     } = body;
-    let omega = rotation * omega_body;
-    let up = rotation * Vector3::z();
+    let omega = scalar::mul(&rotation, &omega_body);
+    let up = scalar::mul(&rotation, &Vector3::z());
     let point = |body: &Vector3<f64>| {
-        let arm = rotation * body.map(T::c);
+        let arm = scalar::mul(&rotation, &body.map(T::c));
         (cm + arm, v_cm + omega.cross(&arm))
     };
     let wheels = chassis
@@ -137,12 +137,15 @@ pub(crate) fn assemble_placed<T: Scalar>(
         .map(|(i, w)| {
             let (delta, delta_dot) = steer(i);
             let (h, a) = Wheel::frame(delta);
-            let (heading, axle) = (rotation * h, rotation * a);
+            let (heading, axle) = (scalar::mul(&rotation, &h), scalar::mul(&rotation, &a));
             let (centre, velocity) = match place(i) {
                 None => point(&w.centre),
                 Some((arm, relative)) => {
-                    let arm = rotation * arm;
-                    (cm + arm, v_cm + omega.cross(&arm) + rotation * relative)
+                    let arm = scalar::mul(&rotation, &arm);
+                    (
+                        cm + arm,
+                        v_cm + omega.cross(&arm) + scalar::mul(&rotation, &relative),
+                    )
                 }
             };
             let rolling = velocity.dot(&heading) / centre.z;

@@ -10,7 +10,7 @@ use super::{
 };
 use crate::error::ParamError;
 use crate::krylov;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -191,7 +191,7 @@ impl Unit for Tractor {
         // N1: v_B has no body-y component.
         let v_b = Vector3::new(v_bx, T::zero(), v_bz);
         let v_cm_body = v_b - omega_body.cross(&self.rear_axle.map(T::c));
-        let v_cm = rotation * v_cm_body;
+        let v_cm = scalar::mul(&rotation, &v_cm_body);
         let rates = krylov::angle_rates(&angles, &omega_body);
         let qdot = vec![v_cm.x, v_cm.y, v_cm.z, rates.x, rates.y, rates.z];
         let mu = self.ackermann_ratio();

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::error::ParamError;
 use crate::krylov;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -136,13 +136,13 @@ impl Unit for Trailer {
         let hitch = self.front_hitch.map(T::c);
         // N3: (Rᵀ v_D + ω × e)·e_y = 0, e = axle − hitch, solved for ω_z.
         let e = (self.axle - self.front_hitch).map(T::c);
-        let v_d_body = rotation.transpose() * front.velocity;
+        let v_d_body = scalar::tr_mul(&rotation, &front.velocity);
         let (w_x, w_y) = (inp.u[0], inp.u[1]);
         let w_z = (w_x * e.z - v_d_body.y) / e.x;
         let omega_body = Vector3::new(w_x, w_y, w_z);
         // Spherical hitch: C = r_D − R r_H, so v_C = v_D − R (ω × r_H).
-        let cm = front.position - rotation * hitch;
-        let v_cm = front.velocity - rotation * omega_body.cross(&hitch);
+        let cm = front.position - scalar::mul(&rotation, &hitch);
+        let v_cm = front.velocity - scalar::mul(&rotation, &omega_body.cross(&hitch));
         let rates = krylov::angle_rates(&angles, &omega_body);
         assemble(
             &self.chassis,

@@ -1,0 +1,167 @@
+//! The single run of issue #11: the 60 s harmonic scenario, tractor + hopper + seeder, in
+//! process, RK4 at fixed steps and Dormand–Prince 5(4) at several tolerances: wall time,
+//! real-time factor, right-hand sides, time per right-hand side, and the largest CM
+//! position error at 60 s against Dormand–Prince at rtol = atol = 1e-10.
+//!
+//! `cargo bench --workspace --bench engine` prints the table (numbers in BENCHMARKS.md);
+//! `<exe> profile N` runs N RK4 steps of h = 10 ms and nothing else (for callgrind/perf);
+//! `<exe> params` prints the units and start states as JSON, and `<exe> csv` prints the CM of every unit every 0.05 s of the tight reference run (the
+//! peer in bench/ is checked against it).
+
+use dynamics::presets::harmonic_train;
+use dynamics::{Decision, Method, Planner, Schedule, Tolerance, Train};
+use nalgebra::Vector3;
+use std::time::Instant;
+
+/// One run's figures.
+struct Run {
+    positions: Vec<Vector3<f64>>,
+    wall: f64,
+    steps: u64,
+    rhs: u64,
+}
+
+/// A 60 s run; `rows(t, train)` is called at every output instant.
+fn run(
+    method: Method,
+    step: f64,
+    tol: f64,
+    output_interval: f64,
+    mut rows: impl FnMut(f64, &mut Train),
+) -> Run {
+    let mut train = harmonic_train(0, method);
+    let mut planner = Planner::new(Schedule {
+        method,
+        duration: 60.0,
+        step,
+        output_interval,
+        tolerance: Tolerance {
+            rtol: tol,
+            atol: tol,
+        },
+        max_step: 0.05,
+    });
+    let mut rhs = 0;
+    let began = Instant::now();
+    while let Some(h) = planner.next_step() {
+        rhs += train.members()[0].step_stages().len() as u64;
+        let r = train
+            .step(h, planner.tolerance(), planner.controller())
+            .unwrap();
+        let p = planner.record(Decision {
+            accept: r.accepted,
+            h_next: r.h_next,
+        });
+        if r.accepted {
+            train.set_time(p.t);
+            if p.output {
+                rows(p.t, &mut train);
+            }
+        }
+    }
+    let wall = began.elapsed().as_secs_f64();
+    let positions = train
+        .samples()
+        .unwrap()
+        .iter()
+        .map(|s| s.position)
+        .collect();
+    Run {
+        positions,
+        wall,
+        steps: planner.steps(),
+        rhs,
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("profile") => {
+            let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(6000);
+            let tol = Tolerance::default();
+            let ctl = dynamics::Controller {
+                h_min: 1e-9,
+                h_max: 1.0,
+            };
+            let mut train = harmonic_train(0, Method::Rk4);
+            for i in 1..=n {
+                train.step(0.01, &tol, &ctl).unwrap();
+                train.set_time(i as f64 * 0.01);
+            }
+            println!("{:?}", train.samples().unwrap()[2].position);
+        }
+        Some("params") => {
+            // The units and start states of the run, for the peer in bench/.
+            let train = harmonic_train(0, Method::Rk4);
+            let units: Vec<_> = train.members().iter().map(|m| m.link().unit()).collect();
+            let states: Vec<_> = (0..units.len()).map(|i| train.state(i)).collect();
+            println!(
+                "{}",
+                serde_json::json!({ "units": units, "states": states })
+            );
+        }
+        Some("csv") => {
+            println!("t,x0,y0,z0,x1,y1,z1,x2,y2,z2");
+            run(Method::Dopri5, 1e-3, 1e-10, 0.05, |t, train| {
+                let s = train.samples().unwrap();
+                let cols: Vec<String> = s
+                    .iter()
+                    .flat_map(|s| {
+                        s.position
+                            .iter()
+                            .map(|x| format!("{x:.12e}"))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect();
+                println!("{t:.6},{}", cols.join(","));
+            });
+        }
+        _ => table(),
+    }
+}
+
+fn table() {
+    let reference = run(Method::Dopri5, 1e-3, 1e-10, 60.0, |_, _| {});
+    println!(
+        "reference: dopri5 rtol = atol = 1e-10, {} steps, {:.2} s",
+        reference.steps, reference.wall
+    );
+    println!("| method | step | steps | RHS | wall [s] | per RHS [µs] | real-time factor | max CM position error at 60 s [m] |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let cases = [0.02, 0.01, 0.005]
+        .map(|h| (Method::Rk4, h, 1e-6, format!("| rk4 | {h} s")))
+        .into_iter()
+        .chain([1e-4, 1e-6, 1e-8].map(|tol| {
+            (
+                Method::Dopri5,
+                1e-3,
+                tol,
+                format!("| dopri5 rtol = atol = {tol:e} | adaptive ≤ 0.05 s"),
+            )
+        }));
+    for (method, step, tol, label) in cases {
+        // Best of three: the machine is shared.
+        let runs: Vec<Run> = (0..3)
+            .map(|_| run(method, step, tol, 60.0, |_, _| {}))
+            .collect();
+        let best = runs
+            .into_iter()
+            .min_by(|a, b| a.wall.total_cmp(&b.wall))
+            .unwrap();
+        let err = best
+            .positions
+            .iter()
+            .zip(&reference.positions)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "{label} | {} | {} | {:.3} | {:.1} | {:.0}× | {err:.2e} |",
+            best.steps,
+            best.rhs,
+            best.wall,
+            best.wall / best.rhs as f64 * 1e6,
+            60.0 / best.wall
+        );
+    }
+}
