@@ -8,7 +8,7 @@
 //! the same bits, without the generic path's products by one (`1 · m_ij · v_j + 1 · y_i`,
 //! exact but not free: on dual numbers they were the largest cost of an evaluation).
 
-use nalgebra::{Matrix3, RealField, Vector3};
+use nalgebra::{Matrix3, RealField, SMatrix, Vector3};
 
 /// A real field usable by value: `f64` or a dual number.
 pub trait Scalar: RealField + Copy {
@@ -48,6 +48,46 @@ pub fn mat_mul<T: Scalar>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     let c1 = mul(a, &b.column(1).into_owned());
     let c2 = mul(a, &b.column(2).into_owned());
     Matrix3::from_columns(&[c0, c1, c2])
+}
+
+/// a b for f64 matrices of any fixed size, as nalgebra's `a * b` (column j of the result
+/// is y = a₀ b_0j, then y = a_k b_kj + y, k in order): the same bits, unrolled by the
+/// compiler for the sizes of a unit's evaluation.
+#[inline]
+pub fn gemm<const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<f64, R, K>,
+    b: &SMatrix<f64, K, C>,
+) -> SMatrix<f64, R, C> {
+    let mut y = SMatrix::<f64, R, C>::zeros();
+    for j in 0..C {
+        for i in 0..R {
+            let mut s = a[(i, 0)] * b[(0, j)];
+            for k in 1..K {
+                s = a[(i, k)] * b[(k, j)] + s;
+            }
+            y[(i, j)] = s;
+        }
+    }
+    y
+}
+
+/// aᵀ b, as nalgebra's `a.transpose() * b` (the transposed copy, then [`gemm`]).
+#[inline]
+pub fn gemm_tn<const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<f64, K, R>,
+    b: &SMatrix<f64, K, C>,
+) -> SMatrix<f64, R, C> {
+    let mut y = SMatrix::<f64, R, C>::zeros();
+    for j in 0..C {
+        for i in 0..R {
+            let mut s = a[(0, i)] * b[(0, j)];
+            for k in 1..K {
+                s = a[(k, i)] * b[(k, j)] + s;
+            }
+            y[(i, j)] = s;
+        }
+    }
+    y
 }
 
 #[cfg(test)]
@@ -112,5 +152,23 @@ mod tests {
         ));
         let db = dm.map(|x| x * D::from(0.7) - D::from(0.2));
         assert!(samed(mat_mul(&dm, &db).as_slice(), (dm * db).as_slice()));
+        // f64 products of the sizes the chain uses (3 × 6 by 6, 6 × 3 by 3 × 3, ...).
+        let g = |r: usize, c: usize, o: usize| {
+            nalgebra::DMatrix::from_fn(r, c, |i, j| f(i * c + j + o))
+        };
+        let a: SMatrix<f64, 3, 6> = g(3, 6, 1).fixed_view::<3, 6>(0, 0).into_owned();
+        let x: SMatrix<f64, 6, 1> = g(6, 1, 4).fixed_view::<6, 1>(0, 0).into_owned();
+        let k: SMatrix<f64, 3, 3> = g(3, 3, 2).fixed_view::<3, 3>(0, 0).into_owned();
+        let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(gemm(&a, &x).as_slice()), bits((a * x).as_slice()));
+        assert_eq!(
+            bits(gemm_tn(&a, &k).as_slice()),
+            bits((a.transpose() * k).as_slice())
+        );
+        let ek = gemm_tn(&a, &k);
+        assert_eq!(
+            bits(gemm(&ek, &a).as_slice()),
+            bits((a.transpose() * k * a).as_slice())
+        );
     }
 }

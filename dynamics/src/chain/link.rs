@@ -21,9 +21,11 @@ use crate::forces::{self, Applied, Context, ForceSwitches};
 use crate::forces::{PowerChannel, Powers};
 use crate::krylov;
 use crate::sample::{UnitSample, WheelSample};
+use crate::scalar::{gemm, gemm_tn};
 use crate::solve::Layout;
 use crate::unit::{
     channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, DIRECTIONS,
+    MAX_COORDS,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Derivative, DualSVec64};
@@ -185,24 +187,23 @@ impl Link {
             }
             Dual::new(re, Derivative::some(e))
         };
-        let qd: Vec<Dual> = q
-            .iter()
-            .zip(&motion.qdot)
-            .map(|(&x, &d)| seed(x, &[(d_b, d)]))
-            .collect();
-        let ud: Vec<Dual> = u
-            .iter()
-            .enumerate()
-            .map(|(k, &x)| seed(x, &[(k, 1.0)]))
-            .collect();
+        let mut qd = [Dual::from_re(0.0); MAX_COORDS];
+        for (k, (&x, &d)) in q.iter().zip(&motion.qdot).enumerate() {
+            qd[k] = seed(x, &[(d_b, d)]);
+        }
+        let mut ud = [Dual::from_re(0.0); DIRECTIONS];
+        for (k, &x) in u.iter().enumerate() {
+            ud[k] = seed(x, &[(k, 1.0)]);
+        }
+        let (qd, ud) = (&qd[..q.len()], &ud[..u.len()]);
         let front_d = front.map(|f| HitchMotion {
             position: Vector3::from_fn(|i, _| seed(f.position[i], &[(d_b, f.velocity[i])])),
             velocity: Vector3::from_fn(|i, _| seed(f.velocity[i], &[(d_front + i, 1.0)])),
         });
         let m = self.unit.motion(&MotionInput {
             t: seed(t, &[(d_b, 1.0)]),
-            q: &qd,
-            u: &ud,
+            q: qd,
+            u: ud,
             front: front_d,
         });
         let eps = |x: &Dual| x.eps.0.unwrap_or_else(Dirs::zeros);
@@ -222,7 +223,7 @@ impl Link {
         let mut wv = ev.w;
         wv[d_b] = 0.0;
         for c in 0..ev.v.len() {
-            ev.v_free[c] = ev.v[c] - ev.jv[c] * wv;
+            ev.v_free[c] = ev.v[c] - gemm(&ev.jv[c], &wv);
         }
         ev.e = m
             .rear_hitch
@@ -275,8 +276,9 @@ impl Link {
         }
         if let Some(load) = rear {
             // F_E = F0 − K (E_u u̇ + E_D a_D + e_b).
-            g += ev.e.transpose() * load.k * ev.e;
-            r -= ev.e.transpose() * (load.f0 - load.k * ev.e.column(d_b));
+            g += gemm(&gemm_tn(&ev.e, &load.k), &ev.e);
+            let e_b: Vector3<f64> = ev.e.column(d_b).into_owned();
+            r -= gemm_tn(&ev.e, &(load.f0 - gemm(&load.k, &e_b)));
         }
         // Pad M̂ with the identity beyond the unit's speeds: the solution is zero there.
         let mut m = Square::identity();
@@ -299,12 +301,12 @@ impl Link {
         ev.front_load = if self.unit.is_leader() {
             None
         } else {
-            let c_hat = rhs.fixed_columns::<3>(1);
+            let c_hat: SMatrix<f64, DIRECTIONS, 3> = rhs.fixed_columns::<3>(1).into_owned();
             let d_hat: Matrix3<f64> = g.fixed_view::<3, 3>(nu, nu).into_owned();
             let h_hat: Vector3<f64> = -r.fixed_rows::<3>(nu);
-            let k = d_hat - c_hat.transpose() * ev.x_c;
+            let k = d_hat - gemm_tn(&c_hat, &ev.x_c);
             Some(HitchLoad {
-                f0: h_hat - c_hat.transpose() * ev.x_f,
+                f0: h_hat - gemm_tn(&c_hat, &ev.x_f),
                 k: 0.5 * (k + k.transpose()),
             })
         };
@@ -318,7 +320,7 @@ impl Link {
         let nu = self.layout.speeds;
         let ev = &mut self.ev;
         let a_d = a_front.copied().unwrap_or_else(Vector3::zeros);
-        ev.udot = ev.x_f - ev.x_c * a_d;
+        ev.udot = ev.x_f - gemm(&ev.x_c, &a_d);
         ev.hitch_force = ev.front_load.map(|l| l.force(&a_d));
         // Accelerations along the directions: w = (u̇ | a_D | 1).
         let mut w = Dirs::zeros();
@@ -331,10 +333,10 @@ impl Link {
             }
         }
         w[d_b] = 1.0;
-        let a_rear = ev.e * w;
+        let a_rear = gemm(&ev.e, &w);
         // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (docs/model.md §5).
         let mut steering: f64 = (0..ev.v.len())
-            .map(|c| ev.v_free[c].dot(&(ev.jp[c] * w - ev.applied.phi[c])))
+            .map(|c| ev.v_free[c].dot(&(gemm(&ev.jp[c], &w) - ev.applied.phi[c])))
             .sum();
         // Where the steering input moves the rear hitch itself (an articulated tractor),
         // the subtrain's force there works on that free part too: − v_E,free · F_E.
@@ -346,7 +348,7 @@ impl Link {
         ) {
             let mut wv = ev.w;
             wv[d_b] = 0.0;
-            steering -= (r.velocity - ev.e * wv).dot(&load.force(&a_rear));
+            steering -= (r.velocity - gemm(&ev.e, &wv)).dot(&load.force(&a_rear));
         }
         ev.applied.powers[PowerChannel::Steering] = steering;
 

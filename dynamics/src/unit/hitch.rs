@@ -30,6 +30,6 @@ pub struct HitchLoad {
 impl HitchLoad {
     /// The force at a given hitch acceleration.
     pub fn force(&self, a: &Vector3<f64>) -> Vector3<f64> {
-        self.f0 - self.k * a
+        self.f0 - crate::scalar::gemm(&self.k, a)
     }
 }

@@ -46,6 +46,10 @@ use serde::{Deserialize, Serialize};
 /// trailer uses 2 + 3 + 1); [`UnitModel::validate`] rejects a unit needing more.
 pub const DIRECTIONS: usize = 6;
 
+/// Most coordinates of a unit (a tractor's six): the evaluation seeds them on the stack.
+/// [`UnitModel::validate`] rejects a unit with more.
+pub const MAX_COORDS: usize = 6;
+
 /// A unit of the train: it states its kinematics once, generic over the scalar, and
 /// answers everything else that depends on its kind.
 pub trait Unit {
@@ -142,6 +146,15 @@ impl UnitModel {
                 format!(
                     "a unit with {} speeds needs {directions} dual directions, more than DIRECTIONS",
                     self.speeds()
+                ),
+            ));
+        }
+        if self.coords() > MAX_COORDS {
+            return Err(ParamError::new(
+                "kind",
+                format!(
+                    "a unit with {} coordinates, more than MAX_COORDS",
+                    self.coords()
                 ),
             ));
         }
