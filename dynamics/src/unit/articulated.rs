@@ -239,13 +239,7 @@ impl Unit for Articulated {
                 omega_body,
                 qdot,
             },
-            |i| {
-                if self.on_front(i) {
-                    (theta, theta_dot)
-                } else {
-                    (T::zero(), T::zero())
-                }
-            },
+            |i| self.on_front(i).then_some((theta, theta_dot)),
             |i| {
                 self.on_front(i)
                     .then(|| self.swing(&self.chassis.wheels[i].centre, theta, theta_dot))

@@ -96,11 +96,12 @@ pub(crate) struct ChassisMotion<T> {
 }
 
 /// Completes a unit's motion from its chassis motion: wheels, rear hitch, tool point.
-/// `steer(i)` is wheel i's steer angle and rate.
+/// `steer(i)` is wheel i's steer angle and rate, `None` for a wheel heading along body x
+/// (angle and rate zero): the world heading and axle of those are computed once.
 pub(crate) fn assemble<T: Scalar>(
     chassis: &Chassis,
     body: ChassisMotion<T>,
-    steer: impl Fn(usize) -> (T, T),
+    steer: impl Fn(usize) -> Option<(T, T)>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
@@ -112,7 +113,7 @@ pub(crate) fn assemble<T: Scalar>(
 pub(crate) fn assemble_placed<T: Scalar>(
     chassis: &Chassis,
     body: ChassisMotion<T>,
-    steer: impl Fn(usize) -> (T, T),
+    steer: impl Fn(usize) -> Option<(T, T)>,
     place: impl Fn(usize) -> Placed<T>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
@@ -130,14 +131,21 @@ pub(crate) fn assemble_placed<T: Scalar>(
         let arm = scalar::mul(&rotation, &body.map(T::c));
         (cm + arm, v_cm + omega.cross(&arm))
     };
+    let world = |delta: T| {
+        let (h, a) = Wheel::frame(delta);
+        (scalar::mul(&rotation, &h), scalar::mul(&rotation, &a))
+    };
+    // Unsteered wheels share one frame: the same numbers as computing it per wheel.
+    let mut straight = None;
     let wheels = chassis
         .wheels
         .iter()
         .enumerate()
         .map(|(i, w)| {
-            let (delta, delta_dot) = steer(i);
-            let (h, a) = Wheel::frame(delta);
-            let (heading, axle) = (scalar::mul(&rotation, &h), scalar::mul(&rotation, &a));
+            let (delta_dot, (heading, axle)) = match steer(i) {
+                Some((delta, rate)) => (rate, world(delta)),
+                None => (T::zero(), *straight.get_or_insert_with(|| world(T::zero()))),
+            };
             let (centre, velocity) = match place(i) {
                 None => point(&w.centre),
                 Some((arm, relative)) => {

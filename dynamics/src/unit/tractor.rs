@@ -205,7 +205,10 @@ impl Unit for Tractor {
                 omega_body,
                 qdot,
             },
-            |i| wheels[i].steer.angle_rate(psi, psi_dot, mu),
+            |i| {
+                (wheels[i].steer != Steer::None)
+                    .then(|| wheels[i].steer.angle_rate(psi, psi_dot, mu))
+            },
             self.rear_hitch.as_ref(),
             None,
         )

@@ -153,7 +153,7 @@ impl Unit for Trailer {
                 omega_body,
                 qdot: vec![rates.x, rates.y, rates.z],
             },
-            |_| (T::zero(), T::zero()),
+            |_| None,
             self.rear_hitch.as_ref(),
             self.draft.as_ref().map(|d| &d.tool),
         )
