@@ -21,8 +21,8 @@ pub trait Scalar: RealField + Copy {
 
 impl<T: RealField + Copy> Scalar for T {}
 
-/// m v. nalgebra sums column by column: y_i = m_i0 v_0, then y_i = m_ij v_j + y_i.
-#[inline]
+/// m v, always inlined (see [`cross`]). nalgebra sums column by column: y_i = m_i0 v_0, then y_i = m_ij v_j + y_i.
+#[inline(always)]
 pub fn mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
     Vector3::new(
         m[(0, 2)] * v[2] + (m[(0, 1)] * v[1] + m[(0, 0)] * v[0]),
@@ -32,7 +32,7 @@ pub fn mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
 }
 
 /// mᵀ v, as nalgebra's `m.transpose() * v` (the transposed matrix, then [`mul`]).
-#[inline]
+#[inline(always)]
 pub fn tr_mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
     Vector3::new(
         m[(2, 0)] * v[2] + (m[(1, 0)] * v[1] + m[(0, 0)] * v[0]),
@@ -42,12 +42,29 @@ pub fn tr_mul<T: Scalar>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
 }
 
 /// a b, as nalgebra's `a * b`: column j is a times column j of b.
-#[inline]
+#[inline(always)]
 pub fn mat_mul<T: Scalar>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     let c0 = mul(a, &b.column(0).into_owned());
     let c1 = mul(a, &b.column(1).into_owned());
     let c2 = mul(a, &b.column(2).into_owned());
     Matrix3::from_columns(&[c0, c1, c2])
+}
+
+/// a × b, as nalgebra's `a.cross(&b)` (same products in the same order), always inlined:
+/// where a factor is a constant the compiler drops its zero derivative part.
+#[inline(always)]
+pub fn cross<T: Scalar>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+/// v s, as nalgebra's `v * s` (each component times s), always inlined (see [`cross`]).
+#[inline(always)]
+pub fn scale<T: Scalar>(v: &Vector3<T>, s: T) -> Vector3<T> {
+    Vector3::new(v.x * s, v.y * s, v.z * s)
 }
 
 /// a b for f64 matrices of any fixed size, as nalgebra's `a * b` (column j of the result
@@ -152,6 +169,19 @@ mod tests {
         ));
         let db = dm.map(|x| x * D::from(0.7) - D::from(0.2));
         assert!(samed(mat_mul(&dm, &db).as_slice(), (dm * db).as_slice()));
+        let dw = Vector3::new(
+            D::from(f(8)),
+            d(f(2), [0.0, f(3), -0.0]),
+            d(f(4), [f(1), f(5), f(7)]),
+        );
+        assert!(samed(cross(&dv, &dw).as_slice(), dv.cross(&dw).as_slice()));
+        for k in [dw.y, D::from(-0.0), D::from(f(6))] {
+            assert!(samed(scale(&dv, k).as_slice(), (dv * k).as_slice()));
+        }
+        assert!(samev(
+            cross(&v, &Vector3::new(f(3), f(6), f(1))),
+            v.cross(&Vector3::new(f(3), f(6), f(1)))
+        ));
         // f64 products of the sizes the chain uses (3 × 6 by 6, 6 × 3 by 3 × 3, ...).
         let g = |r: usize, c: usize, o: usize| {
             nalgebra::DMatrix::from_fn(r, c, |i, j| f(i * c + j + o))

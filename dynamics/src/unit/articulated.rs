@@ -215,7 +215,7 @@ impl Unit for Articulated {
         let v_b = Vector3::new(v_bx, T::zero(), v_bz);
         let v_cm = scalar::mul(
             &rotation,
-            &(v_b - omega_body.cross(&self.rear_axle.map(T::c))),
+            &(v_b - scalar::cross(&omega_body, &self.rear_axle.map(T::c))),
         );
         let cm = Vector3::new(q[0], q[1], q[2]);
         let rates = krylov::angle_rates(&angles, &omega_body);
@@ -227,7 +227,7 @@ impl Unit for Articulated {
         let front = BodyMotion {
             rotation: scalar::mat_mul(&rotation, &rot_z(theta)),
             cm: cm + arm_world,
-            v_cm: v_cm + omega.cross(&arm_world) + scalar::mul(&rotation, &relative),
+            v_cm: v_cm + scalar::cross(&omega, &arm_world) + scalar::mul(&rotation, &relative),
             omega: scalar::mul(&rotation, &Vector3::new(w_x, w_y, w_z + theta_dot)),
         };
         let mut motion = assemble_placed(

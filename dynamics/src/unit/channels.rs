@@ -51,7 +51,7 @@ pub(crate) fn for_each<T: Scalar>(
 ) {
     let chassis = unit.chassis();
     let zero = Vector3::zeros();
-    f(0, &m.v_cm, &(m.v_cm * T::c(chassis.mass)));
+    f(0, &m.v_cm, &scalar::scale(&m.v_cm, T::c(chassis.mass)));
     // H = R J Rᵀ ω about the CM, world axes.
     let j = chassis.inertia.map(T::c);
     let h = scalar::mul(
@@ -72,7 +72,7 @@ pub(crate) fn for_each<T: Scalar>(
     }
     if let (Some(body), Some(bm)) = (unit.hinged(), &m.hinged) {
         let c = hinged_cm(m.wheels.len(), m.tool.is_some());
-        f(c, &bm.v_cm, &(bm.v_cm * T::c(body.mass)));
+        f(c, &bm.v_cm, &scalar::scale(&bm.v_cm, T::c(body.mass)));
         let j = body.inertia.map(T::c);
         let h = scalar::mul(
             &bm.rotation,

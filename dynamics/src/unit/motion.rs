@@ -129,7 +129,7 @@ pub(crate) fn assemble_placed<T: Scalar>(
     let up = scalar::mul(&rotation, &Vector3::z());
     let point = |body: &Vector3<f64>| {
         let arm = scalar::mul(&rotation, &body.map(T::c));
-        (cm + arm, v_cm + omega.cross(&arm))
+        (cm + arm, v_cm + scalar::cross(&omega, &arm))
     };
     let world = |delta: T| {
         let (h, a) = Wheel::frame(delta);
@@ -152,14 +152,14 @@ pub(crate) fn assemble_placed<T: Scalar>(
                     let arm = scalar::mul(&rotation, &arm);
                     (
                         cm + arm,
-                        v_cm + omega.cross(&arm) + scalar::mul(&rotation, &relative),
+                        v_cm + scalar::cross(&omega, &arm) + scalar::mul(&rotation, &relative),
                     )
                 }
             };
             let rolling = velocity.dot(&heading) / centre.z;
             let spin = rolling - omega.dot(&axle);
             WheelMotion {
-                omega: omega + up * delta_dot + axle * spin,
+                omega: omega + scalar::scale(&up, delta_dot) + scalar::scale(&axle, spin),
                 centre,
                 velocity,
                 heading,

@@ -190,7 +190,7 @@ impl Unit for Tractor {
         let omega_body = Vector3::new(w_x, w_y, w_z);
         // N1: v_B has no body-y component.
         let v_b = Vector3::new(v_bx, T::zero(), v_bz);
-        let v_cm_body = v_b - omega_body.cross(&self.rear_axle.map(T::c));
+        let v_cm_body = v_b - scalar::cross(&omega_body, &self.rear_axle.map(T::c));
         let v_cm = scalar::mul(&rotation, &v_cm_body);
         let rates = krylov::angle_rates(&angles, &omega_body);
         let qdot = vec![v_cm.x, v_cm.y, v_cm.z, rates.x, rates.y, rates.z];

@@ -142,7 +142,7 @@ impl Unit for Trailer {
         let omega_body = Vector3::new(w_x, w_y, w_z);
         // Spherical hitch: C = r_D − R r_H, so v_C = v_D − R (ω × r_H).
         let cm = front.position - scalar::mul(&rotation, &hitch);
-        let v_cm = front.velocity - scalar::mul(&rotation, &omega_body.cross(&hitch));
+        let v_cm = front.velocity - scalar::mul(&rotation, &scalar::cross(&omega_body, &hitch));
         let rates = krylov::angle_rates(&angles, &omega_body);
         assemble(
             &self.chassis,

@@ -6,7 +6,7 @@
 
 use super::steering::Steer;
 use crate::error::ParamError;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -99,7 +99,7 @@ impl Wheel {
     pub fn momentum<T: Scalar>(&self, axle: &Vector3<T>, omega: &Vector3<T>) -> Vector3<T> {
         let it = T::c(self.transverse_inertia);
         let iw = T::c(self.axial_inertia);
-        omega * it + axle * ((iw - it) * axle.dot(omega))
+        scalar::scale(omega, it) + scalar::scale(axle, (iw - it) * axle.dot(omega))
     }
 
     /// What is wrong with these parameters, if anything.
