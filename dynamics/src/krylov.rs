@@ -10,6 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 pub type Angles<T> = Vector3<T>;
 
 /// The rotation body → world, R = R_Y(β) R_X(α) R_Z(γ).
+#[inline(always)]
 pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sb, cb) = a.y.sin_cos();
@@ -37,6 +38,7 @@ pub(crate) fn body_rate<T: Scalar>(a: &Angles<T>, rates: &Vector3<T>) -> Vector3
 
 /// Angle rates (α̇, β̇, γ̇) from body angular velocity: the inverse of [`body_rate`].
 /// Singular at α = ±90°; callers check [`is_regular`] first.
+#[inline(always)]
 pub fn angle_rates<T: Scalar>(a: &Angles<T>, w: &Vector3<T>) -> Vector3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sg, cg) = a.z.sin_cos();

@@ -42,6 +42,7 @@ pub const SIGN_SMOOTHING_SPEED: f64 = 0.05;
 impl Wheel {
     /// Heading h and axle direction a in body coordinates for steer angle δ:
     /// body x and y rotated about body z by δ.
+    #[inline(always)]
     pub fn frame<T: Scalar>(delta: T) -> (Vector3<T>, Vector3<T>) {
         let (s, c) = delta.sin_cos();
         let z = T::zero();
@@ -96,6 +97,7 @@ impl Wheel {
 
     /// Angular momentum of the spinning wheel about its centre, world axes:
     /// [I_t (1 − a aᵀ) + I_w a aᵀ] ω, independent of the spin angle (axisymmetric wheel).
+    #[inline(always)]
     pub fn momentum<T: Scalar>(&self, axle: &Vector3<T>, omega: &Vector3<T>) -> Vector3<T> {
         let it = T::c(self.transverse_inertia);
         let iw = T::c(self.axial_inertia);
