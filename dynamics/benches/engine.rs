@@ -13,10 +13,20 @@ use dynamics::{Decision, Method, Planner, Schedule, Tolerance, Train};
 use nalgebra::Vector3;
 use std::time::Instant;
 
+/// Time this thread has spent on a CPU [s] (Linux: /proc/thread-self/schedstat), so that
+/// a run on a shared machine is timed without the time it waited for a core.
+fn on_cpu() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
 /// One run's figures.
 struct Run {
     positions: Vec<Vector3<f64>>,
     wall: f64,
+    cpu: f64,
     steps: u64,
     rhs: u64,
 }
@@ -42,6 +52,7 @@ fn run(
         max_step: 0.05,
     });
     let mut rhs = 0;
+    let cpu = on_cpu();
     let began = Instant::now();
     while let Some(h) = planner.next_step() {
         rhs += train.members()[0].step_stages().len() as u64;
@@ -60,6 +71,7 @@ fn run(
         }
     }
     let wall = began.elapsed().as_secs_f64();
+    let cpu = on_cpu() - cpu;
     let positions = train
         .samples()
         .unwrap()
@@ -69,6 +81,7 @@ fn run(
     Run {
         positions,
         wall,
+        cpu,
         steps: planner.steps(),
         rhs,
     }
@@ -127,8 +140,8 @@ fn table() {
         "reference: dopri5 rtol = atol = 1e-10, {} steps, {:.2} s",
         reference.steps, reference.wall
     );
-    println!("| method | step | steps | RHS | wall [s] | per RHS [µs] | real-time factor | max CM position error at 60 s [m] |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| method | step | steps | RHS | wall [s] | on CPU [s] | per RHS on CPU [µs] | real-time factor (wall) | (on CPU) | max CM position error at 60 s [m] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let cases = [0.02, 0.01, 0.005]
         .map(|h| (Method::Rk4, h, 1e-6, format!("| rk4 | {h} s")))
         .into_iter()
@@ -141,13 +154,13 @@ fn table() {
             )
         }));
     for (method, step, tol, label) in cases {
-        // Best of three: the machine is shared.
-        let runs: Vec<Run> = (0..3)
+        // Best of five by time on CPU: the machine is shared.
+        let runs: Vec<Run> = (0..5)
             .map(|_| run(method, step, tol, 60.0, |_, _| {}))
             .collect();
         let best = runs
             .into_iter()
-            .min_by(|a, b| a.wall.total_cmp(&b.wall))
+            .min_by(|a, b| a.cpu.total_cmp(&b.cpu))
             .unwrap();
         let err = best
             .positions
@@ -156,12 +169,14 @@ fn table() {
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         println!(
-            "{label} | {} | {} | {:.3} | {:.1} | {:.0}× | {err:.2e} |",
+            "{label} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0}× | {:.0}× | {err:.2e} |",
             best.steps,
             best.rhs,
             best.wall,
-            best.wall / best.rhs as f64 * 1e6,
-            60.0 / best.wall
+            best.cpu,
+            best.cpu / best.rhs as f64 * 1e6,
+            60.0 / best.wall,
+            60.0 / best.cpu
         );
     }
 }
