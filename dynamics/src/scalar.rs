@@ -80,7 +80,7 @@ pub fn gemm<const R: usize, const K: usize, const C: usize>(
         for i in 0..R {
             let mut s = a[(i, 0)] * b[(0, j)];
             for k in 1..K {
-                s = a[(i, k)] * b[(k, j)] + s;
+                s += a[(i, k)] * b[(k, j)]; // = a_ik b_kj + s: addition commutes
             }
             y[(i, j)] = s;
         }
@@ -99,7 +99,7 @@ pub fn gemm_tn<const R: usize, const K: usize, const C: usize>(
         for i in 0..R {
             let mut s = a[(0, i)] * b[(0, j)];
             for k in 1..K {
-                s = a[(k, i)] * b[(k, j)] + s;
+                s += a[(k, i)] * b[(k, j)];
             }
             y[(i, j)] = s;
         }
