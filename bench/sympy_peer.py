@@ -250,13 +250,20 @@ def lambdified(cache):
         code = "from math import *\n"
         for name, e in zip(names, exprs):
             a = (ts, qs, us, spec) if name == "forcing" else args
-            f = sm.lambdify(a, e.tolist(), modules="math", cse=True)
+            # A flat list: lambdify leaves a nested one without common subexpressions
+            # (31 MB of source, 0.3 s per right-hand side).
+            f = sm.lambdify(a, list(e), modules="math", cse=True)
             code += inspect.getsource(f).replace("def _lambdifygenerated(", f"def {name}(") + "\n"
         with open(source, "w") as f:
             f.write(code)
     env = {}
     exec(compile(code, source, "exec"), env)
-    return tuple(env[n] for n in names) + (tyres,)
+    shapes = [m.shape for m in (mass, forcing, qdot_rhs, kin, cm_pos)]
+
+    def shaped(f, shape):
+        return lambda *a: np.reshape(np.array(f(*a), dtype=float), shape)
+
+    return tuple(shaped(env[n], sh) for n, sh in zip(names, shapes)) + (tyres,)
 
 
 def drive_force(v, xi, radius):
@@ -294,7 +301,7 @@ def main():
     def rhs(tt, y):
         nfev[0] += 1
         q, u, xi = y[:12], y[12:20], y[20]
-        kin = [x[0] for x in fkin(tt, q, u)]
+        kin = fkin(tt, q, u).ravel()
         z, zdot, vh = kin[:nw], kin[nw:2 * nw], kin[2 * nw:3 * nw]
         radius = (z[2] + z[3]) / 2  # the driven rear wheels of the tractor
         force, xi_rate = drive_force(u[0], xi, radius)
@@ -319,18 +326,26 @@ def main():
     y0[2] = 0.80 + 0.45
     y0[12] = SPEED
     y0[20] = 12.486819839999999
+    # Time of one right-hand side by itself, at the start state.
+    began, cpu = time.perf_counter(), time.process_time()
+    for _ in range(200):
+        rhs(0.0, y0)
+    print(f"one right-hand side: {(time.perf_counter() - began) / 200 * 1e6:.0f} µs wall, "
+          f"{(time.process_time() - cpu) / 200 * 1e6:.0f} µs on CPU (mean of 200 at the start "
+          f"state)", flush=True)
     ref = None
     if args.compare:
         ref = np.loadtxt(args.compare, delimiter=",", skiprows=1)
         ref = ref[ref[:, 0] <= args.duration + 1e-9]
     for rtol in args.rtol:
         nfev[0] = 0
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         sol = solve_ivp(rhs, (0.0, args.duration), y0, method=args.method, rtol=rtol,
                         atol=rtol, max_step=args.max_step, dense_output=ref is not None)
-        wall = time.perf_counter() - began
+        wall, cpu = time.perf_counter() - began, time.process_time() - cpu
         line = (f"{args.method} rtol = atol = {rtol:g}: {sol.t.size - 1} steps, {nfev[0]} RHS, "
-                f"{wall:.2f} s, {wall / nfev[0] * 1e6:.0f} µs per RHS, status {sol.status}")
+                f"{wall:.2f} s wall, {cpu:.2f} s on CPU, {cpu / nfev[0] * 1e6:.0f} µs on CPU "
+                f"per RHS, status {sol.status}")
         cm_end = np.array(fcm(args.duration, sol.y[:12, -1], sol.y[12:20, -1]), dtype=float)
         line += f"; CM at the end {cm_end.round(6).tolist()}"
         if ref is not None:
