@@ -3,13 +3,14 @@
 //! γ is the heading; α and β tilt the body about world axes. The paper's matrix (11)
 //! is Rᵀ.
 
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
 /// Orientation angles in the paper's order of storage: (α, β, γ).
 pub type Angles<T> = Vector3<T>;
 
 /// The rotation body → world, R = R_Y(β) R_X(α) R_Z(γ).
+#[inline(always)]
 pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sb, cb) = a.y.sin_cos();
@@ -18,7 +19,7 @@ pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
     let ry = Matrix3::new(cb, z, sb, z, o, z, -sb, z, cb);
     let rx = Matrix3::new(o, z, z, z, ca, -sa, z, sa, ca);
     let rz = Matrix3::new(cg, -sg, z, sg, cg, z, z, z, o);
-    ry * rx * rz
+    scalar::mat_mul(&scalar::mat_mul(&ry, &rx), &rz)
 }
 
 /// Body angular velocity from angle rates (docs/model.md §1):
@@ -37,6 +38,7 @@ pub(crate) fn body_rate<T: Scalar>(a: &Angles<T>, rates: &Vector3<T>) -> Vector3
 
 /// Angle rates (α̇, β̇, γ̇) from body angular velocity: the inverse of [`body_rate`].
 /// Singular at α = ±90°; callers check [`is_regular`] first.
+#[inline(always)]
 pub fn angle_rates<T: Scalar>(a: &Angles<T>, w: &Vector3<T>) -> Vector3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sg, cg) = a.z.sin_cos();

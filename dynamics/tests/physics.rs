@@ -436,11 +436,7 @@ type Timed = Vec<(f64, Vec<Vector3<f64>>)>;
 
 /// CM positions at every output instant of an adaptive run, with the rows inside steps
 /// from the dense output, and the number of accepted steps.
-fn dense_run(
-    rtol: f64,
-    output_interval: f64,
-    max_step: f64,
-) -> (Timed, u64) {
+fn dense_run(rtol: f64, output_interval: f64, max_step: f64) -> (Timed, u64) {
     dense_run_of(Method::Dopri5, 1e-3, rtol, output_interval, max_step)
 }
 

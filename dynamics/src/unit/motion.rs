@@ -7,7 +7,7 @@
 use super::chassis::Chassis;
 use super::hitch::HitchMotion;
 use super::wheel::Wheel;
-use crate::scalar::Scalar;
+use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
 /// Inputs of the kinematics of one unit at one instant.
@@ -96,11 +96,12 @@ pub(crate) struct ChassisMotion<T> {
 }
 
 /// Completes a unit's motion from its chassis motion: wheels, rear hitch, tool point.
-/// `steer(i)` is wheel i's steer angle and rate.
+/// `steer(i)` is wheel i's steer angle and rate, `None` for a wheel heading along body x
+/// (angle and rate zero): the world heading and axle of those are computed once.
 pub(crate) fn assemble<T: Scalar>(
     chassis: &Chassis,
     body: ChassisMotion<T>,
-    steer: impl Fn(usize) -> (T, T),
+    steer: impl Fn(usize) -> Option<(T, T)>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
@@ -112,7 +113,7 @@ pub(crate) fn assemble<T: Scalar>(
 pub(crate) fn assemble_placed<T: Scalar>(
     chassis: &Chassis,
     body: ChassisMotion<T>,
-    steer: impl Fn(usize) -> (T, T),
+    steer: impl Fn(usize) -> Option<(T, T)>,
     place: impl Fn(usize) -> Placed<T>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
@@ -124,31 +125,41 @@ pub(crate) fn assemble_placed<T: Scalar>(
         omega_body,
         qdot,
     } = body;
-    let omega = rotation * omega_body;
-    let up = rotation * Vector3::z();
+    let omega = scalar::mul(&rotation, &omega_body);
+    let up = scalar::mul(&rotation, &Vector3::z());
     let point = |body: &Vector3<f64>| {
-        let arm = rotation * body.map(T::c);
-        (cm + arm, v_cm + omega.cross(&arm))
+        let arm = scalar::mul(&rotation, &body.map(T::c));
+        (cm + arm, v_cm + scalar::cross(&omega, &arm))
     };
+    let world = |delta: T| {
+        let (h, a) = Wheel::frame(delta);
+        (scalar::mul(&rotation, &h), scalar::mul(&rotation, &a))
+    };
+    // Unsteered wheels share one frame: the same numbers as computing it per wheel.
+    let mut straight = None;
     let wheels = chassis
         .wheels
         .iter()
         .enumerate()
         .map(|(i, w)| {
-            let (delta, delta_dot) = steer(i);
-            let (h, a) = Wheel::frame(delta);
-            let (heading, axle) = (rotation * h, rotation * a);
+            let (delta_dot, (heading, axle)) = match steer(i) {
+                Some((delta, rate)) => (rate, world(delta)),
+                None => (T::zero(), *straight.get_or_insert_with(|| world(T::zero()))),
+            };
             let (centre, velocity) = match place(i) {
                 None => point(&w.centre),
                 Some((arm, relative)) => {
-                    let arm = rotation * arm;
-                    (cm + arm, v_cm + omega.cross(&arm) + rotation * relative)
+                    let arm = scalar::mul(&rotation, &arm);
+                    (
+                        cm + arm,
+                        v_cm + scalar::cross(&omega, &arm) + scalar::mul(&rotation, &relative),
+                    )
                 }
             };
             let rolling = velocity.dot(&heading) / centre.z;
             let spin = rolling - omega.dot(&axle);
             WheelMotion {
-                omega: omega + up * delta_dot + axle * spin,
+                omega: omega + scalar::scale(&up, delta_dot) + scalar::scale(&axle, spin),
                 centre,
                 velocity,
                 heading,
