@@ -9,7 +9,7 @@ the largest |energy balance| over the run against the exact run, with the real-t
 factor of both modes. Then the wall time per step as units are added (3, 5, 8 units),
 exact and macro. Every distributed CSV is checked equal to its in-process CSV.
 
-    bench/macro-table.py [--bin target/release] [--step 0.005] [--units-only]
+    bench/macro-table.py [--bin target/release] [--step 0.005] [--units-only | --table-only]
 
 Standard library only. The rows compared are every 0.1 s (a whole number of every H).
 """
@@ -130,6 +130,7 @@ def main():
     p.add_argument("--bin", default=str(ROOT / "target" / "release"))
     p.add_argument("--step", type=float, default=0.005)
     p.add_argument("--units-only", action="store_true")
+    p.add_argument("--table-only", action="store_true")
     a = p.parse_args()
     binary = pathlib.Path(a.bin).resolve()
     with tempfile.TemporaryDirectory(prefix="agritrain-macro-") as work:
@@ -137,7 +138,8 @@ def main():
         if not a.units_only:
             table(binary, a.step, work)
             print()
-        per_unit(binary, work)
+        if not a.table_only:
+            per_unit(binary, work)
 
 
 if __name__ == "__main__":
