@@ -3,12 +3,12 @@
 //! `cargo run --release -p dynamics --example accuracy` (numbers for BENCHMARKS.md).
 
 use dynamics::presets::harmonic_train;
-use dynamics::{Decision, Method, Planner, Schedule, Tolerance};
+use dynamics::{Method, Schedule, Tolerance};
 use std::time::Instant;
 
 fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64, u64) {
     let mut train = harmonic_train(0, method);
-    let mut planner = Planner::new(Schedule {
+    let schedule = Schedule {
         method,
         duration: 60.0,
         step,
@@ -19,20 +19,9 @@ fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64
         },
         max_step: 0.05,
         coupling: dynamics::Coupling::Exact,
-    });
+    };
     let began = Instant::now();
-    while let Some(h) = planner.next_step() {
-        let r = train
-            .step(h, planner.tolerance(), planner.controller())
-            .unwrap();
-        let p = planner.record(Decision {
-            accept: r.accepted,
-            h_next: r.h_next,
-        });
-        if r.accepted {
-            train.set_time(p.t);
-        }
-    }
+    let steps = train.run(schedule, |_, _| {}).unwrap();
     let wall = began.elapsed().as_secs_f64();
     let pos = train
         .samples()
@@ -40,7 +29,7 @@ fn run(method: Method, step: f64, tol: f64) -> (Vec<nalgebra::Vector3<f64>>, f64
         .iter()
         .map(|s| s.position)
         .collect();
-    (pos, wall, planner.steps())
+    (pos, wall, steps)
 }
 
 fn main() {

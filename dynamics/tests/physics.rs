@@ -449,7 +449,7 @@ fn dense_run_of(
 ) -> (Timed, u64) {
     let units = presets::paper_train(HARMONIC, 3.0, 0);
     let mut tr = train(units, ForceSwitches::default(), start(3.0, true), method);
-    let mut planner = Planner::new(Schedule {
+    let schedule = Schedule {
         method,
         duration: 2.0,
         step,
@@ -457,29 +457,27 @@ fn dense_run_of(
         tolerance: Tolerance { rtol, atol: rtol },
         max_step,
         coupling: Coupling::Exact,
-    });
-    let pos = |s: Vec<UnitSample>| s.iter().map(|u| u.position).collect::<Vec<_>>();
-    let mut rows = vec![(0.0, pos(tr.samples().unwrap()))];
-    while let Some(h) = planner.next_step() {
-        let r = tr
-            .step(h, planner.tolerance(), planner.controller())
-            .unwrap();
-        let p = planner.record(Decision {
-            accept: r.accepted,
-            h_next: r.h_next,
-        });
-        if r.accepted {
-            tr.set_time(p.t);
-        }
-        for k in p.passed.clone() {
-            let t = planner.output_time(k);
-            rows.push((t, pos(tr.samples_at(t).unwrap())));
-        }
-        if p.output {
-            rows.push((p.t, pos(tr.samples().unwrap())));
+    };
+    let mut rows = Vec::new();
+    let steps = tr
+        .run(schedule, |t, s| {
+            rows.push((t, s.iter().map(|u| u.position).collect()))
+        })
+        .unwrap();
+    (rows, steps)
+}
+
+/// The largest CM distance between two runs' rows, which must stand at the same instants.
+fn largest_row_gap(rows: &Timed, reference: &Timed) -> f64 {
+    assert_eq!(rows.len(), reference.len());
+    let mut worst: f64 = 0.0;
+    for ((t, a), (tr, b)) in rows.iter().zip(reference) {
+        assert_eq!(t, tr);
+        for (p, q) in a.iter().zip(b) {
+            worst = worst.max((p - q).norm());
         }
     }
-    (rows, planner.steps())
+    worst
 }
 
 /// Output instants no longer cut the adaptive step: with rows every 10 ms and steps of up
@@ -491,16 +489,9 @@ fn dense_output_rows_match_a_tight_run_between_steps() {
     let (rows, steps) = dense_run(1e-7, 0.01, 0.1);
     let (reference, _) = dense_run(1e-12, 0.01, 0.01);
     assert_eq!(rows.len(), 201);
-    assert_eq!(rows.len(), reference.len());
     // Steps cut at every output instant would number at least 200.
     assert!(steps < 200, "{steps} steps for 200 output intervals");
-    let mut worst: f64 = 0.0;
-    for ((t, a), (tr, b)) in rows.iter().zip(&reference) {
-        assert_eq!(t, tr);
-        for (p, q) in a.iter().zip(b) {
-            worst = worst.max((p - q).norm());
-        }
-    }
+    let worst = largest_row_gap(&rows, &reference);
     println!("{steps} steps; largest CM gap {worst:.3e} m");
     assert!(worst < 1e-6, "{worst:.3e} m");
 }
@@ -515,14 +506,7 @@ fn rk4_rows_between_steps_match_a_tight_run() {
     let (reference, _) = dense_run(1e-12, 0.015, 0.01);
     assert_eq!(steps, 200);
     assert_eq!(rows.len(), 135, "0 … 1.995 s every 15 ms, and the end");
-    assert_eq!(rows.len(), reference.len());
-    let mut worst: f64 = 0.0;
-    for ((t, a), (tr, b)) in rows.iter().zip(&reference) {
-        assert_eq!(t, tr);
-        for (p, q) in a.iter().zip(b) {
-            worst = worst.max((p - q).norm());
-        }
-    }
+    let worst = largest_row_gap(&rows, &reference);
     println!("RK4 rows between steps: largest CM gap {worst:.3e} m");
     assert!(worst < 1e-6, "{worst:.3e} m");
 }

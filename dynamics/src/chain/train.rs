@@ -8,7 +8,9 @@ use super::member::{Member, MemberState};
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
-use crate::solve::{Controller, ErrorSum, Method, SubSteps, Tolerance};
+use crate::solve::{
+    Controller, Coupling, Decision, ErrorSum, Method, Planner, Schedule, SubSteps, Tolerance,
+};
 use crate::unit::{Unit, UnitModel};
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -240,6 +242,40 @@ impl Train {
         self.members
             .iter_mut()
             .try_for_each(|m| m.set_live_steering(angle))
+    }
+
+    /// Run `schedule` from the committed state to its end, calling `row(t, samples)` at
+    /// the start and at every output instant (rows inside a step from the dense output),
+    /// the way the coordinator's run loop does without its sinks. Returns the accepted
+    /// steps.
+    pub fn run(
+        &mut self,
+        schedule: Schedule,
+        mut row: impl FnMut(f64, Vec<UnitSample>),
+    ) -> Result<u64, DynamicsError> {
+        let mut planner = Planner::new(schedule);
+        row(self.time(), self.samples()?);
+        while let Some(h) = planner.next_step() {
+            let r = match schedule.coupling {
+                Coupling::Exact => self.step(h, planner.tolerance(), planner.controller())?,
+                Coupling::Macro { .. } => self.step_alone(h)?,
+            };
+            let p = planner.record(Decision {
+                accept: r.accepted,
+                h_next: r.h_next,
+            });
+            if r.accepted {
+                self.set_time(p.t);
+            }
+            for k in p.passed.clone() {
+                let t = planner.output_time(k);
+                row(t, self.samples_at(t)?);
+            }
+            if p.output {
+                row(p.t, self.samples()?);
+            }
+        }
+        Ok(planner.steps())
     }
 
     /// Set the committed time exactly (avoids drift of t = Σ h in fixed-step runs).
