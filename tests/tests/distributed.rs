@@ -864,6 +864,16 @@ fn start_secure_coordinator(
         ])
         .arg("--listen")
         .arg(format!("tls/{}:7447", netns::ADDRESSES[0]));
+    adopt_listening_coordinator(pair, c, dir)
+}
+
+/// Start a `--no-spawn` coordinator command in a namespace pair, logging into
+/// `dir`/coordinator.{out,err}; returns its number in the pair once it listens.
+fn adopt_listening_coordinator(
+    pair: &mut netns::Pair,
+    c: std::process::Command,
+    dir: &Path,
+) -> usize {
     let log = dir.join("coordinator");
     let n = pair.adopt(logged(c, &log).spawn().unwrap());
     assert!(

@@ -8,7 +8,7 @@
 //! So no direct link can form past the relays (a gossiped locator leads nowhere). Each run must equal the in-process run of its coupling byte for
 //! byte, and the exact run must have paid the delay on every crossing it made.
 
-use super::{assert_same, logged, logs, namespaces, wait_exit, wait_for_text};
+use super::{assert_same, logged, logs, namespaces, wait_exit};
 use agritrain_tests::relay::Relay;
 use agritrain_tests::*;
 use std::net::SocketAddr;
@@ -47,18 +47,8 @@ fn delayed_run(scenario: &Path, out: &Path, dir: &Path) -> Option<Duration> {
         .arg(&token)
         .arg("--listen")
         .arg(format!("tcp/127.0.0.1:{}", PORTS[0]));
-    let log = dir.join("coordinator");
     let began = Instant::now();
-    let coordinator = pair.adopt(logged(c, &log).spawn().unwrap());
-    assert!(
-        wait_for_text(
-            &log.with_extension("out"),
-            "waiting up to",
-            Duration::from_secs(30)
-        ),
-        "the coordinator did not start listening:\n{}",
-        logs(dir)
-    );
+    let coordinator = super::adopt_listening_coordinator(&mut pair, c, dir);
     let node = |pair: &mut netns::Pair, side: usize, binary: &str, args: Vec<String>| {
         let mut c = pair.command(side, &bin.join(binary));
         c.args(&args)
