@@ -332,7 +332,7 @@ fn rk4_converges_with_order_four() {
                 run(&mut tr, h, duration, 1_000_000);
             }
             Method::Dopri5 => {
-                let mut planner = Planner::new(Schedule {
+                let schedule = Schedule {
                     method,
                     duration,
                     step: 1e-3,
@@ -343,17 +343,8 @@ fn rk4_converges_with_order_four() {
                     },
                     max_step: 0.05,
                     coupling: dynamics::Coupling::Exact,
-                });
-                while let Some(h) = planner.next_step() {
-                    let r = tr
-                        .step(h, planner.tolerance(), planner.controller())
-                        .unwrap();
-                    let p = planner.record(Decision {
-                        accept: r.accepted,
-                        h_next: r.h_next,
-                    });
-                    tr.set_time(p.t);
-                }
+                };
+                tr.run(schedule, |_, _| {}).unwrap();
             }
         }
         tr.samples().unwrap().iter().map(|s| s.position).collect()

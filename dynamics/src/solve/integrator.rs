@@ -143,7 +143,9 @@ pub struct UnitIntegrator {
     k0_valid: bool,
     /// The last accepted step of a method with dense output: the state before it and
     /// its size (its stage rates are still in `k` until the next step).
-    before: Option<(Vec<f64>, f64)>,
+    /// Kept allocated from step to step (RK4 copies into it on every step).
+    y_before: Vec<f64>,
+    before_h: Option<f64>,
 }
 
 /// A unit's contribution to the global error norm: Σ (err_i / sc_i)² over n components.
@@ -171,7 +173,8 @@ impl UnitIntegrator {
             y,
             k: vec![vec![0.0; n]; stages],
             k0_valid: false,
-            before: None,
+            y_before: Vec::new(),
+            before_h: None,
         }
     }
 
@@ -224,7 +227,7 @@ impl UnitIntegrator {
             self.k0_valid = true;
         }
         // Another evaluation's rates: the last step's dense output is gone.
-        self.before = None;
+        self.before_h = None;
         &mut self.k[s]
     }
 
@@ -261,11 +264,13 @@ impl UnitIntegrator {
             self.k.swap(0, last);
             self.k0_valid = true;
             if tab.dense.is_some() {
-                self.before = Some((old, h));
+                self.y_before = old;
+                self.before_h = Some(h);
             }
         } else {
             if tab.dense.is_some() {
-                self.before = Some((self.y.clone(), h));
+                self.y_before.clone_from(&self.y);
+                self.before_h = Some(h);
             }
             for (j, &b) in tab.b.iter().enumerate() {
                 for (y, k) in self.y.iter_mut().zip(&self.k[j]) {
@@ -283,7 +288,7 @@ impl UnitIntegrator {
     /// The size of the last accepted step, while its dense output is at hand (until the
     /// next step's stages overwrite its rates).
     pub fn last_h(&self) -> Option<f64> {
-        self.before.as_ref().map(|(_, h)| *h)
+        self.before_h
     }
 
     /// Dense output of the last accepted step at θ ∈ [0, 1] of it, into `out`; none when
@@ -293,7 +298,7 @@ impl UnitIntegrator {
     /// coefficients of Hairer's DOPRI5 code), y(θ) = y0 + θ(Δ + (1 − θ)(B + θ(Δ − h k7 − B
     /// + (1 − θ) R))) with Δ = y1 − y0, B = h k1 − Δ, R = h Σ d_j k_j. RK4: [`Dense::Rk4Cubic`].
     pub fn dense(&self, tab: &Tableau, theta: f64, out: &mut [f64]) -> Option<()> {
-        let (y0, h) = self.before.as_ref()?;
+        let (y0, h) = (&self.y_before, self.before_h?);
         match tab.dense? {
             Dense::Rk4Cubic => {
                 let (t2, t3) = (theta * theta, theta * theta * theta);
