@@ -13,7 +13,7 @@
 //! far (`VmHWM`), both from `/proc/self/status` (Linux). The last line is taken after the
 //! sinks finished (figures drawn, summary written).
 
-use coordinator::{run_with, Engine, Extras, InProcess, RerunTarget, Scenario};
+use coordinator::{run_engine, Engine, InProcess, RerunTarget, RunConfig, Scenario};
 use dynamics::{Decision, MemberState, Planner, UnitSample};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -131,11 +131,10 @@ fn main() -> anyhow::Result<()> {
         scenario.schedule.duration = d;
     }
     std::fs::create_dir_all(&args.out)?;
-    let extras = Extras {
+    let cfg = RunConfig {
         rerun: args.rerun.clone(),
-        plots: true,
-        quiet: true,
-        live: Default::default(),
+        figures: true,
+        ..RunConfig::quiet()
     };
     println!(
         "{}: {} s simulated, rerun {:?}, into {}",
@@ -152,7 +151,7 @@ fn main() -> anyhow::Result<()> {
         next: 0,
         began,
     };
-    let outcome = run_with(&scenario, &args.out, &mut engine, &extras)?;
+    let outcome = run_engine(&scenario, &args.out, &mut engine, &cfg)?;
     report("sinks finished", began);
     println!(
         "{} steps, {} rows, t = {} s",

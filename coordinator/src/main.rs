@@ -1,7 +1,7 @@
 //! `coordinator`: run an agritrain scenario.
 
 use clap::{Args, Parser, Subcommand};
-use coordinator::scenario::Limits;
+use scenario::Limits;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -34,7 +34,7 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         macro_step: Option<f64>,
         #[command(flatten)]
-        how: HowArgs,
+        how: RunArgs,
     },
     /// Continue a run from the checkpoint in its folder (checkpoint.bin), in either mode:
     /// the finished files are those of a run that never stopped.
@@ -42,7 +42,7 @@ enum Command {
         /// The run folder, e.g. runs/harmonic-steer-20261215-153000.
         dir: PathBuf,
         #[command(flatten)]
-        how: HowArgs,
+        how: RunArgs,
     },
     /// Run a base scenario many times with parameters varied (a sweep file, TOML), in
     /// process on every core; one row per run in sweep.csv, a figure per merit.
@@ -82,7 +82,7 @@ enum Command {
 
 /// How to run, for `run` and `resume` alike.
 #[derive(Args)]
-struct HowArgs {
+struct RunArgs {
     /// Run the whole train in this process (the single-process reference).
     #[arg(long)]
     in_process: bool,
@@ -174,10 +174,10 @@ struct HowArgs {
     live_name: Option<String>,
 }
 
-impl HowArgs {
+impl RunArgs {
     /// The options, or what is wrong with a flag's value.
-    fn options(self) -> Result<coordinator::How, String> {
-        let HowArgs {
+    fn options(self) -> Result<coordinator::RunConfig, String> {
+        let RunArgs {
             in_process,
             quiet,
             listen,
@@ -267,10 +267,10 @@ impl HowArgs {
                 }
             );
         }
-        Ok(coordinator::How {
+        Ok(coordinator::RunConfig {
             in_process,
             quiet,
-            distributed: coordinator::lockstep::Options {
+            distributed: leader::Options {
                 net: coordinator::NetOptions {
                     listen,
                     connect,
@@ -287,6 +287,7 @@ impl HowArgs {
                 node_logs: None,
             },
             rerun,
+            figures: true,
             limits: Limits {
                 max_steps,
                 max_rows,
@@ -305,11 +306,11 @@ impl HowArgs {
 }
 
 /// What a command does, once its options are checked.
-type Job = Box<dyn FnOnce(&coordinator::How) -> anyhow::Result<()>>;
+type Job = Box<dyn FnOnce(&coordinator::RunConfig) -> anyhow::Result<()>>;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let (how, job): (HowArgs, Job) = match cli.command {
+    let (how, job): (RunArgs, Job) = match cli.command {
         Command::Certs { dir, units, force } => return certs(&dir, units, force),
         Command::Sweep {
             sweep,
@@ -319,7 +320,7 @@ fn main() -> ExitCode {
             quiet,
             max_steps,
         } => {
-            let opts = coordinator::sweep::SweepOptions {
+            let opts = sweep::SweepOptions {
                 sweep,
                 out,
                 keep_runs,
@@ -330,7 +331,7 @@ fn main() -> ExitCode {
                     ..Limits::default()
                 },
             };
-            return match coordinator::sweep::sweep(&opts) {
+            return match sweep::sweep(&opts) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e:#}");
@@ -357,7 +358,7 @@ fn main() -> ExitCode {
                 let opts = coordinator::RunOptions {
                     scenario,
                     out,
-                    how: how.clone(),
+                    config: how.clone(),
                     set_run,
                 };
                 coordinator::run(&opts).map(drop)
@@ -375,13 +376,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    coordinator::run::interrupt::install();
+    run::interrupt::install();
     match job(&how) {
         Ok(()) => net::exit_now(0),
         Err(e) => {
             eprintln!("error: {e:#}");
-            match coordinator::run::interrupt::received() {
-                Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
+            match run::interrupt::received() {
+                Some(s) => net::exit_now(run::interrupt::exit_code(s)),
                 None => net::exit_now(exit_code(&e)),
             }
         }

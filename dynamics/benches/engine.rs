@@ -9,7 +9,7 @@
 //! peer in bench/ is checked against it).
 
 use dynamics::presets::harmonic_train;
-use dynamics::{Decision, Method, Planner, Schedule, Tolerance};
+use dynamics::{Decision, Method, Planner, Schedule, Tolerance, Train, Walker};
 use nalgebra::Vector3;
 use std::time::Instant;
 
@@ -29,6 +29,35 @@ struct Run {
     cpu: f64,
     steps: u64,
     rhs: u64,
+}
+
+/// Walks the train through the schedule, counting right-hand sides; rows inside a step
+/// come from the dense output (interpolated states).
+struct Counting<'a, F> {
+    train: &'a mut Train,
+    rhs: u64,
+    rows: &'a mut F,
+}
+
+impl<F: FnMut(f64, &[dynamics::UnitSample])> Walker for Counting<'_, F> {
+    type Error = dynamics::DynamicsError;
+    fn step(&mut self, h: f64, planner: &Planner) -> Result<Decision, Self::Error> {
+        self.rhs += self.train.members()[0].step_stages().len() as u64;
+        self.train.advance(h, planner)
+    }
+    fn committed(&mut self, t: f64, _: f64, _: &Planner) -> Result<(), Self::Error> {
+        self.train.set_time(t);
+        Ok(())
+    }
+    fn row(&mut self, t: f64, dense: bool) -> Result<(), Self::Error> {
+        let samples = if dense {
+            self.train.samples_at(t)?
+        } else {
+            self.train.samples()?
+        };
+        (self.rows)(t, &samples);
+        Ok(())
+    }
 }
 
 /// A 60 s run; `rows(t, samples)` is called at every output instant.
@@ -52,30 +81,15 @@ fn run(
         max_step: 0.05,
         coupling: dynamics::Coupling::Exact,
     });
-    let mut rhs = 0;
     let cpu = on_cpu();
     let began = Instant::now();
-    while let Some(h) = planner.next_step() {
-        rhs += train.members()[0].step_stages().len() as u64;
-        let r = train
-            .step(h, planner.tolerance(), planner.controller())
-            .unwrap();
-        let p = planner.record(Decision {
-            accept: r.accepted,
-            h_next: r.h_next,
-        });
-        if r.accepted {
-            train.set_time(p.t);
-            // Rows inside the step come from the dense output (interpolated states).
-            for k in p.passed.clone() {
-                let t = planner.output_time(k);
-                rows(t, &train.samples_at(t).unwrap());
-            }
-            if p.output {
-                rows(p.t, &train.samples().unwrap());
-            }
-        }
-    }
+    let mut counting = Counting {
+        train: &mut train,
+        rhs: 0,
+        rows: &mut rows,
+    };
+    dynamics::walk(&mut planner, &mut counting).unwrap();
+    let rhs = counting.rhs;
     let wall = began.elapsed().as_secs_f64();
     let cpu = on_cpu() - cpu;
     let positions = train

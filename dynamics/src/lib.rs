@@ -56,6 +56,7 @@ pub use solve::{
     PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance, MAX_SPEED, MIN_STEP,
     MIN_TOLERANCE,
 };
+pub use solve::{walk, Walker};
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{UnitSample, WheelSample};

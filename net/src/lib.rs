@@ -14,6 +14,7 @@ mod edge;
 mod id;
 mod inbox;
 pub mod live;
+pub mod pass;
 mod publish;
 pub mod secure;
 mod session;

@@ -8,5 +8,6 @@
 pub mod cli;
 pub mod lobby;
 pub mod runtime;
+mod wait;
 
 pub use proto::Role;

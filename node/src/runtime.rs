@@ -6,10 +6,8 @@
 //! Any error sends `Failed` and ends the node.
 
 use crate::lobby::Lobby;
-use dynamics::{
-    Exchange, HitchLoad, HitchMotion, Knot, Member, MemberState, Pass, PassStage, Side, Track,
-};
-use nalgebra::Vector3;
+use crate::wait::{describe_places, waiting_on, Interrupt, Source};
+use dynamics::{Exchange, Member, MemberState, Pass, PassStage, Side};
 use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
 use proto::{
     Body, Configure, DropCount, Envelope, Evaluation, Keys, Phase, Place, Role, RunId, Sender,
@@ -114,33 +112,6 @@ pub fn serve_as(
 /// its n-th message (counting from Ready), as if the network had lost it.
 pub const LOSE_ENV: &str = "AGRITRAIN_FAULT_LOSE_SEND";
 
-/// Who a message comes from: one stream each.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum From {
-    Coordinator = 0,
-    Ahead = 1,
-    Behind = 2,
-}
-
-/// Why waiting ended without the message awaited.
-#[derive(Debug, thiserror::Error)]
-enum Interrupt {
-    /// The coordinator stopped the run: a normal end.
-    #[error("stopped by the coordinator: {0}")]
-    Stopped(String),
-    /// A neighbour stayed silent past the deadline.
-    #[error("{what}")]
-    Silent { unit: u32, what: String },
-}
-
-/// The unit a failed node waited for in vain, if that is why it failed.
-fn waiting_on(e: &anyhow::Error) -> Option<u32> {
-    match e.downcast_ref::<Interrupt>() {
-        Some(Interrupt::Silent { unit, .. }) => Some(*unit),
-        _ => None,
-    }
-}
-
 /// A configured node.
 struct Node {
     session: Session,
@@ -162,7 +133,7 @@ struct Node {
     to_behind: Option<zenoh::pubsub::Publisher<'static>>,
     to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
     _token: zenoh::liveliness::LivelinessToken,
-    /// The streams of the coordinator and the two neighbours, by [`From`], and the key
+    /// The streams of the coordinator and the two neighbours, by [`Source`], and the key
     /// each arrives on (none for a neighbour the unit does not have).
     streams: [Stream; 3],
     stream_keys: [Option<String>; 3],
@@ -342,14 +313,14 @@ impl Node {
 
     /// The stream a message on `key` belongs to, if its sender is the one that
     /// publishes there.
-    fn source(&self, key: &str, env: &Envelope) -> Option<From> {
-        let from = [From::Coordinator, From::Ahead, From::Behind]
+    fn source(&self, key: &str, env: &Envelope) -> Option<Source> {
+        let from = [Source::Coordinator, Source::Ahead, Source::Behind]
             .into_iter()
             .find(|&f| self.stream_keys[f as usize].as_deref() == Some(key))?;
         let sender = match from {
-            From::Coordinator => Sender::Coordinator,
-            From::Ahead => Sender::Unit(self.index - 1),
-            From::Behind => Sender::Unit(self.index + 1),
+            Source::Coordinator => Sender::Coordinator,
+            Source::Ahead => Sender::Unit(self.index - 1),
+            Source::Behind => Sender::Unit(self.index + 1),
         };
         (env.sender == sender).then_some(from)
     }
@@ -373,7 +344,12 @@ impl Node {
     /// Wait up to `limit_ms` for a message from `from` at one of the `awaited` places.
     /// Everything else is judged by its stream: held, dropped and counted, or, if it
     /// conflicts with what was taken, an error. A Stop ends the wait ([`Interrupt`]).
-    fn receive(&mut self, from: From, awaited: &[Slot], limit_ms: u64) -> anyhow::Result<Envelope> {
+    fn receive(
+        &mut self,
+        from: Source,
+        awaited: &[Slot],
+        limit_ms: u64,
+    ) -> anyhow::Result<Envelope> {
         let key = self.stream_keys[from as usize]
             .as_deref()
             .unwrap_or_default();
@@ -394,9 +370,9 @@ impl Node {
                     describe_places(awaited)
                 );
                 let unit = match from {
-                    From::Coordinator => anyhow::bail!(what),
-                    From::Ahead => self.index - 1,
-                    From::Behind => self.index + 1,
+                    Source::Coordinator => anyhow::bail!(what),
+                    Source::Ahead => self.index - 1,
+                    Source::Behind => self.index + 1,
                 };
                 return Err(Interrupt::Silent { unit, what }.into());
             };
@@ -425,12 +401,12 @@ impl Node {
                 self.inbox.drops().drop(DropKind::Sender, &key, &detail);
                 continue;
             };
-            if let (From::Coordinator, Body::Stop { reason }) = (source, &env.body) {
+            if let (Source::Coordinator, Body::Stop { reason }) = (source, &env.body) {
                 return Err(Interrupt::Stopped(reason.clone()).into());
             }
             let here: &[Slot] = if source == from { awaited } else { &[] };
             let next = self.early();
-            let early: &[Slot] = if source == From::Ahead { &next } else { &[] };
+            let early: &[Slot] = if source == Source::Ahead { &next } else { &[] };
             let stream = &mut self.streams[source as usize];
             match stream.judge_counted(env, &bytes, (here, early), self.inbox.drops(), &key) {
                 Judged::Taken(env) => return Ok(env),
@@ -471,11 +447,11 @@ impl Node {
         }
     }
 
-    fn describe(&self, from: From) -> String {
+    fn describe(&self, from: Source) -> String {
         match from {
-            From::Coordinator => "the coordinator".into(),
-            From::Ahead => format!("unit {} (ahead)", self.index.wrapping_sub(1)),
-            From::Behind => format!("unit {} (behind)", self.index + 1),
+            Source::Coordinator => "the coordinator".into(),
+            Source::Ahead => format!("unit {} (ahead)", self.index.wrapping_sub(1)),
+            Source::Behind => format!("unit {} (behind)", self.index + 1),
         }
     }
 
@@ -497,7 +473,7 @@ impl Node {
                 Slot::new(next, Place::Observe),
                 Slot::new(self.step, Place::Snapshot),
             ];
-            let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
+            let env = self.receive(Source::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
                 Body::Step { t, h, steer } => {
                     self.latest = next;
@@ -517,7 +493,7 @@ impl Node {
                         self.send_up(next, Body::Done { error: Some(error) });
                         let commit = [Slot::new(next, Place::Commit)];
                         let verdict =
-                            self.receive(From::Coordinator, &commit, self.deadlines.command_ms)?;
+                            self.receive(Source::Coordinator, &commit, self.deadlines.command_ms)?;
                         match verdict.body {
                             Body::Commit { accept } => self.member.commit(accept),
                             other => anyhow::bail!(
@@ -588,13 +564,13 @@ impl Node {
                 return Ok(());
             };
             let from = match side {
-                Side::Ahead => From::Ahead,
-                Side::Behind => From::Behind,
+                Side::Ahead => Source::Ahead,
+                Side::Behind => Source::Behind,
             };
-            let wire = wire_stage(evaluation, stage)?;
+            let wire = net::pass::wire_stage(evaluation, stage)?;
             let awaited = [Slot::new(step, Place::Pass(wire))];
             let env = self.receive(from, &awaited, self.deadlines.neighbour_ms)?;
-            let pass = pass_of(env.body)?;
+            let pass = net::pass::from_body(env.body)?;
             x.take(&mut self.member, side, stage, pass, &mut |s, st, p| {
                 outbox.push((s, st, p))
             })?;
@@ -610,7 +586,6 @@ impl Node {
         stage: PassStage,
         pass: Pass,
     ) -> anyhow::Result<()> {
-        let stage = wire_stage(evaluation, stage)?;
         let to = match side {
             Side::Ahead => &self.to_ahead,
             Side::Behind => &self.to_behind,
@@ -618,59 +593,7 @@ impl Node {
         let to = to
             .as_ref()
             .ok_or_else(|| anyhow::anyhow!("unit {} has no neighbour {side:?}", self.index))?;
-        let body = match pass {
-            Pass::Forward { accel, motion } => Body::Forward {
-                stage,
-                accel: accel.map(|a| a.to_wire()),
-                motion: motion.map(|m| m.to_wire()),
-            },
-            Pass::Backward(load) => Body::Backward {
-                stage,
-                load: load.to_wire(),
-            },
-            Pass::Track { accel, track } => Body::Track {
-                stage,
-                accel: accel.map(|a| a.to_wire()),
-                knots: track.knots().to_vec().to_wire(),
-            },
-        };
+        let body = net::pass::to_body(evaluation, stage, pass)?;
         self.send(to, step, body)
     }
-}
-
-/// The wire's name of a pass of `evaluation`.
-fn wire_stage(evaluation: Evaluation, stage: PassStage) -> anyhow::Result<Stage> {
-    let phase = match stage {
-        PassStage::Stage(s) => Phase::Stage(u8::try_from(s)?),
-        PassStage::Final => Phase::Closing,
-    };
-    Ok(Stage::new(evaluation, phase))
-}
-
-/// The pass a hitch message carries.
-fn pass_of(body: Body) -> anyhow::Result<Pass> {
-    Ok(match body {
-        Body::Forward { accel, motion, .. } => Pass::Forward {
-            accel: accel.map(Vector3::from_wire).transpose()?,
-            motion: motion.map(HitchMotion::from_wire).transpose()?,
-        },
-        Body::Backward { load, .. } => Pass::Backward(HitchLoad::from_wire(load)?),
-        Body::Track { accel, knots, .. } => Pass::Track {
-            accel: accel.map(Vector3::from_wire).transpose()?,
-            track: Track::new(Vec::<Knot>::from_wire(knots)?)?,
-        },
-        other => anyhow::bail!("expected a hitch pass, got {}", other.kind()),
-    })
-}
-
-/// The awaited places, for an error message.
-fn describe_places(awaited: &[Slot]) -> String {
-    let v: Vec<String> = awaited
-        .iter()
-        .map(|s| match s.place {
-            Place::Pass(st) => format!("step {} {:?} {:?}", s.step, st.evaluation, st.phase),
-            p => format!("{p:?} of step {}", s.step),
-        })
-        .collect();
-    v.join(" or ")
 }

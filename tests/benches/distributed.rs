@@ -14,10 +14,10 @@
 //!    processes are; the test suite runs the real binaries).
 //! 3. Time per step against one-way latency × sequential hops per step.
 
-use coordinator::lockstep::{Lockstep, Options};
-use coordinator::scenario::Scenario;
+use leader::{Lockstep, Options};
 use net::secure::Who;
 use net::{Event, Inbox, NetOptions};
+use scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
@@ -123,7 +123,8 @@ fn distributed(v: &Variant, s: &Scenario, dir: &Path) -> (Duration, coordinator:
     let began = Instant::now();
     let mut engine = Lockstep::start(s, &opts, Some(session)).unwrap();
     let setup = began.elapsed();
-    let outcome = coordinator::run_with(s, dir, &mut engine, &coordinator::Extras::none()).unwrap();
+    let outcome =
+        coordinator::run_with(s, dir, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     engine.stop("bench done");
     for n in nodes {
         n.join().unwrap();
@@ -212,7 +213,7 @@ fn main() {
             let mut engine = coordinator::InProcess::new(s).unwrap();
             let inproc = dir.join("macro-in-process");
             std::fs::create_dir_all(&inproc).unwrap();
-            coordinator::run_with(s, &inproc, &mut engine, &coordinator::Extras::none()).unwrap();
+            coordinator::run_with(s, &inproc, &mut engine, coordinator::RunSetup::quiet()).unwrap();
             let wall = began.elapsed().as_secs_f64();
             println!(
                 "[macro] in process: {:.2} s, {:.1}× real time",

@@ -1,10 +1,10 @@
 //! The distributed run over zenoh against the single-process reference, and its faults.
 
 use agritrain_tests::*;
-use coordinator::lockstep::{Lockstep, Options};
-use coordinator::scenario::Scenario;
+use leader::{Lockstep, Options};
 use net::NetOptions;
 use proto::Role;
+use scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -96,7 +96,7 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
     let nodes = start_nodes(&ep, &roles(&s));
     let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     engine.stop("test done");
     for n in nodes {
         n.join().unwrap().unwrap();
@@ -108,7 +108,7 @@ fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
     let mut engine = coordinator::InProcess::new(&s).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     out
 }
 
@@ -343,7 +343,7 @@ fn jammed_run_changes_nothing(path: &Path, dir: &Path) {
     std::thread::sleep(Duration::from_millis(200));
     let out = dir.join("dist");
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let drops = engine.drops();
     engine.stop("test done");

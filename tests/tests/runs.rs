@@ -5,7 +5,7 @@
 mod bad_input;
 
 use agritrain_tests::*;
-use coordinator::{Columns, How, RerunTarget, RunOptions, Scenario};
+use coordinator::{Columns, RerunTarget, RunConfig, RunOptions, Scenario};
 use std::path::PathBuf;
 
 /// Resuming the summary and the figures from their accumulators' state (one test binary
@@ -30,7 +30,7 @@ fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {
         scenario,
         out: Some(out),
-        how: How {
+        config: RunConfig {
             in_process: true,
             quiet: true,
             rerun: RerunTarget::Off,
@@ -121,7 +121,7 @@ fn golden_outputs_are_byte_identical() {
         let out = dir.join(name);
         std::fs::create_dir_all(&out).unwrap();
         let mut engine = coordinator::InProcess::new(&s).unwrap();
-        coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+        coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
         let got = out.join("timeseries.csv");
         let want = golden.join(format!("{name}.csv"));
         if bless {

@@ -3,11 +3,11 @@
 //! viewers that vanish mid-run must not hold up the run nor cost the files anything.
 
 use agritrain_tests::*;
-use coordinator::sinks::plots;
-use coordinator::{
-    Columns, CsvSink, InProcess, PlotSink, Report, RerunSink, RerunTarget, Row, Scenario, Sink,
-};
+use coordinator::{Columns, InProcess, Report, RerunTarget, Row, Scenario, Sink};
 use dynamics::Unit;
+use figures::plots;
+use figures::PlotSink;
+use run::sinks::csv::CsvSink;
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
@@ -17,6 +17,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use viewer::RerunSink;
 
 /// The tests here time runs against each other: one at a time.
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -48,13 +49,13 @@ fn rerun() -> Command {
 fn run(scenario: &Scenario, columns: &Arc<Columns>, sinks: &mut [&mut dyn Sink]) -> Report {
     let mut engine = InProcess::new(scenario).unwrap();
     let max_steps = scenario.limits.max_steps;
-    coordinator::drive(
+    run::drive(
         &mut engine,
         scenario.schedule,
         columns,
         sinks,
         max_steps,
-        |_, _| {},
+        &mut run::Clock::default(),
     )
     .unwrap()
 }
@@ -128,7 +129,7 @@ fn wheels(scenario: &Scenario) -> Vec<(String, Vec<String>)> {
 /// `rerun rrd verify` misses is the footer.
 #[test]
 fn a_long_recording_holds_every_row_without_its_footer() {
-    use coordinator::sinks::rerun::INDEXED_ROWS;
+    use viewer::INDEXED_ROWS;
     let _serial = serial();
     let dir = scratch("viewer-long");
     let mut scenario = Scenario::load(&shortened("straight", 1.0, &dir)).unwrap();

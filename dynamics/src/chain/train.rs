@@ -9,7 +9,7 @@ use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
 use crate::solve::{
-    Controller, Coupling, Decision, ErrorSum, Method, Planner, Schedule, SubSteps, Tolerance,
+    walk, Controller, Coupling, Decision, Method, Planner, Schedule, SubSteps, Tolerance, Walker,
 };
 use crate::unit::{Unit, UnitModel};
 use std::collections::VecDeque;
@@ -203,13 +203,8 @@ impl Train {
     ) -> Result<StepReport, DynamicsError> {
         let tab = self.method.tableau();
         self.passes(self.members[0].step_stages(), h)?;
-        let (accepted, error, h_next) = if tab.e.is_some() {
-            let err = ErrorSum::norm(self.members.iter().map(|m| m.error(tol)));
-            let d = control.decide(tab, err, h);
-            (d.accept, err, d.h_next)
-        } else {
-            (true, 0.0, h)
-        };
+        let (d, error) = control.judge(tab, self.members.iter().map(|m| m.error(tol)), h);
+        let (accepted, h_next) = (d.accept, d.h_next);
         for m in &mut self.members {
             m.commit(accepted);
         }
@@ -244,37 +239,32 @@ impl Train {
             .try_for_each(|m| m.set_live_steering(angle))
     }
 
+    /// One step of the planner's schedule in its coupling: a step of size h solved
+    /// across the chain (exact), or a macro step with each member alone (macro). The one
+    /// place the coupling is decided for a train in one process.
+    pub fn advance(&mut self, h: f64, planner: &Planner) -> Result<Decision, DynamicsError> {
+        let r = match planner.coupling() {
+            Coupling::Exact => self.step(h, planner.tolerance(), planner.controller())?,
+            Coupling::Macro { .. } => self.step_alone(h)?,
+        };
+        Ok(Decision {
+            accept: r.accepted,
+            h_next: r.h_next,
+        })
+    }
+
     /// Run `schedule` from the committed state to its end, calling `row(t, samples)` at
     /// the start and at every output instant (rows inside a step from the dense output),
-    /// the way the coordinator's run loop does without its sinks. Returns the accepted
-    /// steps.
+    /// the way the run library walks it without its sinks. Returns the accepted steps.
     pub fn run(
         &mut self,
         schedule: Schedule,
-        mut row: impl FnMut(f64, Vec<UnitSample>),
+        row: impl FnMut(f64, Vec<UnitSample>),
     ) -> Result<u64, DynamicsError> {
         let mut planner = Planner::new(schedule);
-        row(self.time(), self.samples()?);
-        while let Some(h) = planner.next_step() {
-            let r = match schedule.coupling {
-                Coupling::Exact => self.step(h, planner.tolerance(), planner.controller())?,
-                Coupling::Macro { .. } => self.step_alone(h)?,
-            };
-            let p = planner.record(Decision {
-                accept: r.accepted,
-                h_next: r.h_next,
-            });
-            if r.accepted {
-                self.set_time(p.t);
-            }
-            for k in p.passed.clone() {
-                let t = planner.output_time(k);
-                row(t, self.samples_at(t)?);
-            }
-            if p.output {
-                row(p.t, self.samples()?);
-            }
-        }
+        let mut walker = RowWalker { train: self, row };
+        walker.row(walker.train.time(), false)?;
+        walk(&mut planner, &mut walker)?;
         Ok(planner.steps())
     }
 
@@ -283,6 +273,32 @@ impl Train {
         for m in &mut self.members {
             m.set_time(t);
         }
+    }
+}
+
+/// Walks a train through a schedule, handing each row's samples to `row`.
+struct RowWalker<'a, F> {
+    train: &'a mut Train,
+    row: F,
+}
+
+impl<F: FnMut(f64, Vec<UnitSample>)> Walker for RowWalker<'_, F> {
+    type Error = DynamicsError;
+    fn step(&mut self, h: f64, planner: &Planner) -> Result<Decision, DynamicsError> {
+        self.train.advance(h, planner)
+    }
+    fn committed(&mut self, t: f64, _before: f64, _: &Planner) -> Result<(), DynamicsError> {
+        self.train.set_time(t);
+        Ok(())
+    }
+    fn row(&mut self, t: f64, dense: bool) -> Result<(), DynamicsError> {
+        let samples = if dense {
+            self.train.samples_at(t)?
+        } else {
+            self.train.samples()?
+        };
+        (self.row)(t, samples);
+        Ok(())
     }
 }
 

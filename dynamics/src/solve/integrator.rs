@@ -368,6 +368,28 @@ pub struct Decision {
 }
 
 impl Controller {
+    /// The decision on a step of h from every unit's part of the error, in chain order
+    /// (the one place it is made, in process and distributed alike), and the norm;
+    /// a method without an error estimate accepts every step as it is.
+    pub fn judge(
+        &self,
+        tab: &Tableau,
+        parts: impl IntoIterator<Item = ErrorSum>,
+        h: f64,
+    ) -> (Decision, f64) {
+        if tab.e.is_none() {
+            return (
+                Decision {
+                    accept: true,
+                    h_next: h,
+                },
+                0.0,
+            );
+        }
+        let err = ErrorSum::norm(parts);
+        (self.decide(tab, err, h), err)
+    }
+
     pub fn decide(&self, tab: &Tableau, err: f64, h: f64) -> Decision {
         let exponent = 1.0 / tab.order as f64;
         let factor = if err == 0.0 {

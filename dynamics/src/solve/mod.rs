@@ -6,6 +6,7 @@ mod equilibrium;
 mod integrator;
 mod layout;
 mod schedule;
+mod walk;
 
 pub use equilibrium::{start_states, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
@@ -15,6 +16,7 @@ pub use schedule::{
     Coupling, LoadForecast, Planner, PlannerState, Progress, Schedule, SubSteps, MIN_STEP,
     MIN_TOLERANCE,
 };
+pub use walk::{walk, Walker};
 
 #[cfg(test)]
 mod tests;

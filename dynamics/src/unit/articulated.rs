@@ -17,10 +17,6 @@ use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// |θ| must stay below 45° (docs/model.md §2): beyond the 42° a tractor of the class
-/// articulates, and far from where N2a's denominator l_f + l_r cos θ would vanish.
-pub const MAX_ARTICULATION: f64 = std::f64::consts::FRAC_PI_4;
-
 /// The front half-frame: a rigid body of its own, carrying the front wheels.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HalfFrame {

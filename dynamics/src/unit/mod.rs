@@ -19,7 +19,7 @@ mod tractor;
 mod trailer;
 mod wheel;
 
-pub use articulated::{Articulated, HalfFrame, MAX_ARTICULATION};
+pub use articulated::{Articulated, HalfFrame};
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
@@ -30,7 +30,7 @@ pub use spec::{
     ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, TractorSpec, TrailerSpec,
     TyreSpec,
 };
-pub use steering::{Steer, SteerInput, Steering};
+pub use steering::{Steer, SteerInput, Steering, MAX_ARTICULATION};
 pub use tractor::{Drive, Tractor};
 pub use trailer::{Draft, Trailer};
 pub use wheel::{Wheel, SIGN_SMOOTHING_SPEED};

@@ -166,6 +166,10 @@ impl Steering {
 /// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate).
 pub const MAX_STEER: f64 = std::f64::consts::FRAC_PI_3;
 
+/// |θ| must stay below 45° (docs/model.md §2): beyond the 42° a tractor of the class
+/// articulates, and far from where N2a's denominator l_f + l_r cos θ would vanish.
+pub const MAX_ARTICULATION: f64 = std::f64::consts::FRAC_PI_4;
+
 /// The angle a steering law prescribes: a steered tractor's ψ, an articulated
 /// tractor's θ (a scenario's `[steering] input`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -196,7 +200,7 @@ impl SteerInput {
     pub fn limit(self) -> f64 {
         match self {
             SteerInput::Psi => MAX_STEER,
-            SteerInput::Theta => super::articulated::MAX_ARTICULATION,
+            SteerInput::Theta => MAX_ARTICULATION,
         }
     }
 

@@ -82,7 +82,10 @@ fn a_run_resumes_after_its_coordinator_is_killed_in_either_mode() {
     let ck = coordinator::Checkpoint::read(&out).unwrap();
     assert!(ck.planner.steps >= 600, "{:?}", ck.planner);
     assert!(
-        (std::fs::metadata(out.join("timeseries.csv")).unwrap().len()) > ck.csv_bytes,
+        (std::fs::metadata(out.join("timeseries.csv")).unwrap().len())
+            > run::sinks::csv::CsvPart::decode(ck.part(run::sinks::CSV).unwrap())
+                .unwrap()
+                .bytes,
         "the killed run had written rows past its checkpoint"
     );
     let copy = dir.join("copy");

@@ -92,17 +92,17 @@ fn a_python_client_steers_a_paced_run_and_the_recorded_table_replays_it() {
     let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
     let out = dir.join("live");
     std::fs::create_dir_all(&out).unwrap();
-    let extras = coordinator::Extras {
+    let cfg = coordinator::RunConfig {
         live: coordinator::LiveOptions {
             pace: Some(2.0),
             connect: vec![client_at],
             name: Some(name),
             ..Default::default()
         },
-        ..coordinator::Extras::none()
+        ..coordinator::RunConfig::quiet()
     };
     let began = std::time::Instant::now();
-    coordinator::run_with(&s, &out, &mut engine, &extras).unwrap();
+    coordinator::run_engine(&s, &out, &mut engine, &cfg).unwrap();
     let wall = began.elapsed().as_secs_f64();
     engine.stop("test done");
     for n in nodes {

@@ -4,10 +4,10 @@
 
 use super::in_process;
 use agritrain_tests::*;
-use coordinator::run::checkpoint::{Checkpoint, FILE, MAGIC};
-use coordinator::sinks::plots::{FIG6, FIG7, HITCH};
-use coordinator::{Engine, Extras, How, InProcess, RerunTarget, Scenario};
+use coordinator::{Engine, InProcess, RerunTarget, RunConfig, Scenario};
 use dynamics::{Decision, MemberState, Planner, UnitSample};
+use figures::{FIG6, FIG7, HITCH};
+use run::checkpoint::{Checkpoint, FILE, MAGIC};
 use std::path::{Path, PathBuf};
 
 /// A copy of a scenario with `[run]` lines added (e.g. a checkpoint interval).
@@ -18,8 +18,8 @@ fn with_run_keys(path: &Path, keys: &str, out: &Path) -> PathBuf {
     out.to_path_buf()
 }
 
-fn how(max_steps: u64) -> How {
-    let mut how = in_process(PathBuf::new(), PathBuf::new()).how;
+fn how(max_steps: u64) -> RunConfig {
+    let mut how = in_process(PathBuf::new(), PathBuf::new()).config;
     how.limits.max_steps = max_steps;
     how.rerun = RerunTarget::Off;
     how
@@ -79,6 +79,13 @@ impl Engine for FailsAt {
     }
 }
 
+/// The length of timeseries.csv a checkpoint holds.
+pub fn csv_bytes(ck: &Checkpoint) -> u64 {
+    run::sinks::csv::CsvPart::decode(ck.part(run::sinks::CSV).unwrap())
+        .unwrap()
+        .bytes
+}
+
 /// How a case's first run is stopped mid-run.
 enum Fault {
     /// An engine error at this attempted step.
@@ -112,14 +119,14 @@ fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
         );
         let reference = dir.join(format!("reference{i}"));
         coordinator::run(&coordinator::RunOptions {
-            how: how(u64::MAX),
+            config: how(u64::MAX),
             ..in_process(path.clone(), reference.clone())
         })
         .unwrap();
         let out = dir.join(format!("stopped{i}"));
         let err = match fault {
             Fault::MaxSteps(n) => coordinator::run(&coordinator::RunOptions {
-                how: how(n),
+                config: how(n),
                 ..in_process(path.clone(), out.clone())
             })
             .unwrap_err(),
@@ -132,13 +139,11 @@ fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
                     step: n,
                     steps: 0,
                 };
-                let extras = Extras {
-                    rerun: RerunTarget::Off,
-                    plots: true,
-                    quiet: true,
-                    live: Default::default(),
+                let cfg = RunConfig {
+                    figures: true,
+                    ..RunConfig::quiet()
                 };
-                coordinator::run_with(&s, &out, &mut engine, &extras).unwrap_err()
+                coordinator::run_engine(&s, &out, &mut engine, &cfg).unwrap_err()
             }
         };
         let ck = Checkpoint::read(&out).unwrap();
@@ -149,7 +154,7 @@ fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
             ck.planner
         );
         let csv = std::fs::metadata(out.join("timeseries.csv")).unwrap().len();
-        assert_eq!(ck.csv_bytes, csv);
+        assert_eq!(csv_bytes(&ck), csv);
         let resumed = coordinator::resume(&out, &how(u64::MAX)).unwrap();
         assert_eq!(resumed.dir, out);
         assert_same_files(&reference, &out);

@@ -34,7 +34,7 @@ fn a_paced_run_keeps_the_wall_clock() {
     let dir = scratch("paced");
     let path = shortened("straight", 5.0, &dir);
     let mut opts = in_process(path, dir.join("run"));
-    opts.how.live = LiveOptions {
+    opts.config.live = LiveOptions {
         pace: Some(1.0),
         ..Default::default()
     };
@@ -95,13 +95,13 @@ fn bad_live_input_is_dropped_and_silence_falls_back_to_the_safe_value() {
     std::fs::write(&path, live_text).unwrap();
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let mut opts = in_process(path, dir.join("run"));
-    opts.how.live = LiveOptions {
+    opts.config.live = LiveOptions {
         pace: Some(1.0),
         listen: vec![endpoint.clone()],
         name: Some(format!("bad-input-{}", std::process::id())),
         ..Default::default()
     };
-    let name = opts.how.live.name.clone().unwrap();
+    let name = opts.config.live.name.clone().unwrap();
     let run = std::thread::spawn(move || coordinator::run(&opts));
 
     // A client: learn the run's id from its state, then send bad input and good.

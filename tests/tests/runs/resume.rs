@@ -2,11 +2,13 @@
 //! checkpoint holds it (through JSON), are those of the uninterrupted run, byte for byte.
 
 use agritrain_tests::*;
-use coordinator::sinks::decimate::POINTS;
-use coordinator::sinks::plots::{FIG6, FIG7, HITCH};
-use coordinator::{
-    Columns, Decimated, InProcess, PlotSink, Row, Scenario, Sink, Summary, SummaryState,
-};
+use coordinator::{Columns, InProcess, Row, Scenario, Sink};
+use figures::PlotSink;
+use figures::{FIG6, FIG7, HITCH};
+use run::sinks::decimate::Decimated;
+use run::sinks::decimate::POINTS;
+use run::sinks::summary::SummaryState;
+use run::Summary;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -40,7 +42,7 @@ fn feed(sinks: &mut (Summary, PlotSink), rows: &[Row]) {
 fn finish(mut sinks: (Summary, PlotSink)) {
     sinks.1.finish().unwrap();
     sinks.0.finish().unwrap();
-    sinks.0.save().unwrap();
+    sinks.0.save_file().unwrap();
 }
 
 #[test]
@@ -53,13 +55,13 @@ fn summary_and_figures_resume_from_their_state() {
     let columns = Arc::new(Columns::new(&harmonic));
     let mut keep = Keep(Vec::new());
     let mut engine = InProcess::new(&harmonic).unwrap();
-    coordinator::drive(
+    run::drive(
         &mut engine,
         harmonic.schedule,
         &columns,
         &mut [&mut keep],
         u64::MAX,
-        |_, _| {},
+        &mut run::Clock::default(),
     )
     .unwrap();
     let rows = keep.0;

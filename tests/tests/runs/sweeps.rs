@@ -4,8 +4,8 @@
 
 use super::in_process;
 use agritrain_tests::*;
-use coordinator::sweep::{sweep, SweepOptions};
 use std::path::{Path, PathBuf};
+use sweep::{sweep, SweepOptions};
 
 /// A sweep file in `dir` over `base` (a path relative to `dir`).
 fn sweep_file(dir: &Path, base: &str, body: &str) -> PathBuf {

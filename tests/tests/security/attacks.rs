@@ -223,7 +223,7 @@ fn attacked_run_on(
         outsider
     });
     std::fs::create_dir_all(&out).unwrap();
-    let result = coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none());
+    let result = coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet());
     done.store(true, Ordering::Relaxed);
     engine.stop("test done");
     let outsider = attacker.join().expect("the attack itself panicked");
@@ -619,7 +619,7 @@ fn the_lobby_cannot_be_hijacked_with_a_token() {
         err.contains("no node appeared within 2 s for unit 0"),
         "{err}"
     );
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     engine.stop("test done");
     for n in nodes {
         n.join().unwrap().unwrap();

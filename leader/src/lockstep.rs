@@ -1,0 +1,868 @@
+//! The coordinator's side of the protocol (docs/protocol.md): discovery of free nodes,
+//! configuration, then lockstep: release each step, advance only when every node has
+//! acknowledged it; a node that dies (liveliness) or stays silent (deadline) ends the
+//! run with an error naming it.
+
+use crate::discovery::{self, Wanted};
+use crate::launch::{self, Children};
+use anyhow::Context;
+use dynamics::{Decision, ErrorSum};
+use dynamics::{MemberState, Planner, UnitSample};
+use net::claim::{Claim, Side};
+use net::{
+    DropKind, Event, Inbox, Judged, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire,
+};
+use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Place, Role, RunId, Sender, Slot};
+use run::stats::Dropped;
+use run::{Engine, UnitLost};
+use scenario::Scenario;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+use zenoh::{Session, Wait};
+
+/// How much longer than a node the coordinator waits for an answer (the nodes' own
+/// deadline is the step timeout), so that a node's report of a silent neighbour comes first.
+const REPORT_MARGIN: Duration = Duration::from_millis(500);
+/// How long the coordinator gathers further reports after the first node failed waiting.
+const SETTLE: Duration = Duration::from_millis(300);
+/// How long the coordinator waits for the nodes' `Bye` after its `Stop`.
+const BYE_WAIT: Duration = Duration::from_millis(500);
+
+/// Options of a distributed run.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub net: NetOptions,
+    /// Start the node processes here (local run) or wait for nodes started elsewhere.
+    pub spawn: bool,
+    /// Longest wait for every node to appear and be configured.
+    pub node_timeout: Duration,
+    /// Longest wait for every node's answer to one command.
+    pub step_timeout: Duration,
+    /// The run token the nodes must prove they hold (spawned nodes get a fresh one).
+    pub token: RunToken,
+    /// Where spawned nodes write their stderr (`<unit>.log`); the terminal if `None`.
+    pub node_logs: Option<std::path::PathBuf>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            net: NetOptions {
+                listen: vec!["tcp/127.0.0.1:0".into()],
+                ..NetOptions::default()
+            },
+            spawn: true,
+            node_timeout: Duration::from_secs(30),
+            step_timeout: Duration::from_secs(10),
+            token: RunToken::none(),
+            node_logs: None,
+        }
+    }
+}
+
+/// A unit of the run and the node running it.
+#[derive(Clone, Debug)]
+struct Peer {
+    name: String,
+    role: Role,
+    node: u64,
+}
+
+/// A distributed run in progress.
+pub struct Lockstep {
+    session: Session,
+    run: RunId,
+    inbox: Inbox,
+    control: zenoh::pubsub::Publisher<'static>,
+    peers: Vec<Peer>,
+    step: u64,
+    t: f64,
+    adaptive: bool,
+    step_timeout: Duration,
+    children: Children,
+    _token: zenoh::liveliness::LivelinessToken,
+    stopped: bool,
+    /// Each node's stream on its `up` key, and those keys (by unit).
+    streams: Vec<Stream>,
+    up_keys: Vec<String>,
+    /// The control key, where this coordinator's own commands come back.
+    control_key: String,
+    /// The commands this coordinator sent, to tell its own from forged ones on the
+    /// control key.
+    sent: Stream,
+    /// Drop counts the nodes reported in their `Bye`, by unit name.
+    node_drops: BTreeMap<String, BTreeMap<String, u64>>,
+    /// A command went unanswered: the nodes may be mid-step, so no snapshot is taken.
+    broken: bool,
+    /// The last command sent, to send again after [`net::RESEND`] without an answer.
+    last_command: Option<Vec<u8>>,
+    /// The step number of the last `Observe`.
+    observed: Option<u64>,
+    /// What the run was started with, to start it again (`restart`).
+    scenario: Scenario,
+    opts: Options,
+    /// The last snapshot and the step it was taken at (a second request at the same
+    /// step would be a duplicate on the wire).
+    saved: Option<(u64, Vec<MemberState>)>,
+    /// The live steering value in force, sent with every `Step` and `Observe`.
+    steer: Option<f64>,
+}
+
+fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+impl Lockstep {
+    /// Open a session, find (or start) a node for every unit, configure them and wait
+    /// until all are ready. `session` may be given (tests share a process).
+    pub fn start(
+        scenario: &Scenario,
+        opts: &Options,
+        session: Option<Session>,
+    ) -> anyhow::Result<Lockstep> {
+        Self::open(scenario, opts, session, None)
+    }
+
+    /// As [`Lockstep::start`], the units continuing from their saved states (a
+    /// checkpoint's) instead of the scenario's start.
+    pub fn resume(
+        scenario: &Scenario,
+        opts: &Options,
+        session: Option<Session>,
+        saved: &[MemberState],
+    ) -> anyhow::Result<Lockstep> {
+        anyhow::ensure!(
+            saved.len() == scenario.units.len(),
+            "{} saved states for a train of {} units",
+            saved.len(),
+            scenario.units.len()
+        );
+        Self::open(scenario, opts, session, Some(saved))
+    }
+
+    fn open(
+        scenario: &Scenario,
+        opts: &Options,
+        session: Option<Session>,
+        saved: Option<&[MemberState]>,
+    ) -> anyhow::Result<Lockstep> {
+        let session = match session {
+            Some(s) => s,
+            None => net::open(&opts.net)?,
+        };
+        let mut secure_token = None;
+        let identities = match &opts.net.secure {
+            Some(dir) => {
+                let me = crate::secure::coordinator(dir, scenario.units.len())?;
+                secure_token = Some(RunToken::from_bytes(me.token()));
+                if opts.spawn {
+                    crate::secure::unit_folders(&me, scenario.units.len())?
+                        .into_iter()
+                        .map(Some)
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            }
+            None => vec![None; scenario.units.len()],
+        };
+        let run = net::new_run_id();
+        let keys = Keys::new(run);
+        let mut inbox = Inbox::new("coordinator");
+        inbox.subscribe(&session, &keys.up_all())?;
+        inbox.watch(&session, &keys.alive_all())?;
+        inbox.watch(&session, &keys::lobby_all())?;
+        let alive = session
+            .liveliness()
+            .declare_token(keys.coordinator_alive())
+            .wait()
+            .map_err(zerr)?;
+        let control = net::publisher(&session, keys.control())?;
+        // Our own commands come back here; anyone else's is a forgery.
+        inbox.subscribe(&session, &keys.control())?;
+        let mut children = Children::default();
+        children.log_dir = opts.node_logs.clone();
+        children.lease = opts.net.lease;
+        children.spin = opts.net.spin;
+        children.lowlatency = opts.net.lowlatency == Some(true);
+        // Spawned nodes get a fresh token; others must hold the one given, or the
+        // --secure identity's.
+        let token = match secure_token {
+            _ if opts.spawn => RunToken::random()?,
+            Some(t) if opts.token.is_none() => t,
+            _ => opts.token.clone(),
+        };
+
+        // Discovery: free nodes announce themselves in the lobby and are claimed.
+        let roles: Vec<Role> = scenario.units.iter().map(|u| u.role).collect();
+        let names: Vec<String> = scenario.units.iter().map(|u| u.name.clone()).collect();
+        let ids: Vec<Option<u64>> = if opts.spawn {
+            let endpoints = net::locators(&session);
+            anyhow::ensure!(
+                !endpoints.is_empty(),
+                "the coordinator's session listens nowhere; give --listen"
+            );
+            let dir = launch::bin_dir();
+            roles
+                .iter()
+                .zip(&scenario.units)
+                .zip(&identities)
+                .map(|((&role, u), identity)| {
+                    let id = net::random_id();
+                    children
+                        .spawn(
+                            &dir,
+                            role,
+                            id,
+                            &endpoints,
+                            &u.name,
+                            launch::Credentials {
+                                token: &token,
+                                secure: identity.as_deref(),
+                            },
+                        )
+                        .map(|_| Some(id))
+                })
+                .collect::<anyhow::Result<_>>()?
+        } else if opts.net.secure.is_some() {
+            // A secure node announces itself by the unit of its certificate.
+            (0..roles.len() as u64).map(Some).collect()
+        } else {
+            vec![None; roles.len()]
+        };
+        let deadline = net::deadline(opts.node_timeout);
+        let wanted = Wanted {
+            roles: &roles,
+            names: &names,
+            ids: &ids,
+        };
+        let claimed = discovery::claim_nodes(
+            &session,
+            &mut inbox,
+            run,
+            &token,
+            &wanted,
+            deadline,
+            opts.node_timeout,
+            &mut children,
+        )?;
+        let peers: Vec<Peer> = names
+            .iter()
+            .zip(&roles)
+            .zip(&claimed)
+            .map(|((name, &role), c)| Peer {
+                name: name.clone(),
+                role,
+                node: c.node,
+            })
+            .collect();
+
+        // Configure every node with its unit and initial state.
+        let models = scenario.models();
+        let states: Vec<MemberState> = match saved {
+            Some(saved) => saved.to_vec(),
+            None => scenario.start_members()?,
+        };
+        let t0 = states.first().map_or(0.0, |s| s.t);
+        let step_ms = opts.step_timeout.min(net::MAX_WAIT).as_millis() as u64;
+        let deadlines = Deadlines {
+            neighbour_ms: step_ms,
+            command_ms: step_ms.max(30_000) * 2,
+        };
+        for (i, ((p, model), state)) in peers.iter().zip(models).zip(states).enumerate() {
+            let publisher = net::publisher(&session, keys::configure(p.role, p.node))?;
+            anyhow::ensure!(
+                net::wait_matching(&publisher, deadline + Duration::from_secs(5))?,
+                "the node for unit {i} ({}) does not listen for its configuration",
+                p.name
+            );
+            let unit = UnitConfig {
+                method: scenario.schedule.method,
+                tolerance: scenario.schedule.tolerance,
+                forces: scenario.forces,
+                unit: model,
+                sub_steps: scenario.schedule.sub_steps(),
+            };
+            let cfg = Configure {
+                node: p.node,
+                index: i as u32,
+                units: peers.len() as u32,
+                name: p.name.clone(),
+                unit: unit.to_document()?,
+                state: state.state,
+                rate: state.rate,
+                t0: state.t,
+                memory: state.memory,
+                deadlines,
+                proof: token.proof(
+                    Side::Coordinator,
+                    &Claim {
+                        run,
+                        node: p.node,
+                        index: i as u32,
+                    },
+                    &[&claimed[i].nonce],
+                ),
+            };
+            let body = Body::Configure(Box::new(cfg));
+            net::send(
+                &publisher,
+                &Envelope::new(run, Sender::Coordinator, 0, body),
+            )?;
+        }
+        let n = peers.len();
+        let mut me = Lockstep {
+            session,
+            run,
+            inbox,
+            control,
+            peers,
+            step: 0,
+            t: t0,
+            adaptive: dynamics::Planner::new(scenario.schedule).adaptive(),
+            step_timeout: opts.node_timeout.max(opts.step_timeout),
+            children,
+            _token: alive,
+            stopped: false,
+            streams: (0..n).map(|_| Stream::default()).collect(),
+            up_keys: (0..n as u32).map(|i| keys.up(i)).collect(),
+            control_key: keys.control(),
+            sent: Stream::default(),
+            node_drops: BTreeMap::new(),
+            broken: false,
+            last_command: None,
+            observed: None,
+            saved: None,
+            steer: None,
+            scenario: scenario.clone(),
+            opts: opts.clone(),
+        };
+        me.collect(Slot::new(0, Place::Ready))
+            .context("configuring the nodes")?;
+        me.step_timeout = opts.step_timeout;
+        Ok(me)
+    }
+
+    pub fn run_id(&self) -> RunId {
+        self.run
+    }
+
+    /// The node id serving each unit, in train order.
+    pub fn node_ids(&self) -> Vec<u64> {
+        self.peers.iter().map(|p| p.node).collect()
+    }
+
+    /// Process ids of spawned nodes by unit name.
+    pub fn node_pids(&self) -> Vec<(String, u32)> {
+        self.children.pids()
+    }
+
+    /// Messages the coordinator dropped so far, by kind.
+    pub fn drops(&mut self) -> BTreeMap<String, u64> {
+        self.inbox.drops().counts()
+    }
+
+    /// Messages each node dropped, by unit name, as reported in their `Bye`.
+    pub fn node_drops(&self) -> &BTreeMap<String, BTreeMap<String, u64>> {
+        &self.node_drops
+    }
+
+    fn command(&mut self, body: Body) -> anyhow::Result<()> {
+        let env = Envelope::new(self.run, Sender::Coordinator, self.step, body);
+        let bytes = proto::encode(&env);
+        self.sent.record(env.slot(), bytes.clone());
+        self.last_command = Some(bytes.clone());
+        self.control
+            .put(bytes)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", self.control.key_expr()))
+    }
+
+    /// Send the last command again (see [`net::RESEND`]).
+    fn resend(&mut self) {
+        if let Some(bytes) = self.last_command.clone() {
+            let _ = self.control.put(bytes).wait();
+        }
+    }
+
+    fn who(&self, i: usize) -> String {
+        format!(
+            "node of unit {i} ({}, {})",
+            self.peers[i].name,
+            self.peers[i].role.binary()
+        )
+    }
+
+    /// Wait for the answer at `slot` (step and kind) from every node. Each node's
+    /// stream takes only that; a node's `Failed`, a node that goes away or stays
+    /// silent, a conflicting message and a forged command end the run with an error.
+    fn collect(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
+        let got = self.gather(slot);
+        self.broken |= got.is_err();
+        got
+    }
+
+    /// [`Lockstep::collect`]'s loop.
+    fn gather(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
+        let keys = Keys::new(self.run);
+        let n = self.peers.len();
+        let mut got: Vec<Option<Body>> = vec![None; n];
+        // Nodes that failed waiting for a neighbour: whom, and what they said. The
+        // coordinator waits a little longer than the nodes do, so that their reports
+        // arrive first and the first to go silent is the one named.
+        let mut waiting: Vec<Option<(u32, String)>> = vec![None; n];
+        let mut settle: Option<Instant> = None;
+        let deadline = net::deadline(self.step_timeout + REPORT_MARGIN);
+        let step = slot.step;
+        let mut quiet_since = Instant::now();
+        while got.iter().any(Option::is_none) {
+            let until = settle.map_or(deadline, |s| s.min(deadline));
+            if Instant::now() >= until {
+                return Err(self.blame(slot, &got, &waiting));
+            }
+            let wait_until = until.min(Instant::now() + Duration::from_millis(200));
+            let (key, bytes) = match self.inbox.next(wait_until) {
+                None => {
+                    if quiet_since.elapsed() >= net::RESEND {
+                        // The command or an answer may have been lost with a replaced
+                        // link: the nodes drop a copy they have as a duplicate and
+                        // answer a command they missed.
+                        quiet_since = Instant::now();
+                        self.resend();
+                    }
+                    let reported = |name: &str| {
+                        self.peers
+                            .iter()
+                            .zip(&waiting)
+                            .any(|(p, w)| p.name == name && w.is_some())
+                    };
+                    if let Some((name, status)) = self.children.exited_but(reported) {
+                        return Err(UnitLost(format!(
+                            "the node process of unit {name} exited ({status}) during step {step}"
+                        ))
+                        .into());
+                    }
+                    run::interrupt::check()?;
+                    continue;
+                }
+                Some(Event::Liveliness { key, alive: false }) => {
+                    match keys.index_of(&key).map(|i| i as usize) {
+                        // A node that reported why it failed goes away next: expected.
+                        Some(i) if i < n && waiting[i].is_some() => {}
+                        Some(i) if i < n && key == keys.alive(i as u32) => {
+                            // A spawned node whose process ended is gone for certain;
+                            // any other is asked after again before it is given up.
+                            let exited = self.children.running(&self.peers[i].name) == Some(false);
+                            if !exited && !net::really_gone(&self.session, &key) {
+                                self.inbox.drops().drop(
+                                    DropKind::Liveliness,
+                                    &key,
+                                    "a token on a node's key went away, the node's is alive",
+                                );
+                            } else {
+                                match self.last_words(i) {
+                                    Some((reason, Some(k))) if (k as usize) < n => {
+                                        waiting[i] = Some((k, reason));
+                                        settle.get_or_insert(Instant::now() + SETTLE);
+                                    }
+                                    Some((reason, _)) => {
+                                        anyhow::bail!("the {} failed: {reason}", self.who(i))
+                                    }
+                                    None if self.children.running(&self.peers[i].name)
+                                        == Some(true) =>
+                                    {
+                                        return Err(UnitLost(format!(
+                                            "the {} is frozen or unreachable: its transport lease expired during step {step}",
+                                            self.who(i)
+                                        ))
+                                        .into())
+                                    }
+                                    None => {
+                                        return Err(UnitLost(format!(
+                                            "the {} went away during step {step}",
+                                            self.who(i)
+                                        ))
+                                        .into())
+                                    }
+                                }
+                            }
+                        }
+                        Some(_) => {
+                            self.inbox
+                                .drops()
+                                .drop(DropKind::Liveliness, &key, "no such unit")
+                        }
+                        None => {}
+                    }
+                    continue;
+                }
+                Some(Event::Liveliness { .. }) => continue,
+                Some(Event::Message { key, bytes }) => (key, bytes),
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            if key == self.control_key {
+                self.check_command(&key, env, &bytes)?;
+                continue;
+            }
+            let i = match (env.sender, keys.index_of(&key)) {
+                (Sender::Unit(s), Some(k))
+                    if s == k && self.up_keys.get(s as usize) == Some(&key) =>
+                {
+                    s as usize
+                }
+                _ => {
+                    let detail =
+                        format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
+                    self.inbox.drops().drop(DropKind::Sender, &key, &detail);
+                    continue;
+                }
+            };
+            match &env.body {
+                Body::Failed {
+                    reason,
+                    waiting_on: Some(k),
+                } if (*k as usize) < n && got[i].is_none() => {
+                    waiting[i] = Some((*k, reason.clone()));
+                    settle.get_or_insert(Instant::now() + SETTLE);
+                    continue;
+                }
+                Body::Failed { reason, .. } => {
+                    anyhow::bail!("the {} failed: {reason}", self.who(i))
+                }
+                _ => {}
+            }
+            let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
+            let stream = &mut self.streams[i];
+            match stream.judge_counted(env, &bytes, (awaited, &[]), self.inbox.drops(), &key) {
+                Judged::Taken(env) => {
+                    got[i] = Some(env.body);
+                    quiet_since = Instant::now();
+                }
+                Judged::Later => {}
+                Judged::Conflict(what) => anyhow::bail!(
+                    "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md)",
+                    self.who(i)
+                ),
+            }
+        }
+        Ok(got.into_iter().flatten().collect())
+    }
+
+    /// The error of a step that not every node answered: the first node to go silent is
+    /// named, and those that failed waiting for it are described as waiting on it.
+    fn blame(
+        &self,
+        slot: Slot,
+        got: &[Option<Body>],
+        waiting: &[Option<(u32, String)>],
+    ) -> anyhow::Error {
+        let n = got.len();
+        let silent: Vec<usize> = (0..n)
+            .filter(|&i| got[i].is_none() && waiting[i].is_none())
+            .collect();
+        // Follow who waits on whom to a node that is not itself waiting.
+        let root = |mut i: usize| {
+            for _ in 0..n {
+                match &waiting[i] {
+                    Some((k, _)) => i = *k as usize,
+                    None => break,
+                }
+            }
+            i
+        };
+        // The roots of the reported waits; with no report, every silent node.
+        let mut culprits: Vec<usize> = (0..n).filter(|&i| waiting[i].is_some()).map(root).collect();
+        if culprits.is_empty() {
+            culprits = silent;
+        }
+        culprits.sort_unstable();
+        culprits.dedup();
+        let names: Vec<String> = culprits.iter().map(|&i| self.who(i)).collect();
+        let waiters: Vec<String> = (0..n)
+            .filter_map(|i| {
+                let (k, _) = waiting[i].as_ref()?;
+                Some(format!(
+                    "unit {i} ({}) waited for unit {k} in vain",
+                    self.peers[i].name
+                ))
+            })
+            .collect();
+        let also = crate::clauses(&waiters, ", ");
+        UnitLost(format!(
+            "no {:?} for step {} within {:.1} s: the {} is frozen or unreachable{also}",
+            slot.place,
+            slot.step,
+            self.step_timeout.as_secs_f64(),
+            names.join(" and the ")
+        ))
+        .into()
+    }
+
+    /// The `Failed` that node `i` sent before it went away, if it is still in the queue
+    /// (its token's withdrawal can overtake its last message).
+    fn last_words(&mut self, i: usize) -> Option<(String, Option<u32>)> {
+        let until = Instant::now() + Duration::from_millis(100);
+        while let Some(event) = self.inbox.next(until) {
+            let Event::Message { key, bytes } = event else {
+                continue;
+            };
+            if key != self.up_keys[i] {
+                continue;
+            }
+            if let Some(Envelope {
+                sender: Sender::Unit(s),
+                body: Body::Failed { reason, waiting_on },
+                ..
+            }) = self.inbox.accept(&key, &bytes, Some(self.run))
+            {
+                if s as usize == i {
+                    return Some((reason, waiting_on));
+                }
+            }
+        }
+        None
+    }
+
+    /// A message on the control key: our own command coming back, an old copy, or a
+    /// forgery that the nodes may act on, which ends the run.
+    fn check_command(&mut self, key: &str, env: Envelope, bytes: &[u8]) -> anyhow::Result<()> {
+        let (kind, at) = (env.body.kind(), env.step);
+        let forged = |what: String| {
+            anyhow::anyhow!(
+                "{what} on the control key {key} that this coordinator did not send: someone outside the run publishes on its keys (docs/security.md)"
+            )
+        };
+        if let Body::Stop { reason } = &env.body {
+            if self.sent.contains(env.slot(), bytes) {
+                return Ok(());
+            }
+            return Err(forged(format!(
+                "a message (stop, reason {reason:?}, step {at})"
+            )));
+        }
+        match self.sent.judge(env, bytes, &[], &[]) {
+            Verdict::Dropped(DropKind::Duplicate) => Ok(()),
+            Verdict::Dropped(DropKind::Stale) => {
+                self.inbox
+                    .drops()
+                    .drop(DropKind::Stale, key, &format!("{kind} for step {at}"));
+                Ok(())
+            }
+            Verdict::Conflict { .. } | Verdict::Dropped(_) | Verdict::Held | Verdict::Take(_) => {
+                Err(forged(format!("a message ({kind}, step {at})")))
+            }
+        }
+    }
+
+    /// Stop the nodes and wait for spawned processes to exit.
+    pub fn stop(&mut self, reason: &str) {
+        if !self.stopped {
+            self.stopped = true;
+            let _ = self.command(Body::Stop {
+                reason: reason.to_string(),
+            });
+            let heard = self.collect_byes();
+            // A node that said nothing to the Stop is frozen or cut off: no grace for it.
+            for (p, heard) in self.peers.iter().zip(heard) {
+                if !heard {
+                    self.children.kill(&p.name);
+                }
+            }
+            self.children.shutdown(Duration::from_secs(5));
+            if let Some(line) = self.inbox.drops().closing_line() {
+                eprintln!("{line}");
+            }
+        }
+    }
+
+    /// The nodes' `Bye`s after a Stop, for up to [`BYE_WAIT`]: their drop counts.
+    /// Returns which nodes answered.
+    fn collect_byes(&mut self) -> Vec<bool> {
+        let keys = Keys::new(self.run);
+        let deadline = Instant::now() + BYE_WAIT;
+        let n = self.peers.len();
+        let mut heard = vec![false; n];
+        while heard.iter().any(|h| !h) {
+            let Some(Event::Message { key, bytes }) = self.inbox.next(deadline) else {
+                if Instant::now() >= deadline {
+                    break;
+                }
+                continue;
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            match (env.sender, keys.index_of(&key), env.body) {
+                (Sender::Unit(s), Some(k), Body::Bye { drops })
+                    if s == k && (s as usize) < n && !heard[s as usize] =>
+                {
+                    heard[s as usize] = true;
+                    let counts = drops
+                        .into_iter()
+                        .take(16)
+                        .map(|d| (d.kind, d.count))
+                        .collect();
+                    self.node_drops
+                        .insert(self.peers[s as usize].name.clone(), counts);
+                }
+                (Sender::Unit(s), Some(k), Body::Failed { .. }) if s == k && (s as usize) < n => {
+                    heard[s as usize] = true;
+                }
+                _ => {}
+            }
+        }
+        heard
+    }
+
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+}
+
+impl Drop for Lockstep {
+    fn drop(&mut self) {
+        self.stop("the coordinator ended the run");
+    }
+}
+
+impl Engine for Lockstep {
+    fn step(&mut self, h: f64, planner: &Planner) -> anyhow::Result<Decision> {
+        self.step += 1;
+        self.command(Body::Step {
+            t: self.t,
+            h,
+            steer: self.steer,
+        })?;
+        let done = self.collect(Slot::new(self.step, Place::Done))?;
+        if !self.adaptive {
+            return Ok(Decision {
+                accept: true,
+                h_next: h,
+            });
+        }
+        // Every unit's part of the error, judged in chain order as in the single-process run.
+        let errors = done
+            .into_iter()
+            .enumerate()
+            .map(|(i, b)| match b {
+                Body::Done { error: Some(e) } => Ok(ErrorSum::from_wire(e)?),
+                _ => Err(anyhow::anyhow!(
+                    "the {} sent no error estimate for step {}",
+                    self.who(i),
+                    self.step
+                )),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let (decision, _) = planner
+            .controller()
+            .judge(planner.method().tableau(), errors, h);
+        self.command(Body::Commit {
+            accept: decision.accept,
+        })?;
+        Ok(decision)
+    }
+
+    fn restart(&mut self, saved: &[MemberState]) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.opts.spawn,
+            "a run whose nodes were started elsewhere cannot restart them"
+        );
+        self.stop("restarting the train from a checkpoint");
+        // The new run's nodes, the same session; the old run's drop counts are kept.
+        let drops = std::mem::take(&mut self.node_drops);
+        let mut next = Lockstep::resume(
+            &self.scenario,
+            &self.opts,
+            Some(self.session.clone()),
+            saved,
+        )?;
+        next.node_drops = drops;
+        next.steer = self.steer;
+        *self = next;
+        Ok(())
+    }
+
+    fn close(&mut self, completed: bool) -> Option<Dropped> {
+        self.stop(if completed {
+            "run complete"
+        } else {
+            "run failed"
+        });
+        Some(Dropped {
+            coordinator: self.drops(),
+            nodes: self.node_drops.clone(),
+        })
+    }
+
+    fn set_time(&mut self, t: f64) -> anyhow::Result<()> {
+        self.t = t;
+        Ok(())
+    }
+
+    fn steer(&mut self, angle: f64) -> anyhow::Result<()> {
+        self.steer = Some(angle);
+        Ok(())
+    }
+
+    fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>> {
+        anyhow::ensure!(
+            !self.broken,
+            "the nodes did not answer a command; their state is not known"
+        );
+        if let Some((step, saved)) = &self.saved {
+            if *step == self.step {
+                return Ok(saved.clone());
+            }
+        }
+        self.command(Body::Snapshot)?;
+        let saved = self
+            .collect(Slot::new(self.step, Place::Saved))?
+            .into_iter()
+            .map(|b| match b {
+                // The committed time is the coordinator's (the nodes learn it with
+                // the next command).
+                Body::Saved(s) => Ok(MemberState {
+                    t: self.t,
+                    ..MemberState::from_wire(*s)?
+                }),
+                other => anyhow::bail!("expected a saved state, got {}", other.kind()),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        self.saved = Some((self.step, saved.clone()));
+        Ok(saved)
+    }
+
+    fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
+        self.observe(self.t, false)
+    }
+
+    fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>> {
+        self.observe(t, true)
+    }
+}
+
+impl Lockstep {
+    /// `Observe` at t (dense: inside the last step), and every unit's sample. One inside
+    /// the last step, or after another at the same step number, takes a step number of
+    /// its own, so that no two share a place in any stream.
+    fn observe(&mut self, t: f64, dense: bool) -> anyhow::Result<Vec<UnitSample>> {
+        if dense || self.observed == Some(self.step) {
+            self.step += 1;
+        }
+        self.observed = Some(self.step);
+        self.command(Body::Observe {
+            t,
+            dense,
+            steer: self.steer,
+        })?;
+        self.collect(Slot::new(self.step, Place::Sample))?
+            .into_iter()
+            .map(|b| match b {
+                Body::Sample(s) => Ok(UnitSample::from_wire(*s)?),
+                other => anyhow::bail!("expected a sample, got {}", other.kind()),
+            })
+            .collect()
+    }
+}

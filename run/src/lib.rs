@@ -1,0 +1,275 @@
+//! # run
+//!
+//! The headless run library of agritrain: a checked [`Scenario`] walked through its
+//! schedule by an [`Engine`], every output instant written to the sinks, checkpoints
+//! kept on the way. It links neither zenoh nor rerun: the distributed engine (crate
+//! `leader`), the rerun sink (`viewer`) and the figures (`figures`) plug in from outside
+//! through [`Engine`] and [`SinkEntry`].
+//!
+//! - [`engine`]: the [`Engine`] trait; [`inprocess`]: the whole train in this process.
+//! - [`walk`]: the walk of the schedule with its hooks (checkpoints, pace, held steering).
+//! - [`checkpoint`], [`keeper`]: `checkpoint.bin` and when it is written.
+//! - [`sinks`]: the [`Sink`] trait, the column table, `timeseries.csv`, `summary.json`.
+//! - [`stats`]: how the run went, typed as `summary.json` says it.
+
+pub mod checkpoint;
+pub mod clock;
+pub mod codec;
+pub mod engine;
+pub mod folder;
+pub mod inprocess;
+pub mod interrupt;
+pub mod keeper;
+pub mod pace;
+pub mod progress;
+pub mod report;
+pub mod sinks;
+pub mod stats;
+pub mod steering;
+pub mod walk;
+
+pub use checkpoint::{Checkpoint, Restart};
+pub use clock::Clock;
+pub use engine::{Engine, UnitLost};
+pub use folder::run_dir;
+pub use inprocess::InProcess;
+pub use report::{seconds, Failed, Report};
+pub use scenario::{Scenario, ScenarioError};
+pub use sinks::summary::{Summary, SummaryFile};
+pub use sinks::{Col, Columns, Resumed, Row, Rows, Sink, SinkContext, SinkEntry, Sinks};
+pub use stats::RunStats;
+pub use steering::HeldSource;
+pub use walk::{drive, Start};
+
+use keeper::Keeper;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What a run writes besides `timeseries.csv` and `summary.json`, and how it meets the
+/// wall clock and the outside world.
+#[derive(Default)]
+pub struct RunSetup {
+    /// The sinks registered besides the CSV and the summary, in the order they get rows.
+    pub sinks: Vec<SinkEntry>,
+    /// No progress bar and no closing line.
+    pub quiet: bool,
+    /// Simulated time at this factor × wall clock (`--pace`); as fast as possible if
+    /// `None`.
+    pub pace: Option<f64>,
+    /// Where a live steering law's value comes from (a scenario's held table needs none).
+    pub steering: Option<Box<dyn HeldSource>>,
+    /// How many times a lost unit ([`UnitLost`]) may be started again, the train going
+    /// back to the latest checkpoint.
+    pub restarts: u32,
+    /// Adds to the statistics at the end (the live keys' counts).
+    pub finishing: Option<Box<dyn FnOnce(&mut RunStats)>>,
+}
+
+impl RunSetup {
+    /// Only the CSV and the summary, silently (tests, sweeps).
+    pub fn quiet() -> Self {
+        RunSetup {
+            quiet: true,
+            ..Default::default()
+        }
+    }
+}
+
+/// Where the files of a run are, and how it went.
+#[derive(Debug)]
+pub struct RunOutcome {
+    pub dir: PathBuf,
+    pub report: Report,
+}
+
+/// Run an engine for a scenario from its start, writing the files of a run into `dir`.
+pub fn run_with(
+    scenario: &Scenario,
+    dir: &Path,
+    engine: &mut dyn Engine,
+    setup: RunSetup,
+) -> anyhow::Result<RunOutcome> {
+    run_in(scenario, dir, engine, setup, None)
+}
+
+/// The whole train in this process from its start, into `dir`, with only the CSV and
+/// the summary: the simplest run there is.
+pub fn run_in_process(scenario: &Scenario, dir: &Path) -> anyhow::Result<RunOutcome> {
+    let mut engine = InProcess::new(scenario)?;
+    run_with(scenario, dir, &mut engine, RunSetup::quiet())
+}
+
+/// Run an engine from the scenario's start or from a checkpoint (the engine is built
+/// from its states), writing into `dir`. A lost unit is started again up to
+/// `setup.restarts` times, the train and the files going back to the latest checkpoint.
+pub fn run_in(
+    scenario: &Scenario,
+    dir: &Path,
+    engine: &mut dyn Engine,
+    setup: RunSetup,
+    from: Option<Checkpoint>,
+) -> anyhow::Result<RunOutcome> {
+    let RunSetup {
+        sinks: entries,
+        quiet,
+        pace,
+        steering,
+        restarts,
+        finishing,
+    } = setup;
+    let pacer = pace
+        .map(|f| pace::Pacer::new(f, scenario.schedule.step))
+        .transpose()?;
+    let columns = Arc::new(match pacer {
+        Some(_) => Columns::paced(scenario),
+        None => Columns::new(scenario),
+    });
+    let steering = match steering {
+        Some(s) => Some(s),
+        None => steering::held_table(scenario).map(|t| Box::new(t) as Box<dyn HeldSource>),
+    };
+    anyhow::ensure!(
+        steering.is_some() || scenario.held.is_none(),
+        "steering law `live` takes its input on the live session, which this run has not (a held table, law = \"table\" with hold = true, can replay a live run)"
+    );
+    let mut clock = Clock { steering, pacer };
+    let ctx = SinkContext {
+        scenario,
+        columns: &columns,
+        dir,
+        quiet,
+    };
+    let mut sinks = Sinks::open(&ctx, entries, from.as_ref())?;
+    let mut keeper = match &from {
+        None => Keeper::new(scenario, dir),
+        Some(ck) => Keeper::resumed(scenario, dir, ck),
+    };
+    let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
+    let began = std::time::Instant::now();
+    let result = walk_restarting(
+        scenario,
+        engine,
+        &columns,
+        &mut sinks,
+        &mut keeper,
+        &mut clock,
+        &mut progress,
+        from.clone(),
+        restarts,
+    );
+    progress.finish();
+    // Sinks are finished whatever happened, so files stay well-formed.
+    let result = walk::finish(result, sinks.all(), scenario.schedule.step);
+    let wall = began.elapsed().as_secs_f64();
+    let dropped = engine.close(result.is_ok());
+    let mut stats = RunStats {
+        scenario: scenario.name.clone(),
+        integrator: Some(scenario.schedule.method),
+        step: scenario.schedule.step,
+        wall_seconds: wall,
+        real_time_factor: scenario.schedule.duration / wall,
+        completed: result.is_ok(),
+        stopped_by: result.as_ref().err().map(|e| format!("{:#}", e.error)),
+        dropped_messages: dropped,
+        restarts: keeper.restarts().to_vec(),
+        resumes: keeper.resumes(),
+        pace: clock.pacer.as_ref().map(pace::Pacer::summary),
+        live: None,
+    };
+    if let (Some(p), false) = (&stats.pace, quiet) {
+        if !p.kept_pace {
+            eprintln!(
+                "warning: the run did not keep pace: {} of {} step boundaries more than one step late, at worst {:.3} s",
+                p.late_steps, p.steps, p.max_lateness_seconds
+            );
+        }
+    }
+    if let Some(f) = finishing {
+        f(&mut stats);
+    }
+    sinks.summary.stats = stats;
+    sinks.summary.save_file()?;
+    let report = result.map_err(|f| Failed {
+        resume: keeper.resumable(scenario.schedule.step),
+        ..f
+    })?;
+    if !quiet {
+        println!(
+            "{}: {} steps, {} rows, t = {} s in {:.2} s ({:.0}× real time) → {}",
+            scenario.name,
+            report.steps,
+            report.rows,
+            seconds(report.last_time, scenario.schedule.step),
+            wall,
+            scenario.schedule.duration / wall,
+            dir.display()
+        );
+    }
+    Ok(RunOutcome {
+        dir: dir.to_path_buf(),
+        report,
+    })
+}
+
+/// Walk the schedule; a lost unit makes the train go back to the latest checkpoint and
+/// walk on from there, up to `restarts` times.
+#[allow(clippy::too_many_arguments)]
+fn walk_restarting(
+    scenario: &Scenario,
+    engine: &mut dyn Engine,
+    columns: &Arc<Columns>,
+    sinks: &mut Sinks,
+    keeper: &mut Keeper,
+    clock: &mut Clock,
+    progress: &mut progress::Progress,
+    from: Option<Checkpoint>,
+    mut restarts: u32,
+) -> Result<Report, Failed> {
+    let mut start = from;
+    loop {
+        let at = start.as_ref().map_or(Start::Fresh, Start::From);
+        let result = walk::walk(
+            engine,
+            scenario.schedule,
+            columns,
+            at,
+            walk::Hooks {
+                sinks: &mut *sinks,
+                keeper: Some(&mut *keeper),
+                clock: &mut *clock,
+                max_steps: scenario.limits.max_steps,
+                progress: &mut |t, steps| progress.update(t, steps),
+            },
+        );
+        let failed = match result {
+            Err(f) if restarts > 0 && f.error.chain().any(|e| e.is::<UnitLost>()) => f,
+            other => return other,
+        };
+        let restarting = |e: anyhow::Error, failed: Failed| Failed {
+            error: e.context(format!("restarting after: {:#}", failed.error)),
+            ..failed
+        };
+        let ck = match keeper.latest() {
+            Some(Ok(ck)) => ck,
+            Some(Err(e)) => return Err(restarting(e, failed)),
+            None => return Err(failed),
+        };
+        restarts -= 1;
+        progress.finish();
+        eprintln!(
+            "{:#}; restarting the train from the checkpoint of step {} (t = {} s)",
+            failed.error,
+            ck.planner.steps,
+            seconds(ck.planner.t, scenario.schedule.step)
+        );
+        if let Err(e) = engine.restart(&ck.units).and_then(|()| sinks.rewind(&ck)) {
+            return Err(restarting(e, failed));
+        }
+        keeper.restarted(Restart {
+            reason: format!("{:#}", failed.error),
+            failed_at_step: failed.steps,
+            resumed_from_step: ck.planner.steps,
+        });
+        start = Some(ck);
+    }
+}

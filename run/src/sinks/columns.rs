@@ -1,0 +1,306 @@
+//! The output schema: every column of `timeseries.csv` as (name, unit, getter), built
+//! once per scenario. Every sink reads its values through this table, by the [`Col`]
+//! handles it hands out, so a sink cannot ask for a column that does not exist.
+//! The units are the README's column table.
+
+use super::totals::{rpm, Totals};
+use dynamics::{Powers, Unit, UnitSample, WheelSample};
+use nalgebra::Vector3;
+use scenario::Scenario;
+
+/// A column of one [`Columns`] table: only the table makes them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Col(usize);
+
+impl Col {
+    /// Its place in a row.
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// How a column's value is read from an output instant.
+type Getter = Box<dyn Fn(&[UnitSample], &Totals) -> f64 + Send + Sync>;
+
+/// One output column.
+pub struct Column {
+    /// CSV header, e.g. `tractor.wheel11.rpm`.
+    pub name: String,
+    /// SI unit as in the README (`m/s`, `rpm`, `J`, …).
+    pub unit: &'static str,
+    get: Getter,
+}
+
+/// A wheel's columns.
+#[derive(Debug, Clone)]
+pub struct WheelCols {
+    /// Its label, e.g. `11`.
+    pub name: String,
+    /// ω [rad/s] and the same in rpm.
+    pub omega: Col,
+    pub rpm: Col,
+    /// Tyre load N [N].
+    pub load: Col,
+}
+
+/// A unit's columns.
+#[derive(Debug, Clone)]
+pub struct UnitCols {
+    pub name: String,
+    /// CM position X, Y, Z [m].
+    pub position: [Col; 3],
+    /// CM velocity, world frame [m/s].
+    pub velocity: [Col; 3],
+    pub wheels: Vec<WheelCols>,
+    /// Force at the front hitch, world frame [N] (none for the tractor).
+    pub hitch: Option<[Col; 3]>,
+}
+
+/// The train's energy columns [J].
+#[derive(Debug, Clone, Copy)]
+pub struct EnergyCols {
+    pub total: Col,
+    pub kinetic: Col,
+    pub potential: Col,
+    pub spring: Col,
+    /// E(t) − E(0) − Σ work.
+    pub balance: Col,
+}
+
+/// Every output column of a scenario, in CSV order, with handles by meaning.
+pub struct Columns {
+    columns: Vec<Column>,
+    pub time: Col,
+    /// Steering input [rad]: ψ (`psi`), or an articulated tractor's θ (`theta`).
+    pub psi: Col,
+    pub units: Vec<UnitCols>,
+    pub drive_force: Col,
+    pub energy: EnergyCols,
+    /// Power [W] and work [J] of each channel, in [`Powers::NAMES`] order.
+    pub power: Vec<Col>,
+    pub work: Vec<Col>,
+    /// A paced run's lateness, wall time minus paced time [s] (the last column; absent
+    /// from a run as fast as possible, whose files stay as they were).
+    pub lateness: Option<Col>,
+}
+
+/// Builds the table column by column.
+#[derive(Default)]
+struct Builder {
+    columns: Vec<Column>,
+}
+
+impl Builder {
+    fn push(
+        &mut self,
+        name: String,
+        unit: &'static str,
+        get: impl Fn(&[UnitSample], &Totals) -> f64 + Send + Sync + 'static,
+    ) -> Col {
+        self.columns.push(Column {
+            name,
+            unit,
+            get: Box::new(get),
+        });
+        Col(self.columns.len() - 1)
+    }
+
+    /// A value of unit `u`'s sample.
+    fn unit(
+        &mut self,
+        name: String,
+        unit: &'static str,
+        u: usize,
+        f: fn(&UnitSample) -> f64,
+    ) -> Col {
+        self.push(name, unit, move |s, _| f(&s[u]))
+    }
+
+    /// The three components of a vector of unit `u`'s sample, named `<prefix>.<q>`.
+    fn vector(
+        &mut self,
+        prefix: &str,
+        names: [&str; 3],
+        unit: &'static str,
+        u: usize,
+        f: fn(&UnitSample) -> &Vector3<f64>,
+    ) -> [Col; 3] {
+        [0, 1, 2].map(|k| {
+            self.push(format!("{prefix}.{}", names[k]), unit, move |s, _| {
+                f(&s[u])[k]
+            })
+        })
+    }
+
+    /// A value of wheel `w` of unit `u`.
+    fn wheel(
+        &mut self,
+        name: String,
+        unit: &'static str,
+        u: usize,
+        w: usize,
+        f: fn(&WheelSample) -> f64,
+    ) -> Col {
+        self.push(name, unit, move |s, _| f(&s[u].wheels[w]))
+    }
+
+    /// A train-wide value per power channel, named `<quantity>.<channel>`.
+    fn channels(
+        &mut self,
+        quantity: &str,
+        unit: &'static str,
+        f: fn(&Totals, usize) -> f64,
+    ) -> Vec<Col> {
+        (0..Powers::NAMES.len())
+            .map(|k| {
+                let name = format!("{quantity}.{}", Powers::NAMES[k]);
+                self.push(name, unit, move |_, t| f(t, k))
+            })
+            .collect()
+    }
+
+    /// A train-wide value.
+    fn total(&mut self, name: &str, unit: &'static str, f: fn(&Totals) -> f64) -> Col {
+        self.push(name.to_string(), unit, move |_, t| f(t))
+    }
+}
+
+impl Columns {
+    /// The columns of a scenario's train (see the README for their meaning).
+    pub fn new(scenario: &Scenario) -> Columns {
+        Self::build(scenario, false)
+    }
+
+    /// The columns of a paced run: [`Columns::new`]'s and `lateness` [s].
+    pub fn paced(scenario: &Scenario) -> Columns {
+        Self::build(scenario, true)
+    }
+
+    fn build(scenario: &Scenario, paced: bool) -> Columns {
+        let mut b = Builder::default();
+        let time = b.unit("time".into(), "s", 0, |s| s.t);
+        let input = scenario.steer_input().name();
+        let psi = b.unit(input.into(), "rad", 0, |s| s.steer.unwrap_or(0.0));
+        let mut units = Vec::new();
+        for (u, entry) in scenario.units.iter().enumerate() {
+            let n = &entry.name;
+            let position = b.vector(n, ["x", "y", "z"], "m", u, |s| &s.position);
+            b.vector(n, ["alpha", "beta", "gamma"], "rad", u, |s| &s.angles);
+            b.unit(format!("{n}.roll"), "rad", u, |s| s.roll);
+            b.unit(format!("{n}.pitch"), "rad", u, |s| s.pitch);
+            let velocity = b.vector(n, ["vx", "vy", "vz"], "m/s", u, |s| &s.velocity);
+            let body = ["vx_body", "vy_body", "vz_body"];
+            b.vector(n, body, "m/s", u, |s| &s.velocity_body);
+            b.vector(n, ["wx", "wy", "wz"], "rad/s", u, |s| &s.omega_body);
+            let wheels = entry
+                .model
+                .chassis()
+                .wheels
+                .iter()
+                .enumerate()
+                .map(|(w, wheel)| {
+                    let at = format!("{n}.wheel{}", wheel.name);
+                    WheelCols {
+                        name: wheel.name.clone(),
+                        omega: b.wheel(format!("{at}.omega"), "rad/s", u, w, |w| w.speed),
+                        rpm: b.wheel(format!("{at}.rpm"), "rpm", u, w, |w| rpm(w.speed)),
+                        load: b.wheel(format!("{at}.load"), "N", u, w, |w| w.load),
+                    }
+                })
+                .collect();
+            let hitch = (!entry.model.is_leader()).then(|| {
+                let at = format!("{n}.hitch");
+                b.vector(&at, ["fx", "fy", "fz"], "N", u, |s| {
+                    s.hitch_force.as_ref().expect("checked: behind the tractor")
+                })
+            });
+            units.push(UnitCols {
+                name: n.clone(),
+                position,
+                velocity,
+                wheels,
+                hitch,
+            });
+        }
+        let drive_force = b.unit("drive_force".into(), "N", 0, |s| s.drive_force);
+        let total = b.total("energy.total", "J", |t| t.energy);
+        let kinetic = b.total("energy.kinetic", "J", |t| t.kinetic);
+        let potential = b.total("energy.potential", "J", |t| t.potential);
+        let spring = b.total("energy.spring", "J", |t| t.spring);
+        let power = b.channels("power", "W", |t, k| t.power[k]);
+        let work = b.channels("work", "J", |t, k| t.work[k]);
+        let energy = EnergyCols {
+            total,
+            kinetic,
+            potential,
+            spring,
+            balance: b.total("energy.balance", "J", |t| t.balance),
+        };
+        let lateness = paced.then(|| b.total("lateness", "s", |t| t.lateness));
+        Columns {
+            columns: b.columns,
+            time,
+            psi,
+            units,
+            drive_force,
+            energy,
+            power,
+            work,
+            lateness,
+        }
+    }
+
+    /// Every column, in CSV order.
+    pub fn iter(&self) -> impl Iterator<Item = &Column> {
+        self.columns.iter()
+    }
+
+    pub fn len(&self) -> usize {
+        self.columns.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.columns.is_empty()
+    }
+
+    /// The CSV header: every column's name.
+    pub fn names(&self) -> Vec<String> {
+        self.columns.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// The column of a handle.
+    pub fn get(&self, c: Col) -> &Column {
+        &self.columns[c.0]
+    }
+
+    /// The values of one output instant, in column order.
+    pub(super) fn values(&self, samples: &[UnitSample], totals: &Totals) -> Vec<f64> {
+        self.columns
+            .iter()
+            .map(|c| (c.get)(samples, totals))
+            .collect()
+    }
+
+    /// Whether samples fit this table: one per unit, with its wheels and, behind the
+    /// tractor, a hitch force.
+    pub(super) fn check(&self, samples: &[UnitSample]) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            samples.len() == self.units.len(),
+            "{} samples for a train of {} units",
+            samples.len(),
+            self.units.len()
+        );
+        for (u, s) in self.units.iter().zip(samples) {
+            anyhow::ensure!(
+                s.wheels.len() == u.wheels.len() && s.hitch_force.is_some() == u.hitch.is_some(),
+                "the sample of {} has {} wheels and {} hitch force; its columns {} and {}",
+                u.name,
+                s.wheels.len(),
+                if s.hitch_force.is_some() { "a" } else { "no" },
+                u.wheels.len(),
+                if u.hitch.is_some() { "one" } else { "none" },
+            );
+        }
+        Ok(())
+    }
+}

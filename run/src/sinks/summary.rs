@@ -1,0 +1,287 @@
+//! `summary.json`: the fluctuations over the steady part beside the paper's values
+//! (docs/model.md §7), rows with a lifted-off wheel, the worst energy-balance gap and
+//! the run's statistics. Values are read through the [`Columns`] table.
+//!
+//! What it accumulates is bounded whatever the run's length: counts and extremes, and
+//! the steady part's series in a [`Steady`] (exact periods up to
+//! [`EXACT_ROWS`](super::steady::EXACT_ROWS) rows, bounded past them). That state,
+//! [`SummaryState`], is the summary's part of a checkpoint. The file itself is the
+//! typed [`SummaryFile`].
+
+use super::steady::Steady;
+use super::{Columns, Row, Sink};
+use crate::codec::{decode_part, encode_part};
+use crate::stats::RunStats;
+use scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The paper's reported fluctuations (docs/model.md §7), by unit index.
+const PAPER_VX: [f64; 3] = [0.25, 0.18, 0.17];
+const PAPER_VY: [f64; 3] = [1.156, 0.87, 0.86];
+const PAPER_WHEEL_RPM: f64 = 0.275;
+const PAPER_WHEEL_PERIOD: f64 = 12.0;
+
+/// Everything the summary has gathered from the rows so far; serialised bit for bit
+/// (floats as their bits), so that a run resumed from it writes the same summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryState {
+    /// Rows taken, and the time of the latest [s].
+    rows: usize,
+    #[serde(with = "dynamics::exact")]
+    last_time: f64,
+    /// Kinetic energy of the first row [J], and the largest |energy balance| [J].
+    #[serde(with = "dynamics::exact")]
+    k0: f64,
+    #[serde(with = "dynamics::exact")]
+    worst_balance: f64,
+    /// Per unit and wheel: rows with the wheel lifted off (zero load).
+    lift_off: Vec<Vec<usize>>,
+    /// The steady part: per unit vx, vy, vz, then each wheel's speed [rpm].
+    steady: Steady,
+}
+
+impl SummaryState {
+    /// Nothing gathered yet, for units with these numbers of wheels and as many steady
+    /// series.
+    pub fn empty(wheels: &[usize], series: usize) -> Self {
+        SummaryState {
+            rows: 0,
+            last_time: 0.0,
+            k0: 0.0,
+            worst_balance: 0.0,
+            lift_off: wheels.iter().map(|&w| vec![0; w]).collect(),
+            steady: Steady::new(series),
+        }
+    }
+}
+
+/// `summary.json` as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryFile {
+    /// Where the steady part begins [s].
+    pub steady_from: f64,
+    /// Rows written, and the time of the last [s].
+    pub rows: usize,
+    pub last_time: f64,
+    /// The largest |energy balance| over the kinetic energy of the first row (`None`
+    /// when the train stood still).
+    pub energy_balance_max_gap_relative_to_initial_kinetic: Option<f64>,
+    pub units: Vec<UnitSummary>,
+    /// How to read the paper's values.
+    pub paper: String,
+    /// How the run went.
+    pub run: RunStats,
+}
+
+/// One unit's fluctuations over the steady part.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnitSummary {
+    pub name: String,
+    /// CM velocity components, world frame [m/s].
+    pub vx: Fluctuation,
+    pub vy: Fluctuation,
+    pub vz: Fluctuation,
+    /// Each wheel's speed [rpm], by `wheel<ij>_rpm`.
+    pub wheels: BTreeMap<String, Fluctuation>,
+}
+
+/// The peak-to-peak fluctuation and period of one series, beside the paper's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fluctuation {
+    /// `None` when not finite (no steady rows).
+    pub peak_to_peak: Option<f64>,
+    /// From crossings of the mean [s]; `None` with fewer than two.
+    pub period: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paper_peak_to_peak: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paper_period: Option<f64>,
+    /// Rows with the wheel lifted off (wheels only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_off_rows: Option<usize>,
+}
+
+/// What the summary says of the paper's values.
+const PAPER_NOTE: &str = "Fluctuations are peak-to-peak over the steady part (m/s; wheel speeds in rpm); periods in s from crossings of the mean. The paper's parameters are unpublished: compare shapes and orders, not digits.";
+
+/// Collects the run's statistics and writes `summary.json` at the end.
+pub struct Summary {
+    path: PathBuf,
+    columns: Arc<Columns>,
+    steady_from: f64,
+    /// Where each unit's series begin in the steady part.
+    first_series: Vec<usize>,
+    state: SummaryState,
+    /// How the run went, filled in by the run at its end.
+    pub stats: RunStats,
+}
+
+impl Summary {
+    pub fn new(path: &Path, scenario: &Scenario, columns: &Arc<Columns>) -> Self {
+        let mut first_series = Vec::new();
+        let mut series = 0;
+        for u in &columns.units {
+            first_series.push(series);
+            series += 3 + u.wheels.len();
+        }
+        Self {
+            path: path.to_path_buf(),
+            steady_from: scenario.steady_from,
+            first_series,
+            state: SummaryState::empty(
+                &columns
+                    .units
+                    .iter()
+                    .map(|u| u.wheels.len())
+                    .collect::<Vec<_>>(),
+                series,
+            ),
+            columns: Arc::clone(columns),
+            stats: RunStats::default(),
+        }
+    }
+
+    /// What the summary has gathered so far.
+    pub fn state(&self) -> &SummaryState {
+        &self.state
+    }
+
+    /// Continue from a checkpoint's state, which must be of this train.
+    pub fn restore(&mut self, state: SummaryState) -> anyhow::Result<()> {
+        let wheels: Vec<usize> = self.columns.units.iter().map(|u| u.wheels.len()).collect();
+        let theirs: Vec<usize> = state.lift_off.iter().map(Vec::len).collect();
+        anyhow::ensure!(
+            theirs == wheels && state.steady.series() == self.state.steady.series(),
+            "the summary state is of a train with wheels {theirs:?} and {} series, not {wheels:?} and {}",
+            state.steady.series(),
+            self.state.steady.series()
+        );
+        self.state = state;
+        Ok(())
+    }
+
+    /// Rows taken so far.
+    pub fn rows(&self) -> usize {
+        self.state.rows
+    }
+
+    /// Time of the latest row [s].
+    pub fn last_time(&self) -> f64 {
+        self.state.last_time
+    }
+
+    /// Peak-to-peak and period of steady series `i`.
+    fn fluctuation(&self, i: usize) -> Fluctuation {
+        let s = &self.state.steady;
+        Fluctuation {
+            peak_to_peak: Some(s.peak_to_peak(i)).filter(|v| v.is_finite()),
+            period: s.period(i),
+            paper_peak_to_peak: None,
+            paper_period: None,
+            lift_off_rows: None,
+        }
+    }
+
+    /// One unit's part of the summary (`i` in train order).
+    fn unit(&self, i: usize) -> UnitSummary {
+        let u = &self.columns.units[i];
+        let s = self.first_series[i];
+        let wheels = u
+            .wheels
+            .iter()
+            .enumerate()
+            .map(|(w, wc)| {
+                let mut v = self.fluctuation(s + 3 + w);
+                if i == 0 {
+                    v.paper_peak_to_peak = Some(PAPER_WHEEL_RPM);
+                    v.paper_period = Some(PAPER_WHEEL_PERIOD);
+                }
+                v.lift_off_rows = Some(self.state.lift_off[i][w]);
+                (format!("wheel{}_rpm", wc.name), v)
+            })
+            .collect();
+        let mut vx = self.fluctuation(s);
+        let mut vy = self.fluctuation(s + 1);
+        vx.paper_peak_to_peak = PAPER_VX.get(i).copied();
+        vy.paper_peak_to_peak = PAPER_VY.get(i).copied();
+        UnitSummary {
+            name: u.name.clone(),
+            vx,
+            vy,
+            vz: self.fluctuation(s + 2),
+            wheels,
+        }
+    }
+
+    /// The summary as written.
+    pub fn file(&self) -> SummaryFile {
+        let st = &self.state;
+        SummaryFile {
+            steady_from: self.steady_from,
+            rows: st.rows,
+            last_time: st.last_time,
+            energy_balance_max_gap_relative_to_initial_kinetic: (st.k0 > 0.0)
+                .then(|| st.worst_balance / st.k0),
+            units: (0..self.columns.units.len())
+                .map(|i| self.unit(i))
+                .collect(),
+            paper: PAPER_NOTE.to_string(),
+            run: self.stats.clone(),
+        }
+    }
+
+    /// Write `summary.json` (after the run, with its statistics).
+    pub fn save_file(&self) -> anyhow::Result<()> {
+        std::fs::write(
+            &self.path,
+            serde_json::to_string_pretty(&self.file())? + "\n",
+        )?;
+        Ok(())
+    }
+}
+
+impl Sink for Summary {
+    fn write(&mut self, row: &Row) -> anyhow::Result<()> {
+        let c = &self.columns;
+        let st = &mut self.state;
+        let t = row[c.time];
+        st.rows += 1;
+        st.last_time = t;
+        if st.rows == 1 {
+            st.k0 = row[c.energy.kinetic];
+        }
+        st.worst_balance = st.worst_balance.max(row[c.energy.balance].abs());
+        for (u, lift_off) in c.units.iter().zip(&mut st.lift_off) {
+            for (w, n) in u.wheels.iter().zip(lift_off) {
+                if row[w.load] == 0.0 {
+                    *n += 1;
+                }
+            }
+        }
+        if t >= self.steady_from {
+            let cols = c.units.iter().flat_map(|u| {
+                u.velocity
+                    .iter()
+                    .chain(u.wheels.iter().map(|w| &w.rpm))
+                    .map(|col| row[*col])
+            });
+            st.steady.push(t, cols);
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
+
+    fn save(&self, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
+        encode_part(&self.state, out)
+    }
+
+    fn rewind(&mut self, part: &[u8], _rows: u64) -> anyhow::Result<()> {
+        self.restore(decode_part(part, "summary.json")?)
+    }
+}

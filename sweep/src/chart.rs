@@ -1,0 +1,115 @@
+//! A figure of each merit against the sweep's first varied parameter, one curve per
+//! combination of the others: `figures/<merit>.png` in the sweep's folder. Failed runs
+//! leave a gap.
+
+use crate::file::{label, Sweep};
+use crate::Outcome;
+use figures::{decimals, plot_err, register_font, FONT, PALETTE};
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const WIDTH: u32 = 1200;
+const HEIGHT: u32 = 800;
+
+/// Draw every merit's figure.
+pub fn draw_all(
+    dir: &Path,
+    sweep: &Sweep,
+    names: &[String],
+    outcomes: &[Outcome],
+) -> anyhow::Result<()> {
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures)?;
+    for (m, name) in names.iter().enumerate() {
+        // Curves by the values of the keys after the first.
+        let mut curves: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+        for (case, o) in sweep.cases.iter().zip(outcomes) {
+            let key = label(&sweep.keys[1..], &case.values[1..]);
+            let entry = curves.entry(key).or_default();
+            if let Ok(v) = &o.merits {
+                if v[m].is_finite() {
+                    entry.push((case.values[0], v[m]));
+                }
+            }
+        }
+        draw(
+            &figures.join(format!("{name}.png")),
+            name,
+            &sweep.keys[0],
+            &curves,
+        )?;
+    }
+    Ok(())
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    curves: &BTreeMap<String, Vec<(f64, f64)>>,
+) -> anyhow::Result<()> {
+    register_font()?;
+    let err = plot_err(path);
+    let points = || curves.values().flatten();
+    let range = |f: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = points()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        if !lo.is_finite() {
+            return (0.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.05).max(1e-9 * lo.abs().max(1.0));
+        (lo - pad, hi + pad)
+    };
+    let ((x0, x1), (y0, y1)) = (range(|p| p.0), range(|p| p.1));
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 26))
+        .margin(15)
+        .margin_right(30)
+        .x_label_area_size(50)
+        .y_label_area_size(100)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(&err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(title)
+        .label_style((FONT, 16))
+        .axis_desc_style((FONT, 18))
+        .y_label_formatter(&|v| format!("{v:.*}", decimals(y0, y1)))
+        .draw()
+        .map_err(&err)?;
+    for (i, (name, pts)) in curves.iter().enumerate() {
+        let [r, g, b] = PALETTE[i % PALETTE.len()];
+        let colour = RGBColor(r, g, b);
+        let style = colour.stroke_width(2);
+        let series = chart
+            .draw_series(LineSeries::new(pts.iter().copied(), style))
+            .map_err(&err)?;
+        if !name.is_empty() {
+            series
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        }
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+            .map_err(&err)?;
+    }
+    if curves.len() > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 16))
+            .draw()
+            .map_err(&err)?;
+    }
+    root.present().map_err(&err)?;
+    Ok(())
+}

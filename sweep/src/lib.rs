@@ -1,0 +1,237 @@
+//! `coordinator sweep SWEEP.toml`: a base scenario run many times with parameters
+//! varied ([`file`]), the runs in process on every core (rayon), one row per run in
+//! `sweep.csv` with its figures of merit ([`merit`]) and a figure of each merit against
+//! the varied parameters ([`chart`]). A run that fails is a row with its error.
+
+pub mod chart;
+pub mod file;
+pub mod merit;
+
+pub use file::{Case, Combine, Sweep};
+
+use anyhow::Context;
+use merit::Merit;
+use rayon::prelude::*;
+use run::sinks::csv::CsvSink;
+use run::{Clock, Columns, InProcess, Sink, Summary};
+use scenario::Limits;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Options of `coordinator sweep`.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    pub sweep: PathBuf,
+    /// Output folder (default: a new folder under runs/ named after the sweep).
+    pub out: Option<PathBuf>,
+    /// Keep each run's timeseries.csv, summary.json and scenario.toml (runs/<k>/).
+    pub keep_runs: bool,
+    /// Runs at a time (default: one per core).
+    pub jobs: Option<usize>,
+    pub quiet: bool,
+    pub limits: Limits,
+}
+
+/// One run's result: its figures of merit, or why it failed; and its wall time [s].
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub merits: Result<Vec<f64>, String>,
+    pub wall: f64,
+}
+
+/// What a sweep wrote.
+#[derive(Debug)]
+pub struct SweepOutcome {
+    pub dir: PathBuf,
+    pub merit_names: Vec<String>,
+    pub outcomes: Vec<Outcome>,
+    /// Runs per second over the whole sweep.
+    pub rate: f64,
+}
+
+/// Run a sweep and write `sweep.csv` and its figures.
+pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
+    let sweep = Sweep::load(&opts.sweep, &opts.limits)?;
+    let dir = opts.out.clone().unwrap_or_else(|| {
+        run::run_dir(&sweep.cases[0].scenario, None).with_file_name(format!(
+            "sweep-{}-{}",
+            sweep.name,
+            std::process::id()
+        ))
+    });
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::copy(&opts.sweep, dir.join("sweep.toml"))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()?;
+    let done = AtomicUsize::new(0);
+    let began = Instant::now();
+    let total = sweep.cases.len();
+    let bar = !opts.quiet && std::io::stderr().is_terminal();
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        sweep
+            .cases
+            .par_iter()
+            .enumerate()
+            .map(|(k, case)| {
+                let keep = opts.keep_runs.then(|| dir.join("runs").join(k.to_string()));
+                let outcome = run_case(case, keep.as_deref());
+                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                if bar {
+                    let rate = n as f64 / began.elapsed().as_secs_f64();
+                    eprint!(
+                        "\r{n}/{total} runs, {rate:.1} runs/s, {:.0} s left   ",
+                        (total - n) as f64 / rate
+                    );
+                }
+                outcome
+            })
+            .collect()
+    });
+    if bar {
+        eprintln!();
+    }
+    let rate = total as f64 / began.elapsed().as_secs_f64();
+    let columns = Columns::new(&sweep.cases[0].scenario);
+    let merit_names = names(&columns);
+    write_csv(&dir.join("sweep.csv"), &sweep, &merit_names, &outcomes)?;
+    chart::draw_all(&dir, &sweep, &merit_names, &outcomes)?;
+    let failed = outcomes.iter().filter(|o| o.merits.is_err()).count();
+    if !opts.quiet {
+        println!(
+            "{}: {total} runs ({failed} failed) in {:.1} s, {rate:.2} runs/s → {}",
+            sweep.name,
+            began.elapsed().as_secs_f64(),
+            dir.join("sweep.csv").display()
+        );
+    }
+    Ok(SweepOutcome {
+        dir,
+        merit_names,
+        outcomes,
+        rate,
+    })
+}
+
+/// The merits' names: each unit's peak-to-peak vx and vy over the steady part, then
+/// [`Merit::names`].
+fn names(columns: &Columns) -> Vec<String> {
+    let mut names = Vec::new();
+    for u in &columns.units {
+        names.push(format!("{}.vx_peak_to_peak", u.name));
+        names.push(format!("{}.vy_peak_to_peak", u.name));
+    }
+    names.extend(Merit::names(columns));
+    names
+}
+
+/// One run in this thread; its outputs into `keep` if given. A panic is a failed run.
+fn run_case(case: &Case, keep: Option<&Path>) -> Outcome {
+    let began = Instant::now();
+    let merits = std::panic::catch_unwind(|| run_merits(case, keep))
+        .unwrap_or_else(|p| {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(anyhow::anyhow!("internal error (panic): {what}"))
+        })
+        .map_err(|e| format!("{e:#}"));
+    Outcome {
+        merits,
+        wall: began.elapsed().as_secs_f64(),
+    }
+}
+
+fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
+    let s = &case.scenario;
+    let columns = Arc::new(Columns::new(s));
+    let summary_path =
+        keep.map_or_else(|| PathBuf::from("summary.json"), |d| d.join("summary.json"));
+    let mut summary = Summary::new(&summary_path, s, &columns);
+    let mut merit = Merit::new(&columns);
+    let mut engine = InProcess::new(s)?;
+    let mut csv = match keep {
+        Some(d) => {
+            std::fs::create_dir_all(d)?;
+            std::fs::write(d.join("scenario.toml"), &s.text)?;
+            Some(CsvSink::create(&d.join("timeseries.csv"), &columns)?)
+        }
+        None => None,
+    };
+    let mut sinks: Vec<&mut dyn Sink> = vec![&mut summary, &mut merit];
+    if let Some(c) = &mut csv {
+        sinks.push(c);
+    }
+    anyhow::ensure!(
+        s.held.is_none() || run::steering::held_table(s).is_some(),
+        "steering law `live` takes its input on the live session, which a sweep has not (a held table, law = \"table\" with hold = true, can replay a live run)"
+    );
+    let mut clock = Clock {
+        steering: run::steering::held_table(s).map(|t| Box::new(t) as Box<dyn run::HeldSource>),
+        pacer: None,
+    };
+    let result = run::drive(
+        &mut engine,
+        s.schedule,
+        &columns,
+        &mut sinks,
+        s.limits.max_steps,
+        &mut clock,
+    );
+    drop(sinks);
+    if keep.is_some() {
+        summary.save_file()?;
+    }
+    result?;
+    let file = summary.file();
+    let mut values = Vec::new();
+    for u in &file.units {
+        for axis in [&u.vx, &u.vy] {
+            values.push(axis.peak_to_peak.unwrap_or(f64::NAN));
+        }
+    }
+    values.extend(merit.values());
+    Ok(values)
+}
+
+/// `sweep.csv`: run, the varied values, status, the merits, wall time.
+fn write_csv(
+    path: &Path,
+    sweep: &Sweep,
+    merit_names: &[String],
+    outcomes: &[Outcome],
+) -> anyhow::Result<()> {
+    let mut out = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let mut header = vec!["run".to_string()];
+    header.extend(sweep.keys.iter().cloned());
+    header.push("status".into());
+    header.extend(merit_names.iter().cloned());
+    header.push("wall_seconds".into());
+    writeln!(out, "{}", header.join(","))?;
+    for (k, (case, o)) in sweep.cases.iter().zip(outcomes).enumerate() {
+        let mut row = vec![k.to_string()];
+        row.extend(case.values.iter().map(|v| format!("{v:?}")));
+        match &o.merits {
+            Ok(m) => {
+                row.push("ok".into());
+                row.extend(m.iter().map(|v| format!("{v:?}")));
+            }
+            Err(e) => {
+                // One field: the error, quoted; the merits empty.
+                row.push(format!("\"error: {}\"", e.replace('"', "'")));
+                row.extend(merit_names.iter().map(|_| String::new()));
+            }
+        }
+        row.push(format!("{:.3}", o.wall));
+        writeln!(out, "{}", row.join(","))?;
+    }
+    out.flush()?;
+    Ok(())
+}
