@@ -127,8 +127,7 @@ fn setup(scenario: &Scenario, cfg: &RunConfig) -> anyhow::Result<(RunSetup, Opti
     }
     let finishing = live.as_ref().map(|l| {
         let stats = l.stats_source();
-        Box::new(move |s: &mut run::RunStats| s.live = Some(stats()))
-            as Box<dyn FnOnce(&mut run::RunStats)>
+        Box::new(move |s: &mut run::RunStats| s.live = Some(stats())) as run::Finishing
     });
     let setup = RunSetup {
         sinks,

@@ -62,8 +62,11 @@ pub struct RunSetup {
     /// back to the latest checkpoint.
     pub restarts: u32,
     /// Adds to the statistics at the end (the live keys' counts).
-    pub finishing: Option<Box<dyn FnOnce(&mut RunStats)>>,
+    pub finishing: Option<Finishing>,
 }
+
+/// Adds to a run's statistics at its end.
+pub type Finishing = Box<dyn FnOnce(&mut RunStats)>;
 
 impl RunSetup {
     /// Only the CSV and the summary, silently (tests, sweeps).

@@ -10,6 +10,7 @@ mod blueprint;
 mod painter;
 pub mod scene;
 mod sink;
+mod trails;
 
 pub use scene::{HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
 pub use sink::{RerunSink, INDEXED_ROWS};
