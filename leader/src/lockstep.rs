@@ -28,6 +28,9 @@ mod gather;
 const REPORT_MARGIN: Duration = Duration::from_millis(500);
 /// How long the coordinator gathers further reports after the first node failed waiting.
 const SETTLE: Duration = Duration::from_millis(300);
+/// How long the coordinator listens for conflicting copies of what it took before a
+/// checkpoint or the last rows are written (`Engine::settle`).
+const SETTLE_CHECK: Duration = Duration::from_millis(50);
 /// How long the coordinator waits for the nodes' `Bye` after its `Stop`.
 const BYE_WAIT: Duration = Duration::from_millis(500);
 

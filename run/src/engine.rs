@@ -24,6 +24,13 @@ pub trait Engine {
     fn samples_at(&mut self, t: f64) -> anyhow::Result<Vec<UnitSample>>;
     /// Every unit's saved state between steps, for a checkpoint.
     fn snapshot(&mut self) -> anyhow::Result<Vec<MemberState>>;
+    /// Wait until every message taken so far stands: a second, different copy of one
+    /// (a forgery, or the real one after a forgery) is a [`Forged`] error. Called before
+    /// a checkpoint is written and before the last rows go to the sinks; an engine
+    /// without a network has nothing to wait for.
+    fn settle(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
     /// Start again from saved states after a unit was lost ([`UnitLost`]): only an
     /// engine that starts its own nodes can.
     fn restart(&mut self, saved: &[MemberState]) -> anyhow::Result<()> {
@@ -37,6 +44,12 @@ pub trait Engine {
         None
     }
 }
+
+/// Two different messages came for one place: someone outside the run publishes on its
+/// keys. Nothing taken from that exchange may reach a file or a checkpoint.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Forged(pub String);
 
 /// A unit's process was lost (killed, exited, frozen, unreachable): the run may go back
 /// to its latest checkpoint and start it again (`--restart-nodes`).

@@ -88,25 +88,16 @@ impl Keeper {
         self.restarts.push(restart);
     }
 
-    /// Between two steps: write a checkpoint if one is due.
-    pub fn between(
-        &mut self,
-        at: Standing<'_>,
-        engine: &mut dyn Engine,
-        sinks: &dyn Outputs,
-    ) -> anyhow::Result<()> {
-        let due = match &self.latest {
+    /// Between two steps: whether a checkpoint is due.
+    pub fn due(&self, planner: &Planner) -> bool {
+        match &self.latest {
             None => true,
             Some(last) => {
                 self.every > 0
-                    && at.planner.steps() >= last.steps + self.every
+                    && planner.steps() >= last.steps + self.every
                     && self.written.elapsed() >= self.pace
             }
-        };
-        if due {
-            self.save(at, engine, sinks)?;
         }
-        Ok(())
     }
 
     /// At a fault: a checkpoint of the state reached, if the engine still answers and
@@ -137,7 +128,8 @@ impl Keeper {
         ))
     }
 
-    /// Write a checkpoint of the state now.
+    /// Write a checkpoint of the state now. The caller has settled the engine: every
+    /// message the state came from stands.
     pub fn save(
         &mut self,
         at: Standing<'_>,

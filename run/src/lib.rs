@@ -30,7 +30,7 @@ pub mod walk;
 
 pub use checkpoint::{Checkpoint, Restart};
 pub use clock::Clock;
-pub use engine::{Engine, UnitLost};
+pub use engine::{Engine, Forged, UnitLost};
 pub use folder::run_dir;
 pub use inprocess::InProcess;
 pub use report::{seconds, Failed, Report};
@@ -192,9 +192,17 @@ pub fn run_in(
     }
     sinks.summary.stats = stats;
     sinks.summary.save_file()?;
-    let report = result.map_err(|f| Failed {
-        resume: keeper.resumable(scenario.schedule.step),
-        ..f
+    let report = result.map_err(|f| {
+        let forged = f.error.chain().any(|e| e.is::<Forged>());
+        let resume = if forged {
+            Some(format!(
+                "someone outside the run published on its keys, so {} is not to be trusted and is not offered for resuming: run the scenario again, with --secure (docs/security.md)",
+                checkpoint::Checkpoint::path(dir).display()
+            ))
+        } else {
+            keeper.resumable(scenario.schedule.step)
+        };
+        Failed { resume, ..f }
     })?;
     if !quiet {
         println!(

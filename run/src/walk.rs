@@ -90,6 +90,9 @@ struct RunWalker<'a, 'e> {
     engine: &'e mut dyn Engine,
     hooks: Hooks<'a>,
     make: Rows,
+    /// The latest row, held back from the sinks until the engine's next exchange (or a
+    /// settle) shows that every message it came from stands.
+    pending: Option<Row>,
     rows: u64,
     attempts: u64,
     /// Whether the sinks hold exactly the rows counted (not so if a row failed half-way).
@@ -105,14 +108,25 @@ impl RunWalker<'_, '_> {
         }
     }
 
-    /// A row at the committed state or inside the last step (dense output), to every sink.
+    /// A row at the committed state or inside the last step (dense output). It waits
+    /// for the next exchange; the one before it goes to every sink now.
     fn emit(&mut self, dense_at: Option<f64>) -> anyhow::Result<()> {
-        self.consistent = false;
         let samples = match dense_at {
             Some(t) => self.engine.samples_at(t)?,
             None => self.engine.samples()?,
         };
         let row: Row = self.make.row(samples)?;
+        self.flush()?;
+        self.pending = Some(row);
+        Ok(())
+    }
+
+    /// The row held back, to every sink.
+    fn flush(&mut self) -> anyhow::Result<()> {
+        let Some(row) = self.pending.take() else {
+            return Ok(());
+        };
+        self.consistent = false;
         for s in self.hooks.sinks.sinks() {
             s.write(&row)?;
         }
@@ -120,16 +134,27 @@ impl RunWalker<'_, '_> {
         self.consistent = true;
         Ok(())
     }
+
+    /// Every message so far stands, the row held back is written, and a checkpoint of
+    /// the state now is saved.
+    fn checkpoint(&mut self, planner: &Planner) -> anyhow::Result<()> {
+        self.engine.settle()?;
+        self.flush()?;
+        let at = self.standing(planner);
+        match self.hooks.keeper.as_deref_mut() {
+            Some(k) => k.save(at, self.engine, self.hooks.sinks),
+            None => Ok(()),
+        }
+    }
 }
 
 impl Walker for RunWalker<'_, '_> {
     type Error = anyhow::Error;
 
     fn between(&mut self, planner: &Planner) -> anyhow::Result<()> {
-        let at = self.standing(planner);
-        match self.hooks.keeper.as_deref_mut() {
-            Some(k) => k.between(at, self.engine, self.hooks.sinks),
-            None => Ok(()),
+        match self.hooks.keeper.as_deref() {
+            Some(k) if k.due(planner) => self.checkpoint(planner),
+            _ => Ok(()),
         }
     }
 
@@ -209,6 +234,7 @@ pub fn walk(
         engine,
         hooks,
         make,
+        pending: None,
         rows,
         attempts: 0,
         consistent: true,
@@ -220,11 +246,7 @@ pub fn walk(
             w.emit(None)?;
         }
         dynamics::walk(&mut planner, &mut w)?;
-        let at = w.standing(&planner);
-        match w.hooks.keeper.as_deref_mut() {
-            Some(k) => k.save(at, w.engine, w.hooks.sinks),
-            None => Ok(()),
-        }
+        w.checkpoint(&planner)
     })();
     match result {
         Ok(()) => Ok(Report {
@@ -234,9 +256,14 @@ pub fn walk(
             wall: began.elapsed(),
         }),
         Err(e) => {
-            let at = w.standing(&planner);
-            if let (true, Some(k)) = (w.consistent, w.hooks.keeper.as_deref_mut()) {
-                k.at_fault(at, w.engine, w.hooks.sinks);
+            // A forgery taints what came with it: neither the row held back nor the
+            // state reached goes to disk; the latest checkpoint was settled before it.
+            let forged = e.chain().any(|c| c.is::<crate::engine::Forged>());
+            if !forged && w.flush().is_ok() {
+                let at = w.standing(&planner);
+                if let (true, Some(k)) = (w.consistent, w.hooks.keeper.as_deref_mut()) {
+                    k.at_fault(at, w.engine, w.hooks.sinks);
+                }
             }
             Err(failed(e, &planner, w.rows))
         }

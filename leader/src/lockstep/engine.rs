@@ -110,6 +110,16 @@ impl Engine for Lockstep {
         Ok(saved)
     }
 
+    /// Long enough for a copy sent beside an answer to arrive: the answers of one
+    /// command come within this of each other on any link the run keeps pace on.
+    fn settle(&mut self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            !self.broken,
+            "the nodes did not answer a command; their state is not known"
+        );
+        self.settle_for(SETTLE_CHECK)
+    }
+
     fn samples(&mut self) -> anyhow::Result<Vec<UnitSample>> {
         self.observe(self.t, false)
     }

@@ -143,13 +143,67 @@ impl Lockstep {
                     quiet_since = Instant::now();
                 }
                 Judged::Later => {}
-                Judged::Conflict(what) => anyhow::bail!(
-                    "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md)",
-                    self.who(i)
-                ),
+                Judged::Conflict(what) => return Err(self.forged(&what, &key, i)),
             }
         }
         Ok(got.into_iter().flatten().collect())
+    }
+
+    /// The error of a conflict on a unit's key: its result is not to be trusted.
+    fn forged(&self, what: &str, key: &str, i: usize) -> anyhow::Error {
+        run::Forged(format!(
+            "{what} on {key}, both claiming to come from the {}: someone outside the run publishes on its keys (docs/security.md); nothing from that exchange was written",
+            self.who(i)
+        ))
+        .into()
+    }
+
+    /// Judge every message that comes within `window` as [`Lockstep::gather`] does, with
+    /// nothing awaited: a second, different copy of a message already taken is a
+    /// forgery ([`run::Forged`]). A node that goes away meanwhile is lost.
+    pub(super) fn settle_for(&mut self, window: Duration) -> anyhow::Result<()> {
+        let keys = Keys::new(self.run);
+        let until = Instant::now() + window;
+        while let Some(event) = self.inbox.next(until) {
+            let (key, bytes) = match event {
+                Event::Message { key, bytes } => (key, bytes),
+                Event::Liveliness { key, alive: false }
+                    if keys.index_of(&key).is_some() && net::really_gone(&self.session, &key) =>
+                {
+                    return Err(UnitLost(format!("{key} went away before a checkpoint")).into())
+                }
+                Event::Liveliness { .. } => continue,
+            };
+            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
+                continue;
+            };
+            if key == self.control_key {
+                self.check_command(&key, env, &bytes)?;
+                continue;
+            }
+            let i = match (env.sender, keys.index_of(&key)) {
+                (Sender::Unit(s), Some(k))
+                    if s == k && self.up_keys.get(s as usize) == Some(&key) =>
+                {
+                    s as usize
+                }
+                _ => {
+                    let detail =
+                        format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
+                    self.inbox.drops().drop(DropKind::Sender, &key, &detail);
+                    continue;
+                }
+            };
+            if let Body::Failed { reason, .. } = &env.body {
+                anyhow::bail!("the {} failed: {reason}", self.who(i))
+            }
+            let judged =
+                self.streams[i].judge_counted(env, &bytes, (&[], &[]), self.inbox.drops(), &key);
+            if let Judged::Conflict(what) = judged {
+                return Err(self.forged(&what, &key, i));
+            }
+        }
+        Ok(())
     }
 
     /// The error of a step that not every node answered: the first node to go silent is
