@@ -80,8 +80,8 @@ impl Live {
         .map_err(|e| anyhow::anyhow!("opening the live session: {e:#}"))?;
         let id = net::new_run_id().to_string();
         let mut me = Live {
-            input_key: net::live::input_key(&name),
-            state_key: net::live::state_key(&name),
+            input_key: proto::keys::live_input(&name),
+            state_key: proto::keys::live_state(&name),
             id,
             input: None,
             session,

@@ -52,9 +52,9 @@ pub use chain::{
 };
 // Integration, schedule and start.
 pub use solve::{
-    start_states, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast, Method, Planner,
-    PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance, MAX_SPEED, MIN_STEP,
-    MIN_TOLERANCE,
+    start_states, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast, MemberCoupling,
+    Method, Planner, PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance,
+    MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 pub use solve::{walk, Walker};
 // Outputs and their analysis.

@@ -43,7 +43,8 @@ fn positions(
     let units = presets::paper_train(HARMONIC, 3.0, 0);
     let forces = ForceSwitches::default();
     let y = start_states(&units, &start(), &forces).expect("initial state");
-    let mut tr = Train::coupled(units, forces, y, method, 0.0, sub).expect("train");
+    let coupling = sub.map_or(MemberCoupling::Exact, MemberCoupling::Macro);
+    let mut tr = Train::coupled(units, forces, y, method, 0.0, coupling).expect("train");
     let step = sub.map_or(H_SUB, |s| s.macro_step);
     let n = (duration / step).round() as usize;
     let stride = (every / step).round() as usize;

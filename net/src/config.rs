@@ -5,7 +5,7 @@
 //! arrives to the bit (docs/protocol.md, "Configuration").
 
 use crate::edge::WireError;
-use dynamics::{ForceSwitches, Method, SubSteps, Tolerance, UnitModel};
+use dynamics::{ForceSwitches, MemberCoupling, Method, Tolerance, UnitModel};
 use serde::{Deserialize, Serialize};
 
 /// What a node needs to know about its unit besides its state.
@@ -17,9 +17,8 @@ pub struct UnitConfig {
     pub tolerance: Tolerance,
     pub forces: ForceSwitches,
     pub unit: UnitModel,
-    /// Macro coupling: the macro step and the unit's own sub-steps (none: exact).
-    #[serde(default)]
-    pub sub_steps: Option<SubSteps>,
+    /// Exact, or macro with the macro step and the unit's own sub-steps.
+    pub coupling: MemberCoupling,
 }
 
 impl UnitConfig {

@@ -7,6 +7,7 @@
 
 pub mod cli;
 pub mod lobby;
+mod outbox;
 pub mod runtime;
 mod wait;
 

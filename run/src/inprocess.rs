@@ -17,7 +17,7 @@ impl InProcess {
             scenario.start_states()?,
             scenario.schedule.method,
             0.0,
-            scenario.schedule.sub_steps(),
+            scenario.schedule.member_coupling(),
         )?;
         Ok(Self { train })
     }
@@ -29,7 +29,7 @@ impl InProcess {
             scenario.forces,
             saved,
             scenario.schedule.method,
-            scenario.schedule.sub_steps(),
+            scenario.schedule.member_coupling(),
         )?;
         Ok(Self { train })
     }

@@ -6,7 +6,7 @@
 use crate::checkpoint::{self, Checkpoint, Head, Part, Restart, PROGRAM};
 use crate::engine::Engine;
 use crate::report::seconds;
-use crate::sinks::{Outputs, Sink};
+use crate::sinks::{Sink, SinkSet};
 use dynamics::{Planner, PlannerState};
 use scenario::{Scenario, CHECKPOINT_EVERY, CHECKPOINT_PACE};
 use std::path::{Path, PathBuf};
@@ -103,7 +103,7 @@ impl Keeper {
     /// At a fault: a checkpoint of the state reached, if the engine still answers and
     /// the state is newer than the latest. A failure to write it is noted
     /// ([`Keeper::resumable`]), not raised: the fault is the run's error.
-    pub fn at_fault(&mut self, at: Standing<'_>, engine: &mut dyn Engine, sinks: &dyn Outputs) {
+    pub fn at_fault(&mut self, at: Standing<'_>, engine: &mut dyn Engine, sinks: &dyn SinkSet) {
         if self.latest == Some(at.planner.saved()) {
             return;
         }
@@ -134,7 +134,7 @@ impl Keeper {
         &mut self,
         at: Standing<'_>,
         engine: &mut dyn Engine,
-        sinks: &dyn Outputs,
+        sinks: &dyn SinkSet,
     ) -> anyhow::Result<()> {
         let Some(parts) = sinks.parts() else {
             return Ok(());

@@ -120,13 +120,65 @@ pub fn run_in(
         restarts,
         finishing,
     } = setup;
-    let pacer = pace
-        .map(|f| pace::Pacer::new(f, scenario.schedule.step))
-        .transpose()?;
-    let columns = Arc::new(match pacer {
+    let clock = clock(scenario, pace, steering)?;
+    let columns = Arc::new(match clock.pacer {
         Some(_) => Columns::paced(scenario),
         None => Columns::new(scenario),
     });
+    let ctx = SinkContext {
+        scenario,
+        columns: &columns,
+        dir,
+        quiet,
+    };
+    let sinks = Sinks::open(&ctx, entries, from.as_ref())?;
+    let keeper = match &from {
+        None => Keeper::new(scenario, dir),
+        Some(ck) => Keeper::resumed(scenario, dir, ck),
+    };
+    let mut w = Walker {
+        scenario,
+        engine,
+        columns: columns.clone(),
+        sinks,
+        keeper,
+        clock,
+        progress: progress::Progress::new(scenario.schedule.duration, quiet),
+    };
+    let began = std::time::Instant::now();
+    let result = w.walk_restarting(from, restarts);
+    w.progress.finish();
+    // Sinks are finished whatever happened, so files stay well-formed.
+    let result = walk::finish(result, w.sinks.all(), scenario.schedule.step);
+    let wall = began.elapsed().as_secs_f64();
+    let mut stats = w.stats(&result, wall);
+    if !quiet {
+        warn_if_late(&stats);
+    }
+    if let Some(f) = finishing {
+        f(&mut stats);
+    }
+    w.sinks.summary.stats = stats;
+    w.sinks.summary.save_file()?;
+    let report = result.map_err(|f| advise(f, &w.keeper, dir, scenario))?;
+    if !quiet {
+        announce(scenario, &report, wall, dir);
+    }
+    Ok(RunOutcome {
+        dir: dir.to_path_buf(),
+        report,
+    })
+}
+
+/// The run's clock: the pacer of `--pace` and where held steering comes from.
+fn clock(
+    scenario: &Scenario,
+    pace: Option<f64>,
+    steering: Option<Box<dyn HeldSource>>,
+) -> anyhow::Result<Clock> {
+    let pacer = pace
+        .map(|f| pace::Pacer::new(f, scenario.schedule.step))
+        .transpose()?;
     let steering = match steering {
         Some(s) => Some(s),
         None => steering::held_table(scenario).map(|t| Box::new(t) as Box<dyn HeldSource>),
@@ -135,152 +187,142 @@ pub fn run_in(
         steering.is_some() || scenario.held.is_none(),
         "steering law `live` takes its input on the live session, which this run has not (a held table, law = \"table\" with hold = true, can replay a live run)"
     );
-    let mut clock = Clock { steering, pacer };
-    let ctx = SinkContext {
-        scenario,
-        columns: &columns,
-        dir,
-        quiet,
-    };
-    let mut sinks = Sinks::open(&ctx, entries, from.as_ref())?;
-    let mut keeper = match &from {
-        None => Keeper::new(scenario, dir),
-        Some(ck) => Keeper::resumed(scenario, dir, ck),
-    };
-    let mut progress = progress::Progress::new(scenario.schedule.duration, quiet);
-    let began = std::time::Instant::now();
-    let result = walk_restarting(
-        scenario,
-        engine,
-        &columns,
-        &mut sinks,
-        &mut keeper,
-        &mut clock,
-        &mut progress,
-        from.clone(),
-        restarts,
-    );
-    progress.finish();
-    // Sinks are finished whatever happened, so files stay well-formed.
-    let result = walk::finish(result, sinks.all(), scenario.schedule.step);
-    let wall = began.elapsed().as_secs_f64();
-    let dropped = engine.close(result.is_ok());
-    let mut stats = RunStats {
-        scenario: scenario.name.clone(),
-        integrator: Some(scenario.schedule.method),
-        step: scenario.schedule.step,
-        wall_seconds: wall,
-        real_time_factor: scenario.schedule.duration / wall,
-        completed: result.is_ok(),
-        stopped_by: result.as_ref().err().map(|e| format!("{:#}", e.error)),
-        dropped_messages: dropped,
-        restarts: keeper.restarts().to_vec(),
-        resumes: keeper.resumes(),
-        pace: clock.pacer.as_ref().map(pace::Pacer::summary),
-        live: None,
-    };
-    if let (Some(p), false) = (&stats.pace, quiet) {
-        if !p.kept_pace {
-            eprintln!(
-                "warning: the run did not keep pace: {} of {} step boundaries more than one step late, at worst {:.3} s",
-                p.late_steps, p.steps, p.max_lateness_seconds
-            );
-        }
-    }
-    if let Some(f) = finishing {
-        f(&mut stats);
-    }
-    sinks.summary.stats = stats;
-    sinks.summary.save_file()?;
-    let report = result.map_err(|f| {
-        let forged = f.error.chain().any(|e| e.is::<Forged>());
-        let resume = if forged {
-            Some(format!(
-                "someone outside the run published on its keys, so {} is not to be trusted and is not offered for resuming: run the scenario again, with --secure (docs/security.md)",
-                checkpoint::Checkpoint::path(dir).display()
-            ))
-        } else {
-            keeper.resumable(scenario.schedule.step)
-        };
-        Failed { resume, ..f }
-    })?;
-    if !quiet {
-        println!(
-            "{}: {} steps, {} rows, t = {} s in {:.2} s ({:.0}× real time) → {}",
-            scenario.name,
-            report.steps,
-            report.rows,
-            seconds(report.last_time, scenario.schedule.step),
-            wall,
-            scenario.schedule.duration / wall,
-            dir.display()
-        );
-    }
-    Ok(RunOutcome {
-        dir: dir.to_path_buf(),
-        report,
-    })
+    Ok(Clock { steering, pacer })
 }
 
-/// Walk the schedule; a lost unit makes the train go back to the latest checkpoint and
-/// walk on from there, up to `restarts` times.
-#[allow(clippy::too_many_arguments)]
-fn walk_restarting(
-    scenario: &Scenario,
-    engine: &mut dyn Engine,
-    columns: &Arc<Columns>,
-    sinks: &mut Sinks,
-    keeper: &mut Keeper,
-    clock: &mut Clock,
-    progress: &mut progress::Progress,
-    from: Option<Checkpoint>,
-    mut restarts: u32,
-) -> Result<Report, Failed> {
-    let mut start = from;
-    loop {
-        let at = start.as_ref().map_or(Start::Fresh, Start::From);
-        let result = walk::walk(
-            engine,
-            scenario.schedule,
-            columns,
-            at,
-            walk::Hooks {
-                sinks: &mut *sinks,
-                keeper: Some(&mut *keeper),
-                clock: &mut *clock,
-                max_steps: scenario.limits.max_steps,
-                progress: &mut |t, steps| progress.update(t, steps),
-            },
+/// A warning when a paced run fell behind the wall clock.
+fn warn_if_late(stats: &RunStats) {
+    if let Some(p) = stats.pace.as_ref().filter(|p| !p.kept_pace) {
+        eprintln!(
+            "warning: the run did not keep pace: {} of {} step boundaries more than one step late, at worst {:.3} s",
+            p.late_steps, p.steps, p.max_lateness_seconds
         );
-        let failed = match result {
-            Err(f) if restarts > 0 && f.error.chain().any(|e| e.is::<UnitLost>()) => f,
-            other => return other,
-        };
+    }
+}
+
+/// What a failed run tells the user about resuming: the latest checkpoint, or, after a
+/// forgery, that it is not to be trusted.
+fn advise(f: Failed, keeper: &Keeper, dir: &Path, scenario: &Scenario) -> Failed {
+    let forged = f.error.chain().any(|e| e.is::<Forged>());
+    let resume = if forged {
+        Some(format!(
+            "someone outside the run published on its keys, so {} is not to be trusted and is not offered for resuming: run the scenario again, with --secure (docs/security.md)",
+            checkpoint::Checkpoint::path(dir).display()
+        ))
+    } else {
+        keeper.resumable(scenario.schedule.step)
+    };
+    Failed { resume, ..f }
+}
+
+/// The closing line of a completed run.
+fn announce(scenario: &Scenario, report: &Report, wall: f64, dir: &Path) {
+    println!(
+        "{}: {} steps, {} rows, t = {} s in {:.2} s ({:.0}× real time) → {}",
+        scenario.name,
+        report.steps,
+        report.rows,
+        seconds(report.last_time, scenario.schedule.step),
+        wall,
+        scenario.schedule.duration / wall,
+        dir.display()
+    );
+}
+
+/// The parts of one run between its setup and its summary.
+struct Walker<'a> {
+    scenario: &'a Scenario,
+    engine: &'a mut dyn Engine,
+    columns: Arc<Columns>,
+    sinks: Sinks,
+    keeper: Keeper,
+    clock: Clock,
+    progress: progress::Progress,
+}
+
+impl Walker<'_> {
+    /// How the run went, for `summary.json`; closes the engine.
+    fn stats(&mut self, result: &Result<Report, Failed>, wall: f64) -> RunStats {
+        let schedule = &self.scenario.schedule;
+        RunStats {
+            scenario: self.scenario.name.clone(),
+            integrator: Some(schedule.method),
+            step: schedule.step,
+            wall_seconds: wall,
+            real_time_factor: schedule.duration / wall,
+            completed: result.is_ok(),
+            stopped_by: result.as_ref().err().map(|e| format!("{:#}", e.error)),
+            dropped_messages: self.engine.close(result.is_ok()),
+            restarts: self.keeper.restarts().to_vec(),
+            resumes: self.keeper.resumes(),
+            pace: self.clock.pacer.as_ref().map(pace::Pacer::summary),
+            live: None,
+        }
+    }
+
+    /// Walk the schedule; a lost unit makes the train go back to the latest checkpoint
+    /// and walk on from there, up to `restarts` times.
+    fn walk_restarting(
+        &mut self,
+        from: Option<Checkpoint>,
+        mut restarts: u32,
+    ) -> Result<Report, Failed> {
+        let mut start = from;
+        loop {
+            let at = start.as_ref().map_or(Start::Fresh, Start::From);
+            let progress = &mut self.progress;
+            let result = walk::walk(
+                &mut *self.engine,
+                self.scenario.schedule,
+                &self.columns,
+                at,
+                walk::Hooks {
+                    sinks: &mut self.sinks,
+                    keeper: Some(&mut self.keeper),
+                    clock: &mut self.clock,
+                    max_steps: self.scenario.limits.max_steps,
+                    progress: &mut |t, steps| progress.update(t, steps),
+                },
+            );
+            let failed = match result {
+                Err(f) if restarts > 0 && f.error.chain().any(|e| e.is::<UnitLost>()) => f,
+                other => return other,
+            };
+            restarts -= 1;
+            start = Some(self.restart(failed)?);
+        }
+    }
+
+    /// Take the train and the files back to the latest checkpoint after a lost unit.
+    fn restart(&mut self, failed: Failed) -> Result<Checkpoint, Failed> {
         let restarting = |e: anyhow::Error, failed: Failed| Failed {
             error: e.context(format!("restarting after: {:#}", failed.error)),
             ..failed
         };
-        let ck = match keeper.latest() {
+        let ck = match self.keeper.latest() {
             Some(Ok(ck)) => ck,
             Some(Err(e)) => return Err(restarting(e, failed)),
             None => return Err(failed),
         };
-        restarts -= 1;
-        progress.finish();
+        self.progress.finish();
         eprintln!(
             "{:#}; restarting the train from the checkpoint of step {} (t = {} s)",
             failed.error,
             ck.planner.steps,
-            seconds(ck.planner.t, scenario.schedule.step)
+            seconds(ck.planner.t, self.scenario.schedule.step)
         );
-        if let Err(e) = engine.restart(&ck.units).and_then(|()| sinks.rewind(&ck)) {
+        let back = self
+            .engine
+            .restart(&ck.units)
+            .and_then(|()| self.sinks.rewind(&ck));
+        if let Err(e) = back {
             return Err(restarting(e, failed));
         }
-        keeper.restarted(Restart {
+        self.keeper.restarted(Restart {
             reason: format!("{:#}", failed.error),
             failed_at_step: failed.steps,
             resumed_from_step: ck.planner.steps,
         });
-        start = Some(ck);
+        Ok(ck)
     }
 }

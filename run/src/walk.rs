@@ -9,7 +9,7 @@ use crate::clock::Clock;
 use crate::engine::Engine;
 use crate::keeper::{Keeper, Standing};
 use crate::report::{Failed, Report};
-use crate::sinks::{Columns, Outputs, Row, Rows, Sink};
+use crate::sinks::{Columns, Row, Rows, Sink, SinkSet};
 use dynamics::{Decision, Planner, Schedule, Walker};
 use std::sync::Arc;
 
@@ -24,7 +24,7 @@ pub enum Start<'a> {
 /// What a walk writes to and keeps: the sinks, the checkpoints (none for a plain list
 /// of sinks), the clock at each step boundary, and how far it may go.
 pub struct Hooks<'a> {
-    pub sinks: &'a mut dyn Outputs,
+    pub sinks: &'a mut dyn SinkSet,
     pub keeper: Option<&'a mut Keeper>,
     pub clock: &'a mut Clock,
     /// Most attempted steps (the adaptive method's count is not known before).

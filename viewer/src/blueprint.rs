@@ -3,6 +3,10 @@
 
 use super::scene::{Corner, Scene};
 use anyhow::Context;
+use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
+use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
+use rerun::external::re_sdk_types::blueprint::components as bpc;
+use rerun::external::uuid::Uuid;
 use rerun::RecordingStream;
 
 /// What a recording stream feeds, which decides how its time panel starts.
@@ -28,11 +32,6 @@ pub(super) fn send_blueprint(
     scene: &Scene,
     feed: Feed,
 ) -> anyhow::Result<()> {
-    use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
-    use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
-    use rerun::external::re_sdk_types::blueprint::components as bpc;
-    use rerun::external::uuid::Uuid;
-
     let app = rec
         .store_info()
         .map(|i| i.application_id().clone())
@@ -42,159 +41,15 @@ pub(super) fn send_blueprint(
         .blueprint()
         .memory()?;
     bp.set_time_sequence("blueprint", 0);
-    let view = |class: &str, name: &str, origin: &str, contents: &[String]| {
-        let path = format!("/view/{}", Uuid::new_v4());
-        bp.log(
-            format!("{path}/ViewContents"),
-            &bpa::ViewContents::new(
-                contents
-                    .iter()
-                    .map(|q| bpc::QueryExpression(q.as_str().into())),
-            ),
-        )?;
-        bp.log(
-            path.as_str(),
-            &bpa::ViewBlueprint::new(bpc::ViewClass(class.into()))
-                .with_display_name(name)
-                .with_space_origin(origin),
-        )?;
-        anyhow::Ok(path)
-    };
-    let soil = |path: &str, grid: bool| {
-        bp.log(
-            format!("{path}/Background"),
-            &bpa::Background::new(bpc::BackgroundKind::SolidColor).with_color(SOIL),
-        )?;
-        bp.log(
-            format!("{path}/LineGrid3D"),
-            &bpa::LineGrid3D::new()
-                .with_visible(grid)
-                .with_color(SOIL_GRID),
-        )?;
-        anyhow::Ok(())
-    };
-    let leader = format!("/{}", scene.units[0].path);
-    // The following camera keeps a distance set by the view's bounds, so this view holds
-    // the train, its forces and the last metres of its tracks only (the viewer's own
-    // grid shows the ground passing).
-    let follow = view(
-        "3D",
-        &format!("Train (camera follows the {})", scene.units[0].name),
-        "/world",
-        &[
-            "+ /world/train/**".into(),
-            "+ /world/forces/**".into(),
-            "+ /world/recent/**".into(),
-        ],
-    )?;
-    bp.log(
-        format!("{follow}/EyeControls3D"),
-        &bpa::EyeControls3D::new()
-            .with_kind(bpc::Eye3DKind::Orbital)
-            .with_tracking_entity(leader.as_str()),
-    )?;
-    soil(&follow, true)?;
-    // The field from high above, framing every path the run can drive: the middle of
-    // the straight path, seen steeply from its right so that it runs across the view.
-    let mut field_contents = vec![
-        "+ /world/**".to_string(),
-        "- /world/forces/**".into(),
-        "- /world/recent/**".into(),
+    let layout = Layout { bp };
+    let left = [
+        layout.following(scene)?,
+        layout.field(scene)?,
+        layout.view("TextDocument", "Status", "/status", &["+ /status".into()])?,
     ];
-    for u in &scene.units {
-        // Names at this height would only overlap.
-        for leaf in ["label", "tool_label", "front/hinge"] {
-            field_contents.push(format!("- /{}/{leaf}", u.path));
-        }
-    }
-    let field = view("3D", "Field (from above)", "/world", &field_contents)?;
-    let [x, y, h] = scene.start;
-    let (f, l) = ([h.cos(), h.sin()], [-h.sin(), h.cos()]);
-    let at = |a: f64, b: f64, z: f64| {
-        [
-            (x + a * f[0] + b * l[0]) as f32,
-            (y + a * f[1] + b * l[1]) as f32,
-            z as f32,
-        ]
-    };
-    let half = 0.5 * scene.reach + 15.0;
-    let (distance, elevation) = (1.5 * half, 80f64.to_radians());
-    bp.log(
-        format!("{field}/EyeControls3D"),
-        &bpa::EyeControls3D::new()
-            .with_kind(bpc::Eye3DKind::Orbital)
-            .with_position(at(
-                0.5 * scene.reach,
-                -distance * elevation.cos(),
-                distance * elevation.sin(),
-            ))
-            .with_look_target(at(0.5 * scene.reach, 0.0, 0.0))
-            .with_eye_up([0.0, 0.0, 1.0]),
-    )?;
-    soil(&field, false)?;
-    let status = view("TextDocument", "Status", "/status", &["+ /status".into()])?;
-    let mut plots = Vec::new();
-    for p in &scene.panels {
-        let path = view("TimeSeries", &p.title, &p.origin, &["+ $origin/**".into()])?;
-        let legend = match p.legend {
-            Some(corner) => bpa::PlotLegend::new()
-                .with_visible(true)
-                .with_corner(match corner {
-                    Corner::LeftTop => bpc::Corner2D::LeftTop,
-                    Corner::RightTop => bpc::Corner2D::RightTop,
-                }),
-            None => bpa::PlotLegend::new().with_visible(false),
-        };
-        bp.log(format!("{path}/PlotLegend"), &legend)?;
-        plots.push(path);
-    }
-    let container = |kind: bpc::ContainerKind, items: &[String]| {
-        let path = format!("/container/{}", Uuid::new_v4());
-        let arch = bpa::ContainerBlueprint::new(kind).with_contents(
-            items
-                .iter()
-                .map(|p| bpc::IncludedContent(p.as_str().into())),
-        );
-        (path, arch)
-    };
-    let (left, left_arch) = container(bpc::ContainerKind::Vertical, &[follow, field, status]);
-    bp.log(
-        left.as_str(),
-        &left_arch.with_row_shares([5.0f32, 4.0, 1.4]),
-    )?;
-    let (grid, grid_arch) = container(bpc::ContainerKind::Grid, &plots);
-    bp.log(grid.as_str(), &grid_arch.with_grid_columns(PLOT_COLUMNS))?;
-    let root_id = Uuid::new_v4();
-    let root = format!("/container/{root_id}");
-    bp.log(
-        root.as_str(),
-        &bpa::ContainerBlueprint::new(bpc::ContainerKind::Horizontal)
-            .with_contents([
-                bpc::IncludedContent(left.as_str().into()),
-                bpc::IncludedContent(grid.as_str().into()),
-            ])
-            .with_col_shares([2.0f32, 3.0]),
-    )?;
-    bp.log(
-        "viewport",
-        &bpa::ViewportBlueprint::new()
-            .with_root_container(bpc::RootContainer(root_id.into()))
-            .with_auto_views(false),
-    )?;
-    // The plots need the width: the blueprint tree and the selection start folded.
-    for panel in ["blueprint_panel", "selection_panel"] {
-        bp.log(
-            panel,
-            &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
-        )?;
-    }
-    let mut time = bpa::TimePanelBlueprint::new()
-        .with_state(bpc::PanelState::Expanded)
-        .with_timeline(bpc::TimelineName("sim_time".into()));
-    if feed == Feed::Live {
-        time = time.with_play_state(bpc::PlayState::Following);
-    }
-    bp.log("time_panel", &time)?;
+    let plots = layout.plots(scene)?;
+    layout.viewport(&left, &plots)?;
+    layout.panels(feed)?;
     let msgs = storage.take();
     let Some(LogMsg::SetStoreInfo(info)) = msgs.first() else {
         anyhow::bail!("the blueprint stream did not start with its store info");
@@ -209,4 +64,200 @@ pub(super) fn send_blueprint(
         },
     );
     Ok(())
+}
+
+/// The blueprint stream being written: each method logs one part of the layout.
+struct Layout {
+    bp: RecordingStream,
+}
+
+impl Layout {
+    /// A view of `class` named `name` over `contents` (query expressions); its path.
+    fn view(
+        &self,
+        class: &str,
+        name: &str,
+        origin: &str,
+        contents: &[String],
+    ) -> anyhow::Result<String> {
+        let path = format!("/view/{}", Uuid::new_v4());
+        let queries = contents
+            .iter()
+            .map(|q| bpc::QueryExpression(q.as_str().into()));
+        self.bp.log(
+            format!("{path}/ViewContents"),
+            &bpa::ViewContents::new(queries),
+        )?;
+        self.bp.log(
+            path.as_str(),
+            &bpa::ViewBlueprint::new(bpc::ViewClass(class.into()))
+                .with_display_name(name)
+                .with_space_origin(origin),
+        )?;
+        Ok(path)
+    }
+
+    /// Soil as the background of the 3D view at `path`, with or without its grid.
+    fn soil(&self, path: &str, grid: bool) -> anyhow::Result<()> {
+        self.bp.log(
+            format!("{path}/Background"),
+            &bpa::Background::new(bpc::BackgroundKind::SolidColor).with_color(SOIL),
+        )?;
+        self.bp.log(
+            format!("{path}/LineGrid3D"),
+            &bpa::LineGrid3D::new()
+                .with_visible(grid)
+                .with_color(SOIL_GRID),
+        )?;
+        Ok(())
+    }
+
+    /// The 3D view whose camera follows the leading unit. The camera keeps a distance
+    /// set by the view's bounds, so it holds the train, its forces and the last metres
+    /// of its tracks only (the viewer's own grid shows the ground passing).
+    fn following(&self, scene: &Scene) -> anyhow::Result<String> {
+        let leader = format!("/{}", scene.units[0].path);
+        let follow = self.view(
+            "3D",
+            &format!("Train (camera follows the {})", scene.units[0].name),
+            "/world",
+            &[
+                "+ /world/train/**".into(),
+                "+ /world/forces/**".into(),
+                "+ /world/recent/**".into(),
+            ],
+        )?;
+        self.bp.log(
+            format!("{follow}/EyeControls3D"),
+            &bpa::EyeControls3D::new()
+                .with_kind(bpc::Eye3DKind::Orbital)
+                .with_tracking_entity(leader.as_str()),
+        )?;
+        self.soil(&follow, true)?;
+        Ok(follow)
+    }
+
+    /// The field from high above, framing every path the run can drive: the middle of
+    /// the straight path, seen steeply from its right so that it runs across the view.
+    fn field(&self, scene: &Scene) -> anyhow::Result<String> {
+        let mut contents = vec![
+            "+ /world/**".to_string(),
+            "- /world/forces/**".into(),
+            "- /world/recent/**".into(),
+        ];
+        for u in &scene.units {
+            // Names at this height would only overlap.
+            for leaf in ["label", "tool_label", "front/hinge"] {
+                contents.push(format!("- /{}/{leaf}", u.path));
+            }
+        }
+        let field = self.view("3D", "Field (from above)", "/world", &contents)?;
+        let [x, y, h] = scene.start;
+        let (f, l) = ([h.cos(), h.sin()], [-h.sin(), h.cos()]);
+        let at = |a: f64, b: f64, z: f64| {
+            [
+                (x + a * f[0] + b * l[0]) as f32,
+                (y + a * f[1] + b * l[1]) as f32,
+                z as f32,
+            ]
+        };
+        let half = 0.5 * scene.reach + 15.0;
+        let (distance, elevation) = (1.5 * half, 80f64.to_radians());
+        let (ahead, back, up) = (
+            0.5 * scene.reach,
+            distance * elevation.cos(),
+            distance * elevation.sin(),
+        );
+        self.bp.log(
+            format!("{field}/EyeControls3D"),
+            &bpa::EyeControls3D::new()
+                .with_kind(bpc::Eye3DKind::Orbital)
+                .with_position(at(ahead, -back, up))
+                .with_look_target(at(ahead, 0.0, 0.0))
+                .with_eye_up([0.0, 0.0, 1.0]),
+        )?;
+        self.soil(&field, false)?;
+        Ok(field)
+    }
+
+    /// A time-series view for every plot panel, each with its legend or none.
+    fn plots(&self, scene: &Scene) -> anyhow::Result<Vec<String>> {
+        let mut plots = Vec::new();
+        for p in &scene.panels {
+            let path = self.view("TimeSeries", &p.title, &p.origin, &["+ $origin/**".into()])?;
+            let legend = match p.legend {
+                Some(corner) => {
+                    bpa::PlotLegend::new()
+                        .with_visible(true)
+                        .with_corner(match corner {
+                            Corner::LeftTop => bpc::Corner2D::LeftTop,
+                            Corner::RightTop => bpc::Corner2D::RightTop,
+                        })
+                }
+                None => bpa::PlotLegend::new().with_visible(false),
+            };
+            self.bp.log(format!("{path}/PlotLegend"), &legend)?;
+            plots.push(path);
+        }
+        Ok(plots)
+    }
+
+    /// The viewport: the views of `left` stacked beside a grid of the `plots`.
+    fn viewport(&self, left: &[String; 3], plots: &[String]) -> anyhow::Result<()> {
+        let container = |kind: bpc::ContainerKind, items: &[String]| {
+            let path = format!("/container/{}", Uuid::new_v4());
+            let included = items
+                .iter()
+                .map(|p| bpc::IncludedContent(p.as_str().into()));
+            (
+                path,
+                bpa::ContainerBlueprint::new(kind).with_contents(included),
+            )
+        };
+        let (stack, stack_arch) = container(bpc::ContainerKind::Vertical, left);
+        self.bp.log(
+            stack.as_str(),
+            &stack_arch.with_row_shares([5.0f32, 4.0, 1.4]),
+        )?;
+        let (grid, grid_arch) = container(bpc::ContainerKind::Grid, plots);
+        self.bp
+            .log(grid.as_str(), &grid_arch.with_grid_columns(PLOT_COLUMNS))?;
+        let root_id = Uuid::new_v4();
+        let root = format!("/container/{root_id}");
+        self.bp.log(
+            root.as_str(),
+            &bpa::ContainerBlueprint::new(bpc::ContainerKind::Horizontal)
+                .with_contents([
+                    bpc::IncludedContent(stack.as_str().into()),
+                    bpc::IncludedContent(grid.as_str().into()),
+                ])
+                .with_col_shares([2.0f32, 3.0]),
+        )?;
+        self.bp.log(
+            "viewport",
+            &bpa::ViewportBlueprint::new()
+                .with_root_container(bpc::RootContainer(root_id.into()))
+                .with_auto_views(false),
+        )?;
+        Ok(())
+    }
+
+    /// The panels: the blueprint tree and the selection folded (the plots need the
+    /// width), the time panel on `sim_time`, following the newest row when live.
+    fn panels(&self, feed: Feed) -> anyhow::Result<()> {
+        for panel in ["blueprint_panel", "selection_panel"] {
+            self.bp.log(
+                panel,
+                &bpa::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed),
+            )?;
+        }
+        let mut time = bpa::TimePanelBlueprint::new()
+            .with_state(bpc::PanelState::Expanded)
+            .with_timeline(bpc::TimelineName("sim_time".into()));
+        if feed == Feed::Live {
+            time = time.with_play_state(bpc::PlayState::Following);
+        }
+        self.bp.log("time_panel", &time)?;
+        Ok(())
+    }
 }

@@ -7,6 +7,7 @@
 //! threads of their own. This module says where the recording goes.
 
 mod blueprint;
+mod bodies;
 mod painter;
 pub mod scene;
 mod sink;

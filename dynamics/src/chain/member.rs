@@ -8,7 +8,9 @@ use super::link::Link;
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
-use crate::solve::{ErrorSum, Method, SubSteps, Tableau, Tolerance, UnitIntegrator};
+use crate::solve::{
+    ErrorSum, MemberCoupling, Method, SubSteps, Tableau, Tolerance, UnitIntegrator,
+};
 use crate::unit::{HitchLoad, HitchMotion, UnitModel};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -100,10 +102,21 @@ impl Member {
         })
     }
 
-    /// In macro coupling: integrate alone over each macro step with these sub-steps.
-    pub fn with_sub_steps(mut self, sub: Option<SubSteps>) -> Self {
-        self.sub = sub;
+    /// Coupled as given: in macro coupling it integrates alone over each macro step.
+    pub fn with_coupling(mut self, coupling: MemberCoupling) -> Self {
+        self.sub = coupling.sub_steps().copied();
         self
+    }
+
+    /// Whether it integrates alone between macro exchanges (macro coupling).
+    pub fn steps_alone(&self) -> bool {
+        self.sub.is_some()
+    }
+
+    /// Whether its steps await the controller's verdict: an adaptive method in the exact
+    /// coupling (macro steps are fixed; alone, each unit controls its own sub-steps).
+    pub fn awaits_verdict(&self) -> bool {
+        self.tableau().e.is_some() && !self.steps_alone()
     }
 
     /// A member continued from `saved` (a checkpoint's, taken between steps).

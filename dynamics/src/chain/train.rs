@@ -9,7 +9,8 @@ use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::sample::UnitSample;
 use crate::solve::{
-    walk, Controller, Coupling, Decision, Method, Planner, Schedule, SubSteps, Tolerance, Walker,
+    walk, Controller, Coupling, Decision, MemberCoupling, Method, Planner, Schedule, Tolerance,
+    Walker,
 };
 use crate::unit::{Unit, UnitModel};
 use std::collections::VecDeque;
@@ -61,23 +62,23 @@ impl Train {
         method: Method,
         t0: f64,
     ) -> Result<Self, DynamicsError> {
-        Self::coupled(units, forces, states, method, t0, None)
+        Self::coupled(units, forces, states, method, t0, MemberCoupling::Exact)
     }
 
-    /// [`Train::new`], in macro coupling when `sub` is given.
+    /// [`Train::new`], its members coupled as `coupling` says.
     pub fn coupled(
         units: Vec<UnitModel>,
         forces: ForceSwitches,
         states: Vec<Vec<f64>>,
         method: Method,
         t0: f64,
-        sub: Option<SubSteps>,
+        coupling: MemberCoupling,
     ) -> Result<Self, DynamicsError> {
         check_chain(&units)?;
         let members = units
             .into_iter()
             .zip(states)
-            .map(|(u, y)| Member::new(u, forces, y, method, t0).map(|m| m.with_sub_steps(sub)))
+            .map(|(u, y)| Member::new(u, forces, y, method, t0).map(|m| m.with_coupling(coupling)))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self::of(members, method))
     }
@@ -88,7 +89,7 @@ impl Train {
         forces: ForceSwitches,
         saved: Vec<MemberState>,
         method: Method,
-        sub: Option<SubSteps>,
+        coupling: MemberCoupling,
     ) -> Result<Self, DynamicsError> {
         check_chain(&units)?;
         if saved.len() != units.len() {
@@ -101,7 +102,7 @@ impl Train {
         let members = units
             .into_iter()
             .zip(saved)
-            .map(|(u, s)| Member::resume(u, forces, s, method).map(|m| m.with_sub_steps(sub)))
+            .map(|(u, s)| Member::resume(u, forces, s, method).map(|m| m.with_coupling(coupling)))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self::of(members, method))
     }

@@ -13,8 +13,8 @@ pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, Dense, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
 pub use schedule::{
-    Coupling, LoadForecast, Planner, PlannerState, Progress, Schedule, SubSteps, MIN_STEP,
-    MIN_TOLERANCE,
+    Coupling, LoadForecast, MemberCoupling, Planner, PlannerState, Progress, Schedule, SubSteps,
+    MIN_STEP, MIN_TOLERANCE,
 };
 pub use walk::{walk, Walker};
 

@@ -11,6 +11,7 @@ pub(crate) mod channels;
 mod chassis;
 mod hitch;
 mod kind;
+mod measured;
 mod motion;
 mod outline;
 mod spec;

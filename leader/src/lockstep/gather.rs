@@ -3,150 +3,205 @@
 
 use super::*;
 
+/// One gathering in progress: the answers so far and who reported waiting on whom.
+struct Gathering {
+    slot: Slot,
+    got: Vec<Option<Body>>,
+    /// Nodes that failed waiting for a neighbour: whom, and what they said. The
+    /// coordinator waits a little longer than the nodes do, so that their reports arrive
+    /// first and the first to go silent is the one named.
+    waiting: Vec<Option<(u32, String)>>,
+    /// Once a node reported, the others get [`SETTLE`] to report too.
+    settle: Option<Instant>,
+    deadline: Instant,
+    quiet_since: Instant,
+}
+
+impl Gathering {
+    fn new(slot: Slot, n: usize, deadline: Instant) -> Self {
+        Self {
+            slot,
+            got: vec![None; n],
+            waiting: vec![None; n],
+            settle: None,
+            deadline,
+            quiet_since: Instant::now(),
+        }
+    }
+
+    fn complete(&self) -> bool {
+        self.got.iter().all(Option::is_some)
+    }
+
+    /// When the gathering gives up: the deadline, or sooner once a node reported.
+    fn until(&self) -> Instant {
+        self.settle.map_or(self.deadline, |s| s.min(self.deadline))
+    }
+
+    /// Node `i` reported that it waited for node `k` in vain.
+    fn waits(&mut self, i: usize, k: u32, reason: String) {
+        self.waiting[i] = Some((k, reason));
+        self.settle.get_or_insert(Instant::now() + SETTLE);
+    }
+}
+
 impl Lockstep {
     /// [`Lockstep::collect`]'s loop.
     pub(super) fn gather(&mut self, slot: Slot) -> anyhow::Result<Vec<Body>> {
-        let keys = Keys::new(self.run);
-        let n = self.peers.len();
-        let mut got: Vec<Option<Body>> = vec![None; n];
-        // Nodes that failed waiting for a neighbour: whom, and what they said. The
-        // coordinator waits a little longer than the nodes do, so that their reports
-        // arrive first and the first to go silent is the one named.
-        let mut waiting: Vec<Option<(u32, String)>> = vec![None; n];
-        let mut settle: Option<Instant> = None;
         let deadline = net::deadline(self.step_timeout + REPORT_MARGIN);
-        let step = slot.step;
-        let mut quiet_since = Instant::now();
-        while got.iter().any(Option::is_none) {
-            let until = settle.map_or(deadline, |s| s.min(deadline));
+        let mut g = Gathering::new(slot, self.peers.len(), deadline);
+        while !g.complete() {
+            let until = g.until();
             if Instant::now() >= until {
-                return Err(self.blame(slot, &got, &waiting));
+                return Err(self.blame(slot, &g.got, &g.waiting));
+            }
+            if g.quiet_since.elapsed() >= net::RESEND {
+                // The command or an answer may have been lost with a replaced link: the
+                // nodes drop a copy they have as a duplicate and answer a command they
+                // missed. Whatever else comes meanwhile (duplicates, drops) does not
+                // count as an answer.
+                g.quiet_since = Instant::now();
+                self.resend();
             }
             let wait_until = until.min(Instant::now() + Duration::from_millis(200));
-            let (key, bytes) = match self.inbox.next(wait_until) {
-                None => {
-                    if quiet_since.elapsed() >= net::RESEND {
-                        // The command or an answer may have been lost with a replaced
-                        // link: the nodes drop a copy they have as a duplicate and
-                        // answer a command they missed.
-                        quiet_since = Instant::now();
-                        self.resend();
-                    }
-                    let reported = |name: &str| {
-                        self.peers
-                            .iter()
-                            .zip(&waiting)
-                            .any(|(p, w)| p.name == name && w.is_some())
-                    };
-                    if let Some((name, status)) = self.children.exited_but(reported) {
-                        return Err(UnitLost(format!(
-                            "the node process of unit {name} exited ({status}) during step {step}"
-                        ))
-                        .into());
-                    }
-                    run::interrupt::check()?;
-                    continue;
-                }
-                Some(Event::Liveliness { key, alive: false }) => {
-                    match keys.index_of(&key).map(|i| i as usize) {
-                        // A node that reported why it failed goes away next: expected.
-                        Some(i) if i < n && waiting[i].is_some() => {}
-                        Some(i) if i < n && key == keys.alive(i as u32) => {
-                            // A spawned node whose process ended is gone for certain;
-                            // any other is asked after again before it is given up.
-                            let exited = self.children.running(&self.peers[i].name) == Some(false);
-                            if !exited && !net::really_gone(&self.session, &key) {
-                                self.inbox.drops().drop(
-                                    DropKind::Liveliness,
-                                    &key,
-                                    "a token on a node's key went away, the node's is alive",
-                                );
-                            } else {
-                                match self.last_words(i) {
-                                    Some((reason, Some(k))) if (k as usize) < n => {
-                                        waiting[i] = Some((k, reason));
-                                        settle.get_or_insert(Instant::now() + SETTLE);
-                                    }
-                                    Some((reason, _)) => {
-                                        anyhow::bail!("the {} failed: {reason}", self.who(i))
-                                    }
-                                    None if self.children.running(&self.peers[i].name)
-                                        == Some(true) =>
-                                    {
-                                        return Err(UnitLost(format!(
-                                            "the {} is frozen or unreachable: its transport lease expired during step {step}",
-                                            self.who(i)
-                                        ))
-                                        .into())
-                                    }
-                                    None => {
-                                        return Err(UnitLost(format!(
-                                            "the {} went away during step {step}",
-                                            self.who(i)
-                                        ))
-                                        .into())
-                                    }
-                                }
-                            }
-                        }
-                        Some(_) => {
-                            self.inbox
-                                .drops()
-                                .drop(DropKind::Liveliness, &key, "no such unit")
-                        }
-                        None => {}
-                    }
-                    continue;
-                }
-                Some(Event::Liveliness { .. }) => continue,
-                Some(Event::Message { key, bytes }) => (key, bytes),
-            };
-            let Some(env) = self.inbox.accept(&key, &bytes, Some(self.run)) else {
-                continue;
-            };
-            if key == self.control_key {
-                self.check_command(&key, env, &bytes)?;
-                continue;
-            }
-            let i = match (env.sender, keys.index_of(&key)) {
-                (Sender::Unit(s), Some(k))
-                    if s == k && self.up_keys.get(s as usize) == Some(&key) =>
-                {
-                    s as usize
-                }
-                _ => {
-                    let detail =
-                        format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
-                    self.inbox.drops().drop(DropKind::Sender, &key, &detail);
-                    continue;
-                }
-            };
-            match &env.body {
-                Body::Failed {
-                    reason,
-                    waiting_on: Some(k),
-                } if (*k as usize) < n && got[i].is_none() => {
-                    waiting[i] = Some((*k, reason.clone()));
-                    settle.get_or_insert(Instant::now() + SETTLE);
-                    continue;
-                }
-                Body::Failed { reason, .. } => {
-                    anyhow::bail!("the {} failed: {reason}", self.who(i))
-                }
-                _ => {}
-            }
-            let awaited: &[Slot] = if got[i].is_none() { &[slot] } else { &[] };
-            let stream = &mut self.streams[i];
-            match stream.judge_counted(env, &bytes, (awaited, &[]), self.inbox.drops(), &key) {
-                Judged::Taken(env) => {
-                    got[i] = Some(env.body);
-                    quiet_since = Instant::now();
-                }
-                Judged::Later => {}
-                Judged::Conflict(what) => return Err(self.forged(&what, &key, i)),
+            match self.inbox.next(wait_until) {
+                None => self.quiet(&mut g)?,
+                Some(Event::Liveliness { key, alive: false }) => self.gone(&mut g, &key)?,
+                Some(Event::Liveliness { .. }) => {}
+                Some(Event::Message { key, bytes }) => self.answer(&mut g, &key, &bytes)?,
             }
         }
-        Ok(got.into_iter().flatten().collect())
+        Ok(g.got.into_iter().flatten().collect())
+    }
+
+    /// Nothing came for a while: check the node processes and the user's interrupt.
+    fn quiet(&mut self, g: &mut Gathering) -> anyhow::Result<()> {
+        let reported = |name: &str| {
+            self.peers
+                .iter()
+                .zip(&g.waiting)
+                .any(|(p, w)| p.name == name && w.is_some())
+        };
+        if let Some((name, status)) = self.children.exited_but(reported) {
+            return Err(UnitLost(format!(
+                "the node process of unit {name} exited ({status}) during step {}",
+                g.slot.step
+            ))
+            .into());
+        }
+        run::interrupt::check()
+    }
+
+    /// A liveliness token went away: a node that reported goes away next, a token that
+    /// is not a node's own is dropped, and a node that is really gone is lost.
+    fn gone(&mut self, g: &mut Gathering, key: &str) -> anyhow::Result<()> {
+        let keys = Keys::new(self.run);
+        let n = self.peers.len();
+        match keys.index_of(key).map(|i| i as usize) {
+            // A node that reported why it failed goes away next: expected.
+            Some(i) if i < n && g.waiting[i].is_some() => Ok(()),
+            Some(i) if i < n && key == keys.alive(i as u32) => {
+                // A spawned node whose process ended is gone for certain; any other is
+                // asked after again before it is given up.
+                let exited = self.children.running(&self.peers[i].name) == Some(false);
+                if !exited && !net::really_gone(&self.session, key) {
+                    self.inbox.drops().drop(
+                        DropKind::Liveliness,
+                        key,
+                        "a token on a node's key went away, the node's is alive",
+                    );
+                    return Ok(());
+                }
+                self.lost(g, i)
+            }
+            Some(_) => {
+                self.inbox
+                    .drops()
+                    .drop(DropKind::Liveliness, key, "no such unit");
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// Node `i` went away: what it said last decides whether it waited on another, failed
+    /// on its own, froze or vanished.
+    fn lost(&mut self, g: &mut Gathering, i: usize) -> anyhow::Result<()> {
+        let step = g.slot.step;
+        match self.last_words(i) {
+            Some((reason, Some(k))) if (k as usize) < self.peers.len() => {
+                g.waits(i, k, reason);
+                Ok(())
+            }
+            Some((reason, _)) => anyhow::bail!("the {} failed: {reason}", self.who(i)),
+            None if self.children.running(&self.peers[i].name) == Some(true) => {
+                Err(UnitLost(format!(
+                    "the {} is frozen or unreachable: its transport lease expired during step {step}",
+                    self.who(i)
+                ))
+                .into())
+            }
+            None => Err(UnitLost(format!(
+                "the {} went away during step {step}",
+                self.who(i)
+            ))
+            .into()),
+        }
+    }
+
+    /// A message came: a command of ours coming back, a node's failure, or its answer.
+    fn answer(&mut self, g: &mut Gathering, key: &str, bytes: &[u8]) -> anyhow::Result<()> {
+        let Some(env) = self.inbox.accept(key, bytes, Some(self.run)) else {
+            return Ok(());
+        };
+        if key == self.control_key {
+            return self.check_command(key, env, bytes);
+        }
+        let Some(i) = self.sender_of(key, &env) else {
+            return Ok(());
+        };
+        match &env.body {
+            Body::Failed {
+                reason,
+                waiting_on: Some(k),
+            } if (*k as usize) < g.got.len() && g.got[i].is_none() => {
+                g.waits(i, *k, reason.clone());
+                return Ok(());
+            }
+            Body::Failed { reason, .. } => {
+                anyhow::bail!("the {} failed: {reason}", self.who(i))
+            }
+            _ => {}
+        }
+        let awaited: &[Slot] = if g.got[i].is_none() { &[g.slot] } else { &[] };
+        let stream = &mut self.streams[i];
+        match stream.judge_counted(env, bytes, (awaited, &[]), self.inbox.drops(), key) {
+            Judged::Taken(env) => {
+                g.got[i] = Some(env.body);
+                g.quiet_since = Instant::now();
+            }
+            Judged::Later => {}
+            Judged::Conflict(what) => return Err(self.forged(&what, key, i)),
+        }
+        Ok(())
+    }
+
+    /// The unit a message on a unit's key comes from, if its sender is that key's unit;
+    /// anything else is dropped and counted.
+    fn sender_of(&mut self, key: &str, env: &Envelope) -> Option<usize> {
+        let keys = Keys::new(self.run);
+        match (env.sender, keys.index_of(key)) {
+            (Sender::Unit(s), Some(k))
+                if s == k && self.up_keys.get(s as usize).map(String::as_str) == Some(key) =>
+            {
+                Some(s as usize)
+            }
+            _ => {
+                let detail = format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
+                self.inbox.drops().drop(DropKind::Sender, key, &detail);
+                None
+            }
+        }
     }
 
     /// The error of a conflict on a unit's key: its result is not to be trusted.
@@ -181,18 +236,8 @@ impl Lockstep {
                 self.check_command(&key, env, &bytes)?;
                 continue;
             }
-            let i = match (env.sender, keys.index_of(&key)) {
-                (Sender::Unit(s), Some(k))
-                    if s == k && self.up_keys.get(s as usize) == Some(&key) =>
-                {
-                    s as usize
-                }
-                _ => {
-                    let detail =
-                        format!("{} claiming to be from {:?}", env.body.kind(), env.sender);
-                    self.inbox.drops().drop(DropKind::Sender, &key, &detail);
-                    continue;
-                }
+            let Some(i) = self.sender_of(&key, &env) else {
+                continue;
             };
             if let Body::Failed { reason, .. } = &env.body {
                 anyhow::bail!("the {} failed: {reason}", self.who(i))

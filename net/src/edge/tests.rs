@@ -203,7 +203,7 @@ fn configs() -> Vec<UnitConfig> {
             tolerance: dynamics::Tolerance::default(),
             forces: dynamics::ForceSwitches::CONSERVATIVE,
             unit,
-            sub_steps: None,
+            coupling: dynamics::MemberCoupling::Exact,
         })
         .collect()
 }

@@ -173,12 +173,12 @@ impl Sinks {
 
 /// The sinks a walk writes each row to, and their checkpoint parts (none for a plain
 /// list of sinks, which cannot be continued).
-pub trait Outputs {
+pub trait SinkSet {
     fn sinks(&mut self) -> Vec<&mut dyn Sink>;
     fn parts(&self) -> Option<Vec<(&'static str, &dyn Sink)>>;
 }
 
-impl Outputs for Sinks {
+impl SinkSet for Sinks {
     fn sinks(&mut self) -> Vec<&mut dyn Sink> {
         self.all()
     }
@@ -187,7 +187,7 @@ impl Outputs for Sinks {
     }
 }
 
-impl Outputs for &mut [&mut dyn Sink] {
+impl SinkSet for &mut [&mut dyn Sink] {
     fn sinks(&mut self) -> Vec<&mut dyn Sink> {
         self.iter_mut().map(|s| &mut **s as &mut dyn Sink).collect()
     }
