@@ -68,6 +68,8 @@ impl RunConfig {
 pub struct RunOptions {
     pub scenario: PathBuf,
     pub out: Option<PathBuf>,
+    /// Replace the run in `out` if it holds one (`--force`).
+    pub force: bool,
     pub config: RunConfig,
     /// `[run]` keys set from the command line over the file's (`--coupling`,
     /// `--macro-step`), TOML values.
@@ -80,10 +82,9 @@ pub struct RunOptions {
 pub fn run(opts: &RunOptions) -> anyhow::Result<RunOutcome> {
     let cfg = &opts.config;
     let scenario = Scenario::load_setting(&opts.scenario, &cfg.limits, &opts.set_run)?;
-    let dir = run::run_dir(&scenario, opts.out.as_deref());
     (|| {
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        std::fs::write(dir.join("scenario.toml"), &scenario.text)?;
+        let dir = run::folder::create(&scenario.name, opts.out.as_deref(), opts.force)?;
+        run::folder::write_file(&dir.join("scenario.toml"), scenario.text.as_bytes())?;
         execute(&scenario, &dir, cfg, None)
     })()
     .with_context(|| opts.scenario.display().to_string())

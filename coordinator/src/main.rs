@@ -26,6 +26,10 @@ enum Command {
         /// Output folder (default: a new folder under runs/ named after the scenario and time).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the run that --out holds (its timeseries.csv, checkpoint.bin,
+        /// summary.json and scenario.toml); without it such a folder is refused.
+        #[arg(long, requires = "out")]
+        force: bool,
         /// The coupling of the units, over the scenario's `[run] coupling`: `exact` (every
         /// stage solved across the chain) or `macro` (one exchange per macro step).
         #[arg(long, value_name = "exact|macro")]
@@ -71,8 +75,9 @@ enum Command {
         /// Where: DIR/coordinator, DIR/unit-0 … DIR/unit-{N-1}, DIR/ca (the CA's key,
         /// needed by no participant), DIR/README.txt.
         dir: PathBuf,
-        /// Number of units in the train (N).
-        #[arg(long, value_name = "N", default_value_t = 3)]
+        /// Number of units in the train (N, at most 4096).
+        #[arg(long, value_name = "N", default_value_t = 3,
+              value_parser = clap::value_parser!(u32).range(1..=proto::MAX_UNITS as i64))]
         units: u32,
         /// Replace the certificates already in DIR.
         #[arg(long)]
@@ -150,6 +155,10 @@ struct RunArgs {
     #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
           value_parser = clap::value_parser!(u64).range(1..))]
     max_scenario_bytes: u64,
+    /// Most units in the train: a distributed run starts one node process per unit.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_units,
+          value_parser = clap::value_parser!(u32).range(1..=scenario::MAX_UNITS as i64))]
+    max_units: u32,
     /// Start a node that is lost (killed, exited, frozen, cut off) again, up to K times
     /// in the run, the train going back to the latest checkpoint; spawned nodes only.
     #[arg(long, value_name = "K", default_value_t = 0)]
@@ -195,6 +204,7 @@ impl RunArgs {
             max_steps,
             max_rows,
             max_scenario_bytes,
+            max_units,
             restart_nodes,
             pace,
             live,
@@ -226,6 +236,15 @@ impl RunArgs {
         let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
         let node_timeout = seconds("--node-timeout", node_timeout)?;
         let step_timeout = seconds("--step-timeout", step_timeout)?;
+        // The nodes wait twice the step for a command and refuse more than an hour.
+        let most = Duration::from_millis(proto::Deadlines::MAX_MS / 2);
+        if step_timeout > most {
+            return Err(format!(
+                "--step-timeout {} s is longer than the {} s a node accepts",
+                step_timeout.as_secs_f64(),
+                most.as_secs()
+            ));
+        }
         if restart_nodes > 0 && (no_spawn || in_process) {
             return Err(format!(
                 "--restart-nodes {restart_nodes} needs nodes that the coordinator starts (not {})",
@@ -292,6 +311,7 @@ impl RunArgs {
                 max_steps,
                 max_rows,
                 max_scenario_bytes,
+                max_units,
             },
             restart_nodes,
             live: coordinator::LiveOptions {
@@ -342,6 +362,7 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            force,
             coupling,
             macro_step,
             how,
@@ -358,6 +379,7 @@ fn main() -> ExitCode {
                 let opts = coordinator::RunOptions {
                     scenario,
                     out,
+                    force,
                     config: how.clone(),
                     set_run,
                 };

@@ -146,13 +146,13 @@ impl Children {
             std::fs::create_dir_all(dir)
                 .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
             let log = dir.join(format!("{name}.log"));
-            let file = std::fs::File::create(&log)
-                .map_err(|e| anyhow::anyhow!("creating {}: {e}", log.display()))?;
+            let file = run::folder::create_file(&log)?;
             cmd.stderr(file);
         }
         // Its own process group: a Ctrl-C at the terminal reaches the coordinator only,
         // which stops the nodes through the protocol and writes what it has.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        never_outlive(&mut cmd);
         let child = cmd
             .spawn()
             .map_err(|e| anyhow::anyhow!("starting {}: {e}", exe.display()))?;
@@ -216,6 +216,40 @@ impl Children {
             .iter()
             .map(|(n, c)| (n.clone(), c.id()))
             .collect()
+    }
+}
+
+/// The pause between two node processes started: at most 50 a second, so that a long
+/// train's start does not swamp the machine.
+pub const SPAWN_INTERVAL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// A spawned node never outlives the coordinator, however it ends (SIGKILL included):
+/// the kernel sends it SIGKILL when the thread that started it ends
+/// (`PR_SET_PDEATHSIG`); one whose parent ended before that took effect exits at once.
+fn never_outlive(cmd: &mut Command) {
+    let parent = std::process::id() as libc::pid_t;
+    let on_death = move || -> std::io::Result<()> {
+        // SAFETY: only async-signal-safe system calls between fork and exec.
+        unsafe {
+            if libc::prctl(
+                libc::PR_SET_PDEATHSIG,
+                libc::SIGKILL as libc::c_ulong,
+                0,
+                0,
+                0,
+            ) != 0
+            {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != parent {
+                libc::_exit(1);
+            }
+        }
+        Ok(())
+    };
+    // SAFETY: the closure allocates nothing and calls only prctl, getppid and _exit.
+    unsafe {
+        std::os::unix::process::CommandExt::pre_exec(cmd, on_death);
     }
 }
 

@@ -3,7 +3,7 @@
 //! acknowledged it; a node that dies (liveliness) or stays silent (deadline) ends the
 //! run with an error naming it.
 
-use crate::discovery::{self, Wanted};
+use crate::discovery::{self, ClaimFor, Wanted};
 use crate::launch::{self, Children};
 use anyhow::Context;
 use dynamics::{Decision, ErrorSum};
@@ -114,6 +114,153 @@ pub struct Lockstep {
     steer: Option<f64>,
 }
 
+/// Where spawned nodes log, and the transport settings they are started with.
+fn children(opts: &Options) -> Children {
+    let mut children = Children::default();
+    children.log_dir = opts.node_logs.clone();
+    children.lease = opts.net.lease;
+    children.spin = opts.net.spin;
+    children.lowlatency = opts.net.lowlatency == Some(true);
+    children
+}
+
+/// The `--secure` identity folders of spawned nodes (none otherwise), and the token the
+/// nodes must prove: a fresh one for spawned nodes, else the one given or the
+/// `--secure` identity's.
+fn identities(
+    scenario: &Scenario,
+    opts: &Options,
+) -> anyhow::Result<(Vec<Option<std::path::PathBuf>>, RunToken)> {
+    let n = scenario.units.len();
+    let (folders, secure_token) = match &opts.net.secure {
+        Some(dir) => {
+            let me = crate::secure::coordinator(dir, n)?;
+            let token = RunToken::from_bytes(me.token());
+            let folders = if opts.spawn {
+                crate::secure::unit_folders(&me, n)?
+                    .into_iter()
+                    .map(Some)
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            (folders, Some(token))
+        }
+        None => (vec![None; n], None),
+    };
+    let token = match secure_token {
+        _ if opts.spawn => RunToken::random()?,
+        Some(t) if opts.token.is_none() => t,
+        _ => opts.token.clone(),
+    };
+    Ok((folders, token))
+}
+
+/// The node id each unit must be served by: the spawned node's, the unit's own under
+/// `--secure` (a secure node announces itself by its certificate's unit), or any.
+fn node_ids(
+    session: &Session,
+    scenario: &Scenario,
+    opts: &Options,
+    identities: &[Option<std::path::PathBuf>],
+    token: &RunToken,
+    children: &mut Children,
+) -> anyhow::Result<Vec<Option<u64>>> {
+    let n = scenario.units.len();
+    if !opts.spawn {
+        return Ok(match opts.net.secure {
+            Some(_) => (0..n as u64).map(Some).collect(),
+            None => vec![None; n],
+        });
+    }
+    let endpoints = net::locators(session);
+    anyhow::ensure!(
+        !endpoints.is_empty(),
+        "the coordinator's session listens nowhere; give --listen"
+    );
+    let dir = launch::bin_dir();
+    (scenario.units.iter().zip(identities))
+        .enumerate()
+        .map(|(i, (u, identity))| {
+            if i > 0 {
+                std::thread::sleep(launch::SPAWN_INTERVAL);
+            }
+            let id = net::random_id();
+            let credentials = launch::Credentials {
+                token,
+                secure: identity.as_deref(),
+            };
+            children
+                .spawn(&dir, u.role, id, &endpoints, &u.name, credentials)
+                .map(|_| Some(id))
+        })
+        .collect()
+}
+
+/// Sends every claimed node its unit, its start (or saved) state and its deadlines.
+fn configure(
+    session: &Session,
+    claim: &ClaimFor,
+    scenario: &Scenario,
+    opts: &Options,
+    peers: &[Peer],
+    claimed: &[discovery::Claimed],
+    states: Vec<MemberState>,
+) -> anyhow::Result<()> {
+    // A node refuses deadlines past `Deadlines::MAX_MS`; it waits twice this for a command.
+    let most = Duration::from_millis(Deadlines::MAX_MS / 2);
+    let step_ms = opts.step_timeout.min(most).as_millis() as u64;
+    let deadlines = Deadlines {
+        neighbour_ms: step_ms,
+        command_ms: step_ms.max(30_000) * 2,
+    };
+    let run = claim.run;
+    for (i, ((p, model), state)) in peers.iter().zip(scenario.models()).zip(states).enumerate() {
+        let publisher = net::publisher(session, keys::configure(claimed[i].seat, p.role, p.node))?;
+        anyhow::ensure!(
+            net::wait_matching(&publisher, claim.deadline + Duration::from_secs(5))?,
+            "the node for unit {i} ({}) does not listen for its configuration",
+            p.name
+        );
+        let unit = UnitConfig {
+            method: scenario.schedule.method,
+            tolerance: scenario.schedule.tolerance,
+            forces: scenario.forces,
+            unit: model,
+            coupling: scenario.schedule.member_coupling(),
+        };
+        let index = i as u32;
+        let proof = claim.token.proof(
+            Side::Coordinator,
+            &Claim {
+                run,
+                node: p.node,
+                index,
+            },
+            &[&claimed[i].nonce],
+        );
+        let cfg = Configure {
+            node: p.node,
+            index,
+            units: peers.len() as u32,
+            name: p.name.clone(),
+            unit: unit.to_document()?,
+            state: state.state,
+            rate: state.rate,
+            t0: state.t,
+            memory: state.memory,
+            deadlines,
+            proof,
+        };
+        let body = Body::Configure(Box::new(cfg));
+        net::send(
+            &publisher,
+            &Envelope::new(run, Sender::Coordinator, 0, body),
+        )?;
+    }
+    Ok(())
+}
+
 fn zerr(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("{e}")
 }
@@ -156,22 +303,7 @@ impl Lockstep {
             Some(s) => s,
             None => net::open(&opts.net)?,
         };
-        let mut secure_token = None;
-        let identities = match &opts.net.secure {
-            Some(dir) => {
-                let me = crate::secure::coordinator(dir, scenario.units.len())?;
-                secure_token = Some(RunToken::from_bytes(me.token()));
-                if opts.spawn {
-                    crate::secure::unit_folders(&me, scenario.units.len())?
-                        .into_iter()
-                        .map(Some)
-                        .collect()
-                } else {
-                    Vec::new()
-                }
-            }
-            None => vec![None; scenario.units.len()],
-        };
+        let (identities, token) = identities(scenario, opts)?;
         let run = net::new_run_id();
         let keys = Keys::new(run);
         let mut inbox = Inbox::new("coordinator");
@@ -186,136 +318,38 @@ impl Lockstep {
         let control = net::publisher(&session, keys.control())?;
         // Our own commands come back here; anyone else's is a forgery.
         inbox.subscribe(&session, &keys.control())?;
-        let mut children = Children::default();
-        children.log_dir = opts.node_logs.clone();
-        children.lease = opts.net.lease;
-        children.spin = opts.net.spin;
-        children.lowlatency = opts.net.lowlatency == Some(true);
-        // Spawned nodes get a fresh token; others must hold the one given, or the
-        // --secure identity's.
-        let token = match secure_token {
-            _ if opts.spawn => RunToken::random()?,
-            Some(t) if opts.token.is_none() => t,
-            _ => opts.token.clone(),
-        };
+        let mut children = children(opts);
 
         // Discovery: free nodes announce themselves in the lobby and are claimed.
-        let roles: Vec<Role> = scenario.units.iter().map(|u| u.role).collect();
         let names: Vec<String> = scenario.units.iter().map(|u| u.name.clone()).collect();
-        let ids: Vec<Option<u64>> = if opts.spawn {
-            let endpoints = net::locators(&session);
-            anyhow::ensure!(
-                !endpoints.is_empty(),
-                "the coordinator's session listens nowhere; give --listen"
-            );
-            let dir = launch::bin_dir();
-            roles
-                .iter()
-                .zip(&scenario.units)
-                .zip(&identities)
-                .map(|((&role, u), identity)| {
-                    let id = net::random_id();
-                    children
-                        .spawn(
-                            &dir,
-                            role,
-                            id,
-                            &endpoints,
-                            &u.name,
-                            launch::Credentials {
-                                token: &token,
-                                secure: identity.as_deref(),
-                            },
-                        )
-                        .map(|_| Some(id))
-                })
-                .collect::<anyhow::Result<_>>()?
-        } else if opts.net.secure.is_some() {
-            // A secure node announces itself by the unit of its certificate.
-            (0..roles.len() as u64).map(Some).collect()
-        } else {
-            vec![None; roles.len()]
+        let roles: Vec<Role> = scenario.units.iter().map(|u| u.role).collect();
+        let ids = node_ids(&session, scenario, opts, &identities, &token, &mut children)?;
+        let claim = ClaimFor {
+            run,
+            token: &token,
+            deadline: net::deadline(opts.node_timeout),
+            timeout: opts.node_timeout,
         };
-        let deadline = net::deadline(opts.node_timeout);
         let wanted = Wanted {
             roles: &roles,
             names: &names,
             ids: &ids,
         };
-        let claimed = discovery::claim_nodes(
-            &session,
-            &mut inbox,
-            run,
-            &token,
-            &wanted,
-            deadline,
-            opts.node_timeout,
-            &mut children,
-        )?;
-        let peers: Vec<Peer> = names
-            .iter()
-            .zip(&roles)
-            .zip(&claimed)
-            .map(|((name, &role), c)| Peer {
-                name: name.clone(),
+        let claimed = discovery::claim_nodes(&session, &mut inbox, &claim, &wanted, &mut children)?;
+        let peers: Vec<Peer> = (names.into_iter().zip(roles).zip(&claimed))
+            .map(|((name, role), c)| Peer {
+                name,
                 role,
                 node: c.node,
             })
             .collect();
 
-        // Configure every node with its unit and initial state.
-        let models = scenario.models();
         let states: Vec<MemberState> = match saved {
             Some(saved) => saved.to_vec(),
             None => scenario.start_members()?,
         };
         let t0 = states.first().map_or(0.0, |s| s.t);
-        let step_ms = opts.step_timeout.min(net::MAX_WAIT).as_millis() as u64;
-        let deadlines = Deadlines {
-            neighbour_ms: step_ms,
-            command_ms: step_ms.max(30_000) * 2,
-        };
-        for (i, ((p, model), state)) in peers.iter().zip(models).zip(states).enumerate() {
-            let publisher = net::publisher(&session, keys::configure(p.role, p.node))?;
-            anyhow::ensure!(
-                net::wait_matching(&publisher, deadline + Duration::from_secs(5))?,
-                "the node for unit {i} ({}) does not listen for its configuration",
-                p.name
-            );
-            let unit = UnitConfig {
-                method: scenario.schedule.method,
-                tolerance: scenario.schedule.tolerance,
-                forces: scenario.forces,
-                unit: model,
-                sub_steps: scenario.schedule.sub_steps(),
-            };
-            let cfg = Configure {
-                node: p.node,
-                index: i as u32,
-                units: peers.len() as u32,
-                name: p.name.clone(),
-                unit: unit.to_document()?,
-                state: state.state,
-                rate: state.rate,
-                t0: state.t,
-                memory: state.memory,
-                deadlines,
-                proof: token.proof(
-                    Side::Coordinator,
-                    &Claim {
-                        run,
-                        node: p.node,
-                        index: i as u32,
-                    },
-                    &[&claimed[i].nonce],
-                ),
-            };
-            let body = Body::Configure(Box::new(cfg));
-            net::send(
-                &publisher,
-                &Envelope::new(run, Sender::Coordinator, 0, body),
-            )?;
-        }
+        configure(&session, &claim, scenario, opts, &peers, &claimed, states)?;
         let n = peers.len();
         let mut me = Lockstep {
             session,

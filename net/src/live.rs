@@ -1,6 +1,6 @@
-//! The live keys of a run and their payloads (docs/protocol.md, "Live input and
-//! state"): small JSON documents that any zenoh client in any language writes and reads,
-//! apart from the lockstep's bincode envelopes.
+//! The payloads of a run's live keys (docs/protocol.md, "Live input and state"; the keys
+//! are built in `proto::keys`): small JSON documents that any zenoh client in any
+//! language writes and reads, apart from the lockstep's bincode envelopes.
 //!
 //! - `agritrain/run/<name>/input/steering`: `{"run": "<id>", "angle": <rad>}`, the
 //!   steering value (ψ, or θ of an articulated tractor) a live run holds from the next
@@ -9,16 +9,6 @@
 //!   <value>, …}}`, every output row with the columns of `timeseries.csv` by name.
 
 use serde::Deserialize;
-
-/// The key a live run takes its steering from.
-pub fn input_key(name: &str) -> String {
-    format!("agritrain/run/{name}/input/steering")
-}
-
-/// The key every output row of a run is published on.
-pub fn state_key(name: &str) -> String {
-    format!("agritrain/run/{name}/state")
-}
 
 /// What is wrong with a name for the live keys, if anything: one key chunk of letters,
 /// digits, `.`, `_` and `-` (no `/` and none of zenoh's wildcards).
@@ -71,15 +61,26 @@ struct Input {
     angle: f64,
 }
 
+/// The largest live input document [bytes]; a longer one is malformed, unread.
+pub const MAX_INPUT_BYTES: usize = 4096;
+
 /// The angle of a live input for run `run` whose magnitude must stay below `limit`
 /// [rad], or why it is rejected. Python's `json.dumps` writes NaN and infinity as the
-/// bare words `NaN` and `Infinity`, which are not JSON: they count as not finite.
+/// bare words `NaN` and `Infinity`, which are not JSON: a document that is an input but
+/// for such a bare word as its angle counts as not finite; any other, the word in a
+/// string included, is malformed. The angle is read correctly rounded (serde_json's
+/// `float_roundtrip`), so a limit is a limit to the last bit.
 pub fn decode_input(bytes: &[u8], run: &str, limit: f64) -> Result<f64, Rejected> {
+    if bytes.len() > MAX_INPUT_BYTES {
+        return Err(Rejected::Malformed);
+    }
     let input: Input = match serde_json::from_slice(bytes) {
         Ok(i) => i,
         Err(_) => {
             let text = String::from_utf8_lossy(bytes);
-            return Err(if text.contains("NaN") || text.contains("Infinity") {
+            let zeroed = zero_bare_non_finite(&text);
+            let an_input = zeroed.is_some_and(|t| serde_json::from_str::<Input>(&t).is_ok());
+            return Err(if an_input {
                 Rejected::NotFinite
             } else {
                 Rejected::Malformed
@@ -96,6 +97,36 @@ pub fn decode_input(bytes: &[u8], run: &str, limit: f64) -> Result<f64, Rejected
         return Err(Rejected::OutOfRange);
     }
     Ok(input.angle)
+}
+
+/// `text` with every bare `NaN`, `Infinity` and `-Infinity` outside a string replaced by
+/// `0`, or `None` if it holds none.
+fn zero_bare_non_finite(text: &str) -> Option<String> {
+    let (mut out, mut found, mut in_string, mut escaped) = (String::new(), false, false, false);
+    let mut rest = text;
+    while let Some(c) = rest.chars().next() {
+        if in_string {
+            match (escaped, c) {
+                (true, _) => escaped = false,
+                (false, '\\') => escaped = true,
+                (false, '"') => in_string = false,
+                _ => {}
+            }
+        } else if c == '"' {
+            in_string = true;
+        } else if let Some(word) = ["-Infinity", "Infinity", "NaN"]
+            .into_iter()
+            .find(|w| rest.starts_with(w))
+        {
+            out.push('0');
+            rest = &rest[word.len()..];
+            found = true;
+            continue;
+        }
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    found.then_some(out)
 }
 
 /// A live input as a client writes it.
@@ -139,6 +170,34 @@ mod tests {
         );
         let nan = br#"{"run": "ab", "angle": NaN}"#;
         assert_eq!(decode_input(nan, "ab", limit), Err(Rejected::NotFinite));
+        let inf = br#"{"run": "ab", "angle": -Infinity}"#;
+        assert_eq!(decode_input(inf, "ab", limit), Err(Rejected::NotFinite));
+        // At the limit exactly: π/3 as Python's json.dumps writes it, and 60° in
+        // radians; both are the f64 nearest π/3 and |ψ| ≥ 60° is refused everywhere.
+        for text in [
+            br#"{"run": "ab", "angle": 1.0471975511965976}"#.as_slice(),
+            br#"{"run": "ab", "angle": -1.0471975511965976}"#,
+            br#"{"run": "ab", "angle": 1.04719755119659774615421446109316762806572313312503527365831486410260546876206966620934494178070568932738269550442743554903128153344}"#,
+        ] {
+            assert_eq!(decode_input(text, "ab", limit), Err(Rejected::OutOfRange));
+        }
+        let below = f64::from_bits(limit.to_bits() - 1);
+        assert_eq!(
+            decode_input(&encode_input("ab", below), "ab", limit),
+            Ok(below)
+        );
+        // The word NaN in a string is not a bare NaN: malformed, as is a huge document.
+        for bad in [
+            br#"{"run": "ab", "angle": "NaN"}"#.to_vec(),
+            br#"{"run": "NaN", "angle": NaN, "x": 1}"#.to_vec(),
+            format!(
+                r#"{{"run": "ab", "angle": 0.1, "pad": "{}"}}"#,
+                "x".repeat(MAX_INPUT_BYTES)
+            )
+            .into_bytes(),
+        ] {
+            assert_eq!(decode_input(&bad, "ab", limit), Err(Rejected::Malformed));
+        }
         for bad in [
             &b"\xff\x00garbage"[..],
             b"{}",

@@ -33,7 +33,12 @@ struct Pending {
 impl Lobby<'_> {
     /// The key where this node receives claims and its configuration.
     pub fn key(&self) -> String {
-        keys::configure(self.role, self.id)
+        keys::configure(self.seat(), self.role, self.id)
+    }
+
+    /// The seat this node takes in the lobby: its certificate's unit, or any.
+    pub fn seat(&self) -> keys::Seat {
+        keys::Seat::of(self.unit)
     }
 
     /// Wait until `deadline` for a coordinator to claim and configure this node.

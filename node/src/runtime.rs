@@ -6,6 +6,7 @@
 //! Any error sends `Failed` and ends the node.
 
 use crate::lobby::Lobby;
+use crate::outbox::{Outbox, To};
 use crate::wait::{describe_places, waiting_on, Interrupt, Source};
 use dynamics::{Exchange, Member, MemberState, Pass, PassStage, Side};
 use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
@@ -49,7 +50,7 @@ pub fn serve_as(
     inbox.subscribe(session, &lobby.key())?;
     let announced = session
         .liveliness()
-        .declare_token(proto::keys::lobby_token(role, id))
+        .declare_token(proto::keys::lobby_token(lobby.seat(), role, id))
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let (run, cfg) = lobby
@@ -108,9 +109,7 @@ pub fn serve_as(
     result
 }
 
-/// Fault injection for tests: a node started with this variable set to n does not send
-/// its n-th message (counting from Ready), as if the network had lost it.
-pub const LOSE_ENV: &str = "AGRITRAIN_FAULT_LOSE_SEND";
+pub use crate::outbox::LOSE_ENV;
 
 /// A configured node.
 struct Node {
@@ -129,9 +128,7 @@ struct Node {
     /// Error tolerances of adaptive methods.
     tol: dynamics::Tolerance,
     deadlines: proto::Deadlines,
-    up: zenoh::pubsub::Publisher<'static>,
-    to_behind: Option<zenoh::pubsub::Publisher<'static>>,
-    to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
+    outbox: Outbox,
     _token: zenoh::liveliness::LivelinessToken,
     /// The streams of the coordinator and the two neighbours, by [`Source`], and the key
     /// each arrives on (none for a neighbour the unit does not have).
@@ -141,13 +138,6 @@ struct Node {
     step: u64,
     /// The step number of the latest `Step` taken (ahead of `step` until it commits).
     latest: u64,
-    /// The last message sent on each publisher ([`Node::outputs`]' order), to send again.
-    last_sent: std::cell::RefCell<[Option<Vec<u8>>; 3]>,
-    /// Whether this node has had to send again (warned once).
-    resent: bool,
-    /// Messages sent so far, and the one to lose (fault injection: [`LOSE_ENV`]).
-    sends: std::cell::Cell<u64>,
-    lose: Option<u64>,
 }
 
 impl Node {
@@ -161,9 +151,12 @@ impl Node {
         let keys = Keys::new(run);
         let (index, units) = (cfg.index, cfg.units);
         anyhow::ensure!(
-            index < units && units <= 4096,
+            index < units && units <= proto::MAX_UNITS,
             "configured as unit {index} of a train of {units}"
         );
+        if let Some(why) = cfg.deadlines.problem() {
+            anyhow::bail!("configured with {why}");
+        }
         let unit = UnitConfig::from_document(&cfg.unit)?;
         let saved = MemberState {
             state: cfg.state,
@@ -172,7 +165,7 @@ impl Node {
             memory: cfg.memory,
         };
         let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?
-            .with_sub_steps(unit.sub_steps);
+            .with_coupling(unit.coupling);
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {
@@ -224,91 +217,29 @@ impl Node {
             id: lobby.id,
             index,
             units,
-            // Macro steps are fixed; each unit controls its own sub-steps.
-            tolerance_adaptive: member.tableau().e.is_some() && unit.sub_steps.is_none(),
-            alone: unit.sub_steps.is_some(),
+            tolerance_adaptive: member.awaits_verdict(),
+            alone: member.steps_alone(),
             tol: unit.tolerance,
             member,
             deadlines: cfg.deadlines,
-            up,
-            to_behind,
-            to_ahead,
+            outbox: Outbox::new(run, index, up, to_behind, to_ahead),
             _token: token,
             streams: Default::default(),
             stream_keys,
             step: 0,
             latest: 0,
-            last_sent: Default::default(),
-            resent: false,
-            sends: Default::default(),
-            lose: std::env::var(LOSE_ENV).ok().and_then(|v| v.parse().ok()),
         };
         node.send_up(0, Body::Ready);
         Ok(node)
     }
 
-    fn send(
-        &self,
-        to: &zenoh::pubsub::Publisher<'static>,
-        step: u64,
-        body: Body,
-    ) -> anyhow::Result<()> {
-        let bytes = proto::encode(&Envelope::new(
-            self.run,
-            Sender::Unit(self.index),
-            step,
-            body,
-        ));
-        let slot = self
-            .outputs()
-            .position(|p| std::ptr::eq(p, to))
-            .unwrap_or_default();
-        self.last_sent.borrow_mut()[slot] = Some(bytes.clone());
-        let sent = self.sends.get() + 1;
-        self.sends.set(sent);
-        if self.lose == Some(sent) {
-            // Fault injection (tests): this message is lost on its way.
-            return Ok(());
-        }
-        to.put(bytes)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", to.key_expr()))
-    }
-
-    /// The node's publishers: up, to the unit behind, to the unit ahead.
-    fn outputs(&self) -> impl Iterator<Item = &zenoh::pubsub::Publisher<'static>> {
-        [
-            Some(&self.up),
-            self.to_behind.as_ref(),
-            self.to_ahead.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-    }
-
-    /// Send again the last message on each publisher: after [`net::RESEND`] without
-    /// the awaited message, one of ours may have been lost with a link that was
-    /// replaced; a copy that did arrive is dropped by its receiver as a duplicate.
-    fn resend(&mut self) {
-        if !self.resent {
-            self.resent = true;
-            eprintln!(
-                "warning: {} waited {} ms in vain; sending its last messages again (once per {} ms of waiting)",
-                self.inbox.drops().owner,
-                net::RESEND.as_millis(),
-                net::RESEND.as_millis()
-            );
-        }
-        let last = self.last_sent.borrow().clone();
-        for (p, bytes) in self.outputs().zip(last) {
-            if let Some(b) = bytes {
-                let _ = p.put(b).wait();
-            }
-        }
-    }
-
     fn send_up(&self, step: u64, body: Body) {
-        let _ = self.send(&self.up, step, body);
+        let _ = self.outbox.send(To::Coordinator, step, body);
+    }
+
+    /// Send again what may have been lost ([`Outbox::resend`]).
+    fn resend(&mut self) {
+        self.outbox.resend(&self.inbox.drops().owner);
     }
 
     /// The stream a message on `key` belongs to, if its sender is the one that
@@ -357,11 +288,18 @@ impl Node {
             return Ok(env);
         }
         let deadline = net::deadline(Duration::from_millis(limit_ms));
+        // Sent again after RESEND without the awaited message, whatever else came
+        // meanwhile: the other side's own resends and duplicates keep coming while both
+        // wait, and must not hold back the copy that the other side lacks.
+        let mut quiet_since = std::time::Instant::now();
         loop {
-            let slice = deadline.min(std::time::Instant::now() + net::RESEND);
+            if quiet_since.elapsed() >= net::RESEND && std::time::Instant::now() < deadline {
+                self.resend();
+                quiet_since = std::time::Instant::now();
+            }
+            let slice = deadline.min(quiet_since + net::RESEND);
             let Some(event) = self.inbox.next(slice) else {
                 if std::time::Instant::now() < deadline {
-                    self.resend();
                     continue;
                 }
                 let what = format!(
@@ -587,13 +525,10 @@ impl Node {
         pass: Pass,
     ) -> anyhow::Result<()> {
         let to = match side {
-            Side::Ahead => &self.to_ahead,
-            Side::Behind => &self.to_behind,
+            Side::Ahead => To::Ahead,
+            Side::Behind => To::Behind,
         };
-        let to = to
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("unit {} has no neighbour {side:?}", self.index))?;
         let body = net::pass::to_body(evaluation, stage, pass)?;
-        self.send(to, step, body)
+        self.outbox.send(to, step, body)
     }
 }

@@ -6,31 +6,102 @@ use crate::message::{Role, RunId};
 /// Root of every key.
 pub const ROOT: &str = "agritrain";
 
-/// Liveliness token of a free node: `agritrain/lobby/<role>/<node id>`.
-pub fn lobby_token(role: Role, node: u64) -> String {
-    format!("{ROOT}/lobby/{}/{node:016x}", role.as_str())
+/// Which units a free node may serve, as its lobby key says: any (an open run), or only
+/// unit `i`: a `--secure` node, whose certificate the access control lets declare and
+/// listen in the lobby under its own unit's chunk only, so that no certificate can take
+/// another unit's place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Seat {
+    Any,
+    Unit(u32),
+}
+
+impl Seat {
+    /// The seat of a node that may serve only `unit`, if given.
+    pub fn of(unit: Option<u32>) -> Seat {
+        unit.map_or(Seat::Any, Seat::Unit)
+    }
+
+    /// Whether a node in this seat may serve unit `i`.
+    pub fn fits(self, i: u32) -> bool {
+        match self {
+            Seat::Any => true,
+            Seat::Unit(u) => u == i,
+        }
+    }
+
+    fn chunk(self) -> String {
+        match self {
+            Seat::Any => "any".into(),
+            Seat::Unit(i) => i.to_string(),
+        }
+    }
+
+    fn parse(chunk: &str) -> Option<Seat> {
+        match chunk {
+            "any" => Some(Seat::Any),
+            c if c == "0" || (!c.starts_with('0') && c.len() <= 10) => {
+                c.parse().ok().map(Seat::Unit)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Liveliness token of a free node: `agritrain/lobby/<seat>/<role>/<node id>`, the seat
+/// `any` or the one unit it may serve.
+pub fn lobby_token(seat: Seat, role: Role, node: u64) -> String {
+    format!(
+        "{ROOT}/lobby/{}/{}/{node:016x}",
+        seat.chunk(),
+        role.as_str()
+    )
 }
 
 /// Every free node's token.
 pub fn lobby_all() -> String {
-    format!("{ROOT}/lobby/*/*")
+    format!("{ROOT}/lobby/*/*/*")
 }
 
-/// Where a free node receives its configuration.
-pub fn configure(role: Role, node: u64) -> String {
-    format!("{}/configure", lobby_token(role, node))
+/// The tokens of the free nodes that may serve unit `i` only (the pattern access control
+/// grants that unit's certificate).
+pub fn lobby_of(i: u32) -> String {
+    format!("{ROOT}/lobby/{i}/*/*")
 }
 
-/// Every free node's configure key (the pattern access control grants on).
+/// Where a free node receives its claim and configuration.
+pub fn configure(seat: Seat, role: Role, node: u64) -> String {
+    format!("{}/configure", lobby_token(seat, role, node))
+}
+
+/// Every free node's configure key.
 pub fn configure_all() -> String {
     format!("{}/configure", lobby_all())
 }
 
-/// Parse a lobby token key into the node's role and id.
-pub fn parse_lobby_token(key: &str) -> Option<(Role, u64)> {
+/// The configure keys of the nodes that may serve unit `i` only.
+pub fn configure_of(i: u32) -> String {
+    format!("{}/configure", lobby_of(i))
+}
+
+/// The key a live run named `name` takes its steering from (docs/protocol.md, "Live
+/// input and state"): JSON, apart from the lockstep's envelopes.
+pub fn live_input(name: &str) -> String {
+    format!("{ROOT}/run/{name}/input/steering")
+}
+
+/// The key every output row of the live run named `name` is published on.
+pub fn live_state(name: &str) -> String {
+    format!("{ROOT}/run/{name}/state")
+}
+
+/// Parse a lobby token key into the node's seat, role and id.
+pub fn parse_lobby_token(key: &str) -> Option<(Seat, Role, u64)> {
     let rest = key.strip_prefix(&format!("{ROOT}/lobby/"))?;
+    let (seat, rest) = rest.split_once('/')?;
     let (role, id) = rest.split_once('/')?;
-    Some((Role::parse(role)?, u64::from_str_radix(id, 16).ok()?))
+    let id = (id.len() == 16).then(|| u64::from_str_radix(id, 16).ok())??;
+    Some((Seat::parse(seat)?, Role::parse(role)?, id))
 }
 
 /// The keys of one run.
@@ -113,12 +184,33 @@ mod tests {
         assert_eq!(k.index_of(&k.alive(3)), Some(3));
         assert_eq!(k.index_of(&k.up(2)), Some(2));
         assert_eq!(k.index_of("agritrain/run/ffff/alive/node/1"), None);
+        for seat in [
+            Seat::Any,
+            Seat::Unit(0),
+            Seat::Unit(12),
+            Seat::Unit(u32::MAX),
+        ] {
+            assert_eq!(
+                parse_lobby_token(&lobby_token(seat, Role::Seeder, 77)),
+                Some((seat, Role::Seeder, 77))
+            );
+        }
         assert_eq!(
-            parse_lobby_token(&lobby_token(Role::Seeder, 77)),
-            Some((Role::Seeder, 77))
+            lobby_token(Seat::Unit(2), Role::Hopper, 1),
+            "agritrain/lobby/2/hopper/0000000000000001"
         );
-        assert_eq!(parse_lobby_token("agritrain/lobby/plough/01"), None);
+        for bad in [
+            "agritrain/lobby/any/plough/0000000000000001",
+            "agritrain/lobby/any/hopper/01",
+            "agritrain/lobby/02/hopper/0000000000000001",
+            "agritrain/lobby/x/hopper/0000000000000001",
+            "agritrain/lobby/hopper/0000000000000001",
+        ] {
+            assert_eq!(parse_lobby_token(bad), None, "{bad}");
+        }
+        assert!(Seat::Any.fits(5) && Seat::Unit(5).fits(5) && !Seat::Unit(3).fits(0));
         assert_eq!(Keys::every_run().up(1), "agritrain/run/*/node/1/up");
-        assert_eq!(configure_all(), "agritrain/lobby/*/*/configure");
+        assert_eq!(configure_all(), "agritrain/lobby/*/*/*/configure");
+        assert_eq!(configure_of(3), "agritrain/lobby/3/*/*/configure");
     }
 }

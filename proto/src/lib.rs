@@ -27,4 +27,9 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 4: checkpoints (`Snapshot`, `Saved`, `Configure.rate`).
 /// 5: macro coupling (`Track`, `Configure.memory`, `Saved.memory`).
 /// 6: the live steering value in `Step` and `Observe` (`steer`).
-pub const PROTOCOL_VERSION: u16 = 6;
+/// 7: the lobby keys carry the seat (`any`, or the one unit a `--secure` node serves).
+pub const PROTOCOL_VERSION: u16 = 7;
+
+/// The most units a train may have anywhere: a scenario (`--max-units` stops here), the
+/// certificates of a secure run, a node's configuration.
+pub const MAX_UNITS: u32 = 4096;

@@ -75,6 +75,29 @@ pub struct Deadlines {
     pub command_ms: u64,
 }
 
+impl Deadlines {
+    /// The longest wait a node takes from a `Configure` [ms]: one hour. A longer one
+    /// (the coordinator's `--step-timeout` is at most half of it) is refused, so that no
+    /// message can make a node wait for ever.
+    pub const MAX_MS: u64 = 3_600_000;
+
+    /// What is wrong with these deadlines, if anything.
+    pub fn problem(&self) -> Option<String> {
+        [
+            ("neighbour", self.neighbour_ms),
+            ("command", self.command_ms),
+        ]
+        .into_iter()
+        .find(|&(_, ms)| ms == 0 || ms > Self::MAX_MS)
+        .map(|(what, ms)| {
+            format!(
+                "a {what} deadline of {ms} ms: deadlines are 1 ms to {} ms (one hour)",
+                Self::MAX_MS
+            )
+        })
+    }
+}
+
 /// What a node needs to run its unit: sent once, to the node's lobby key.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Configure {

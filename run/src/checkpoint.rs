@@ -158,8 +158,7 @@ pub fn write(dir: &Path, head: &Head, parts: &[(&str, &dyn Part)]) -> anyhow::Re
     use std::io::{Seek, SeekFrom};
     let path = Checkpoint::path(dir);
     let tmp = dir.join(format!("{FILE}.tmp"));
-    let file =
-        std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let file = crate::folder::create_file(&tmp)?;
     let mut out = std::io::BufWriter::new(file);
     out.write_all(MAGIC)?;
     out.write_all(&FORMAT.to_le_bytes())?;

@@ -1,14 +1,22 @@
 //! SIGINT and SIGTERM end a run as a failure would: the loop stops at the next step, the
 //! nodes are stopped, and summary.json (completed = false, with the reason) and the
 //! figures are written; the process then exits 130 or 143. The handler only records the
-//! signal (an atomic store is all a signal handler may safely do).
+//! signal (an atomic store is all a signal handler may safely do). A run that is stuck
+//! where it cannot look (inside a library call that never returns) still ends: a second
+//! signal exits at once, and so does the process [`GRACE`] after the first.
 
 use std::sync::atomic::{AtomicI32, Ordering};
 
 static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
+/// How long after the first signal the process ends whatever it is doing.
+pub const GRACE: std::time::Duration = std::time::Duration::from_secs(20);
+
 extern "C" fn record(signal: libc::c_int) {
-    SIGNAL.store(signal, Ordering::SeqCst);
+    if SIGNAL.swap(signal, Ordering::SeqCst) != 0 {
+        // SAFETY: _exit is async-signal-safe.
+        unsafe { libc::_exit(128 + signal) }
+    }
 }
 
 /// Catch SIGINT and SIGTERM from now on (the `coordinator` binary does, tests do not).
@@ -19,6 +27,21 @@ pub fn install() {
         libc::signal(libc::SIGINT, handler);
         libc::signal(libc::SIGTERM, handler);
     }
+    std::thread::Builder::new()
+        .name("interrupt-grace".into())
+        .spawn(|| loop {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            if let Some(s) = received() {
+                std::thread::sleep(GRACE);
+                eprintln!(
+                    "error: still running {} s after {}; exiting without finishing",
+                    GRACE.as_secs(),
+                    name(s)
+                );
+                std::process::exit(i32::from(exit_code(s)));
+            }
+        })
+        .ok();
 }
 
 /// The signal received, if any.

@@ -9,6 +9,7 @@
 mod error;
 mod file;
 mod limits;
+pub mod name;
 mod places;
 mod read;
 mod resolve;
@@ -18,7 +19,8 @@ mod tests;
 
 pub use error::ScenarioError;
 pub use file::OutputSection;
-pub use limits::Limits;
+pub use limits::{Limits, DEFAULT_MAX_UNITS, MAX_UNITS};
+pub use read::read as read_file;
 pub use resolve::default_role;
 
 use dynamics::{
@@ -210,6 +212,16 @@ impl Scenario {
             ));
         }
         limits.check(&schedule, &places, run.output_interval.is_some())?;
+        if file.unit.len() > limits.max_units as usize {
+            return Err(places.error(
+                "unit",
+                format!(
+                    "{} units, more than the limit of {} (--max-units; a distributed run starts one process per unit)",
+                    file.unit.len(),
+                    limits.max_units
+                ),
+            ));
+        }
         let start = start::section(&file.start).map_err(|(k, r)| places.error(k, r))?;
         let set_speed = file.start.set_speed.unwrap_or(file.start.speed);
         let (units, specs): (Vec<UnitEntry>, Vec<_>) =
@@ -235,10 +247,17 @@ impl Scenario {
                 places.unit_error(&u)
             }
         })?;
-        let name = file.name.clone().unwrap_or_else(|| {
-            path.file_stem()
-                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
-        });
+        let name = match &file.name {
+            Some(n) => {
+                if let Some(why) = name::problem(n) {
+                    return Err(places.error("name", why));
+                }
+                n.clone()
+            }
+            None => path.file_stem().map_or("scenario".into(), |s| {
+                name::from_stem(&s.to_string_lossy(), "scenario")
+            }),
+        };
         Ok(Scenario {
             name,
             description: file.description.clone().unwrap_or_default(),

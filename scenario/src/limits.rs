@@ -15,6 +15,8 @@ pub struct Limits {
     pub max_rows: u64,
     /// Bytes of the scenario file (`--max-scenario-bytes`).
     pub max_scenario_bytes: u64,
+    /// Units in the train (`--max-units`): a distributed run starts one process per unit.
+    pub max_units: u32,
 }
 
 impl Default for Limits {
@@ -23,9 +25,16 @@ impl Default for Limits {
             max_steps: 10_000_000,
             max_rows: 1_000_000,
             max_scenario_bytes: 1 << 20,
+            max_units: DEFAULT_MAX_UNITS,
         }
     }
 }
+
+/// The default most units: a distributed run on one machine starts a process per
+/// unit, and 32 of them still share two cores at a few × real time.
+pub const DEFAULT_MAX_UNITS: u32 = 32;
+/// The most units any run may have (`--max-units` stops here; a node refuses more).
+pub const MAX_UNITS: u32 = proto::MAX_UNITS;
 
 /// A count for a message: whole below 10¹⁵, in exponent form above.
 fn count(n: f64) -> String {

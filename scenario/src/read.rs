@@ -27,7 +27,7 @@ fn kind(t: std::fs::FileType) -> &'static str {
 }
 
 /// The text of the scenario file at `path`, of at most `max_bytes` bytes.
-pub(super) fn read(path: &Path, max_bytes: u64) -> Result<String, ScenarioError> {
+pub fn read(path: &Path, max_bytes: u64) -> Result<String, ScenarioError> {
     let file = path.display().to_string();
     let fail = |reason: String| ScenarioError::of_file(&file, reason);
     let too_large = |n: String| {

@@ -134,6 +134,9 @@ pub(super) fn resolve_units(
         let name = at
             .take_str(&mut raw, "name")?
             .unwrap_or_else(|| default_name(index));
+        if let Some(why) = crate::name::problem(&name) {
+            return Err(at.problem("name", why));
+        }
         at.name = Some(name.clone());
         let role = at.take_str(&mut raw, "node")?;
         let sources = match raw.remove("source") {

@@ -377,6 +377,17 @@ fn limits_name_the_key_to_change() {
     );
     let s = Scenario::parse_within(BASE, Path::new("test.toml"), &Limits::default()).unwrap();
     assert_eq!(s.limits, Limits::default());
+    // More units than --max-units (issue #26 item 5): refused before any is read.
+    let few = Limits {
+        max_units: s.units.len() as u32 - 1,
+        ..Limits::default()
+    };
+    let e = Scenario::parse_within(BASE, Path::new("test.toml"), &few).unwrap_err();
+    assert_eq!(e.key, "unit", "{e}");
+    assert!(
+        e.reason.contains(&format!("{} units", s.units.len())) && e.reason.contains("--max-units"),
+        "{e}"
+    );
 }
 
 /// A scratch file for the reader's checks.

@@ -81,8 +81,8 @@ impl Sweep {
     /// sweep file, the parameter and the reason, before anything runs.
     pub fn load(path: &Path, limits: &Limits) -> anyhow::Result<Sweep> {
         let at = |what: String| format!("{}: {what}", path.display());
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        // As untrusting as a scenario file: a small regular file (--max-scenario-bytes).
+        let text = scenario::read_file(path, limits.max_scenario_bytes)?;
         let file: File = toml::from_str(&text).map_err(|e| anyhow::anyhow!(at(e.to_string())))?;
         anyhow::ensure!(
             !file.vary.is_empty(),
@@ -145,10 +145,15 @@ impl Sweep {
             cases.push(Case { values, scenario });
         }
         Ok(Sweep {
-            name: file.name.unwrap_or_else(|| {
-                path.file_stem()
-                    .map_or("sweep".into(), |s| s.to_string_lossy().into_owned())
-            }),
+            name: match file.name {
+                Some(n) => match scenario::name::problem(&n) {
+                    Some(why) => anyhow::bail!(at(format!("name: {why}"))),
+                    None => n,
+                },
+                None => path.file_stem().map_or("sweep".into(), |s| {
+                    scenario::name::from_stem(&s.to_string_lossy(), "sweep")
+                }),
+            },
             path: path.to_path_buf(),
             keys,
             cases,
@@ -173,6 +178,9 @@ fn combine(how: Combine, lists: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
             let n = lists[0].len();
             if lists.iter().any(|l| l.len() != n) {
                 return Err("combine = \"zip\" needs lists of one length".into());
+            }
+            if n > MAX_RUNS {
+                return Err(format!("{n} runs, more than {MAX_RUNS}"));
             }
             Ok((0..n)
                 .map(|i| lists.iter().map(|l| l[i]).collect())
@@ -258,6 +266,30 @@ mod tests {
         assert!(combine(Combine::Zip, &lists).is_err());
         let z = combine(Combine::Zip, &[vec![1.0, 2.0], vec![3.0, 4.0]]).unwrap();
         assert_eq!(z, [[1.0, 3.0], [2.0, 4.0]]);
+    }
+
+    /// Issue #26 item 8: zip is held to the same run limit as the grid, and a sweep file
+    /// to the size of a scenario file, before anything is expanded.
+    #[test]
+    fn zip_and_the_file_size_are_bounded() {
+        let long = vec![vec![0.5; MAX_RUNS + 1], vec![1.5; MAX_RUNS + 1]];
+        let e = combine(Combine::Zip, &long).unwrap_err();
+        assert!(e.contains("100001 runs") && e.contains("100000"), "{e}");
+        assert_eq!(
+            combine(Combine::Zip, &[vec![0.0; MAX_RUNS]]).unwrap().len(),
+            MAX_RUNS
+        );
+        let dir = std::env::temp_dir().join(format!("agritrain-sweep-size-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("big.toml");
+        let limits = Limits::default();
+        let pad = "#".repeat(limits.max_scenario_bytes as usize + 1);
+        std::fs::write(&path, format!("base = \"x.toml\"\n{pad}\n")).unwrap();
+        let e = format!("{:#}", Sweep::load(&path, &limits).unwrap_err());
+        assert!(
+            e.contains("--max-scenario-bytes") && e.contains("big.toml"),
+            "{e}"
+        );
     }
 
     #[test]

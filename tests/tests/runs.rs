@@ -30,6 +30,7 @@ fn in_process(scenario: PathBuf, out: PathBuf) -> RunOptions {
     RunOptions {
         scenario,
         out: Some(out),
+        force: false,
         config: RunConfig {
             in_process: true,
             quiet: true,

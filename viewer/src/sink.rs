@@ -191,7 +191,7 @@ fn file_path(first: &Path, resumed: bool) -> PathBuf {
         k => first.with_extension(format!("{k}.rrd")),
     };
     let mut k = 0;
-    while resumed && path(k).exists() {
+    while resumed && std::fs::symlink_metadata(path(k)).is_ok() {
         k += 1;
     }
     path(k)

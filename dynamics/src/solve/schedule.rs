@@ -12,6 +12,8 @@ pub const MIN_STEP: f64 = 1e-9;
 /// The tightest tolerance (rtol, atol) a run may ask for: below it the error estimate
 /// is rounding noise and the steps shrink to [`MIN_STEP`].
 pub const MIN_TOLERANCE: f64 = 1e-12;
+/// How far (relative) an adaptive step may be stretched to land on the end of the run.
+const STRETCH: f64 = 1e-6;
 
 /// How the units are coupled in time (docs/model.md §6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,6 +35,27 @@ pub enum LoadForecast {
     Hold,
     /// Extrapolated linearly from the last two exchanges: second order.
     Linear,
+}
+
+/// How one member is coupled in time (docs/model.md §6): what a node is told, explicitly,
+/// rather than inferring it from what else it was given.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MemberCoupling {
+    /// Every stage solved with the chain; an adaptive method's steps await the verdict.
+    Exact,
+    /// Alone between the exchanges of macro steps, sub-stepping as given.
+    Macro(SubSteps),
+}
+
+impl MemberCoupling {
+    /// The sub-steps of macro coupling; none in the exact one.
+    pub fn sub_steps(&self) -> Option<&SubSteps> {
+        match self {
+            Self::Exact => None,
+            Self::Macro(s) => Some(s),
+        }
+    }
 }
 
 /// What a member needs to integrate alone over one macro step.
@@ -188,11 +211,12 @@ impl Schedule {
         }
     }
 
-    /// What each member needs to sub-step alone, in macro coupling.
-    pub fn sub_steps(&self) -> Option<SubSteps> {
+    /// How each member is coupled: with the chain at every stage, or alone with these
+    /// sub-steps between macro exchanges. The one place a member's coupling is decided.
+    pub fn member_coupling(&self) -> MemberCoupling {
         match self.coupling {
-            Coupling::Exact => None,
-            Coupling::Macro { step, load } => Some(SubSteps {
+            Coupling::Exact => MemberCoupling::Exact,
+            Coupling::Macro { step, load } => MemberCoupling::Macro(SubSteps {
                 macro_step: step,
                 load,
                 step: self.step,
@@ -376,11 +400,19 @@ impl Planner {
                 step
             }
             None => {
-                if self.t >= s.duration * (1.0 - 1e-12) {
+                let left = s.duration - self.t;
+                if left <= 0.0 {
                     return None;
                 }
-                // Output instants do not cut the step (dense output); the end does.
-                self.h.min(s.duration - self.t)
+                // Output instants do not cut the step (dense output); the end does. A
+                // step that would end within a millionth of itself before the end is
+                // stretched onto it: the sum of many steps pinned at `max_step` falls
+                // short of the end by rounding, and the last row is always at the end.
+                if left <= self.h * (1.0 + STRETCH) {
+                    left
+                } else {
+                    self.h
+                }
             }
         };
         Some(self.attempt)

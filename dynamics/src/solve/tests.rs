@@ -199,3 +199,40 @@ fn drive_force_never_panics() {
         assert!(force.abs() <= drive.max_power / 3.0, "{radius}: {force}");
     }
 }
+
+/// Adaptive steps pinned at `max_step`: 40 000 additions of 5e-4 fall short of 20 s by
+/// rounding (19.99999999999874), and the run must still land on the end and write its
+/// row there: the rows are exactly duration / output_interval (+ the start), the last
+/// at t = 20 s exactly.
+#[test]
+fn steps_pinned_at_max_step_land_on_the_end() {
+    for (duration, max_step) in [(20.0, 5e-4), (7.3, 3e-4), (60.0, 1e-3)] {
+        let schedule = Schedule {
+            method: Method::Dopri5,
+            duration,
+            step: max_step,
+            output_interval: 0.05,
+            max_step,
+            ..schedule()
+        };
+        let mut planner = Planner::new(schedule);
+        let (mut rows, mut last) = (0u64, None);
+        let mut attempts = 0u64;
+        while let Some(h) = planner.next_step() {
+            attempts += 1;
+            assert!(attempts < 10_000_000, "the planner never ends");
+            assert!(h > 0.0 && h <= max_step * (1.0 + 1e-6), "step {h}");
+            let p = planner.record(Decision {
+                accept: true,
+                h_next: max_step,
+            });
+            rows += (p.passed.end - p.passed.start) + u64::from(p.output);
+            if p.output {
+                last = Some(p.t);
+            }
+        }
+        assert_eq!(planner.time(), duration);
+        assert_eq!(last, Some(duration), "the last row is at the end");
+        assert_eq!(rows, (duration / 0.05_f64).round() as u64);
+    }
+}

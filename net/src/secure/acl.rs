@@ -56,7 +56,6 @@ pub fn grants(units: u32) -> Vec<Grant> {
         key,
     };
     let mut t = vec![
-        g(Who::Coordinator, &nodes, Put, keys::configure_all()),
         g(Who::Coordinator, &nodes, Put, run.control()),
         g(Who::Coordinator, &nodes, DeclareSubscriber, run.up_all()),
         // Is a node whose token vanished really gone? (net::still_alive)
@@ -83,10 +82,12 @@ pub fn grants(units: u32) -> Vec<Grant> {
     for i in 0..units {
         let me = Who::Unit(i);
         t.extend([
+            // The lobby: each certificate under its own unit's seat only.
+            g(Who::Coordinator, &[me], Put, keys::configure_of(i)),
+            g(me, &c, DeclareSubscriber, keys::configure_of(i)),
+            g(me, &c, LivelinessToken, keys::lobby_of(i)),
             g(me, &c, Put, run.up(i)),
-            g(me, &c, DeclareSubscriber, keys::configure_all()),
             g(me, &c, DeclareSubscriber, run.control()),
-            g(me, &c, LivelinessToken, keys::lobby_all()),
             g(me, &c, LivelinessToken, run.alive(i)),
             g(me, &c, DeclareLivelinessSubscriber, run.coordinator_alive()),
             g(me, &c, LivelinessQuery, run.coordinator_alive()),

@@ -29,7 +29,11 @@ pub struct Issued {
 /// Make a CA and identities for the coordinator and `units` units in `dir`. Existing
 /// certificates there are an error unless `force`, which replaces them.
 pub fn issue(dir: &Path, units: u32, force: bool) -> anyhow::Result<Issued> {
-    anyhow::ensure!(units > 0, "a train has at least one unit, not {units}");
+    anyhow::ensure!(
+        (1..=proto::MAX_UNITS).contains(&units),
+        "a train has 1 to {} units, not {units}",
+        proto::MAX_UNITS
+    );
     clear(dir, force)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
 

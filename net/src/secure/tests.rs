@@ -40,6 +40,19 @@ fn common_names_round_trip_and_reject_lookalikes() {
     }
 }
 
+/// Issue #26 item 7: a train of 2^32 − 1 units is refused at once, before any folder is
+/// written (it wrote 36 208 folders in 60 s).
+#[test]
+fn certificates_for_too_many_units_are_refused_before_any_is_written() {
+    let dir = std::env::temp_dir().join(format!("agritrain-certs-many-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for units in [0, proto::MAX_UNITS + 1, u32::MAX] {
+        let e = format!("{:#}", issue(&dir, units, false).unwrap_err());
+        assert!(e.contains("1 to 4096 units"), "{e}");
+        assert!(!dir.exists(), "{} written for {units} units", dir.display());
+    }
+}
+
 #[test]
 fn issued_folders_load_with_their_identity_and_one_token() {
     let dir = certs("load", 3);
@@ -152,8 +165,13 @@ fn the_table_allows_the_protocol_and_nothing_across_it() {
     let k = Keys::new(RunId(0x1234));
     let c = Who::Coordinator;
     let u = Who::Unit;
-    let lobby = keys::lobby_token(Role::Hopper, 0xab);
-    let configure = keys::configure(Role::Hopper, 0xab);
+    let lobby = keys::lobby_token(keys::Seat::Unit(1), Role::Hopper, 0xab);
+    let configure = keys::configure(keys::Seat::Unit(1), Role::Hopper, 0xab);
+    // Another unit's seat, and the open seat: no certificate takes a place not its own.
+    let lobby_of_0 = keys::lobby_token(keys::Seat::Unit(0), Role::Tractor, 0xab);
+    let configure_of_0 = keys::configure(keys::Seat::Unit(0), Role::Tractor, 0xab);
+    let lobby_any = keys::lobby_token(keys::Seat::Any, Role::Hopper, 0xab);
+    let configure_any = keys::configure(keys::Seat::Any, Role::Hopper, 0xab);
     // Every message and declaration of docs/protocol.md, sender → receiver.
     let protocol = [
         (c, u(1), Put, configure.clone()),
@@ -188,6 +206,12 @@ fn the_table_allows_the_protocol_and_nothing_across_it() {
         (u(1), c, LivelinessToken, k.coordinator_alive()),
         (c, u(1), Put, k.up(1)),
         (u(3), c, Put, k.up(3)), // beyond the train
+        (u(1), c, LivelinessToken, lobby_of_0.clone()),
+        (u(1), c, DeclareSubscriber, configure_of_0.clone()),
+        (u(1), c, LivelinessToken, lobby_any.clone()),
+        (u(1), c, DeclareSubscriber, configure_any.clone()),
+        (c, u(1), Put, configure_of_0.clone()),
+        (c, u(1), Put, configure_any.clone()),
     ];
     for (by, to, m, key) in &forbidden {
         assert!(!allowed(n, *by, *to, *m, key), "{by} → {to}: {m:?} {key}");

@@ -6,10 +6,9 @@
 
 use super::{Columns, Row, Sink};
 use crate::codec::{decode_part, encode_part};
-use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
@@ -39,7 +38,7 @@ impl CsvPart {
 impl CsvSink {
     /// Creates the file and writes its header.
     pub fn create(path: &Path, columns: &Columns) -> anyhow::Result<Self> {
-        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let file = crate::folder::create_file(path)?;
         let mut me = Self {
             out: BufWriter::new(file),
             path: path.to_path_buf(),
@@ -53,11 +52,7 @@ impl CsvSink {
     /// Continues the file of a run from the length in its checkpoint `part`: what
     /// follows was written after the checkpoint and is written again.
     pub fn append(path: &Path, columns: &Columns, part: &[u8]) -> anyhow::Result<Self> {
-        let file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .open(path)
-            .with_context(|| format!("opening {} to continue it", path.display()))?;
+        let file = crate::folder::open_file(path)?;
         let mut me = Self {
             out: BufWriter::new(file),
             path: path.to_path_buf(),

@@ -235,10 +235,8 @@ impl Summary {
 
     /// Write `summary.json` (after the run, with its statistics).
     pub fn save_file(&self) -> anyhow::Result<()> {
-        std::fs::write(
-            &self.path,
-            serde_json::to_string_pretty(&self.file())? + "\n",
-        )?;
+        let text = serde_json::to_string_pretty(&self.file())? + "\n";
+        crate::folder::write_file(&self.path, text.as_bytes())?;
         Ok(())
     }
 }

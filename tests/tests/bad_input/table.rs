@@ -178,6 +178,13 @@ fn cases() -> Vec<Case> {
         edit("unknown tractor key", TRACTOR_MASS, "mass = 13500.0\nmas = 1.0", "unit[0] (tractor).mas", "mas = 1.0", "unknown field"),
         edit("syntax error", "wheelbase = 3.05", "wheelbase = = 3.05", "unit[0].wheelbase", "wheelbase", "invalid"),
         edit("unterminated string", "name = \"straight\"", "name = \"straight", "name", "name =", "invalid"),
+        // Names are identifiers (issue #26 item 9): a run folder or a node log outside its folder, a CSV header split.
+        edit("a name that climbs out of runs/", "name = \"straight\"", "name = \"../../x\"", "name", "name = \"../../x\"", "only letters, digits"),
+        edit("an absolute name", "name = \"straight\"", "name = \"/tmp/x\"", "name", "name = \"/tmp/x\"", "only letters, digits"),
+        edit("a name of dots", "name = \"straight\"", "name = \"..\"", "name", "name = \"..\"", "holds `..`"),
+        edit("a unit name with a path", "name = \"seeder\"", "name = \"../seeder\"", "unit[2].name", "name = \"../seeder\"", "only letters, digits"),
+        edit("a unit name with a comma", "name = \"seeder\"", "name = \"see,der\"", "unit[2].name", "name = \"see,der\"", "only letters, digits"),
+        edit("a unit name with a newline", "name = \"seeder\"", "name = \"see\\nder\"", "unit[2].name", "name = \"see\\nder\"", "only letters, digits"),
         // The trailers.
         edit("tyre compressed past its radius", "stiffness = 1000e3", "stiffness = 1e3", "unit[1] (hopper).tyre.stiffness", "stiffness = 1e3", "compressed"),
         edit("axle at the hitch", "hitch_to_axle = 4.5", "hitch_to_axle = 0.0", "unit[1] (hopper).hitch_to_axle", "hitch_to_axle = 0.0", "axle sits at the hitch"),

@@ -112,10 +112,10 @@ fn bad_live_input_is_dropped_and_silence_falls_back_to_the_safe_value() {
     })
     .unwrap();
     let state = session
-        .declare_subscriber(net::live::state_key(&name))
+        .declare_subscriber(proto::keys::live_state(&name))
         .wait()
         .unwrap();
-    let publisher = net::publisher(&session, net::live::input_key(&name)).unwrap();
+    let publisher = net::publisher(&session, proto::keys::live_input(&name)).unwrap();
     let deadline = Instant::now() + Duration::from_secs(20);
     assert!(
         net::wait_matching(&publisher, deadline).unwrap(),
@@ -127,11 +127,22 @@ fn bad_live_input_is_dropped_and_silence_falls_back_to_the_safe_value() {
         .expect("a state row");
     let row: serde_json::Value = serde_json::from_slice(&first.payload().to_bytes()).unwrap();
     let id = row["run"].as_str().unwrap().to_string();
-    let bad: [Vec<u8>; 4] = [
+    // Issue #26 item 11 adds: ψ = π/3 exactly (refused as everywhere), "NaN" in a
+    // string (malformed, not a bare NaN), a bare -Infinity, and an 8 MB document
+    // (malformed, and counted).
+    let huge = format!(
+        r#"{{"run": "{id}", "angle": 0.1, "pad": "{}"}}"#,
+        "x".repeat(8 << 20)
+    );
+    let bad: [Vec<u8>; 8] = [
         b"\x00\xffnot json".to_vec(),
         format!(r#"{{"run": "{id}", "angle": NaN}}"#).into_bytes(),
         net::live::encode_input(&id, 1.2),
         net::live::encode_input("0000000000000000", 0.1),
+        net::live::encode_input(&id, std::f64::consts::FRAC_PI_3),
+        format!(r#"{{"run": "{id}", "angle": "NaN"}}"#).into_bytes(),
+        format!(r#"{{"run": "{id}", "angle": -Infinity}}"#).into_bytes(),
+        huge.into_bytes(),
     ];
     let put = |bytes: Vec<u8>| publisher.put(bytes).wait().unwrap();
     put(net::live::encode_input(&id, 0.1));
@@ -172,8 +183,13 @@ fn bad_live_input_is_dropped_and_silence_falls_back_to_the_safe_value() {
     );
     assert!(psi[last_good + 1..].iter().all(|p| *p == 0.05));
     let live = &summary(&out.dir)["run"]["live"];
-    for kind in ["malformed", "not-finite", "out-of-range", "other-run"] {
-        assert_eq!(live["rejected"][kind], 1, "{kind}: {live}");
+    for (kind, n) in [
+        ("malformed", 3),
+        ("not-finite", 2),
+        ("out-of-range", 2),
+        ("other-run", 1),
+    ] {
+        assert_eq!(live["rejected"][kind], n, "{kind}: {live}");
     }
     assert!(live["accepted"].as_u64().unwrap() >= 10, "{live}");
     assert!(live["fallbacks"].as_u64().unwrap() >= 1, "{live}");

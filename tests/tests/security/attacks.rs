@@ -5,6 +5,7 @@
 //! none may change a result silently or panic.
 
 use super::*;
+use proto::keys::Seat;
 use proto::{Body, Envelope, Keys, RunId, Sender};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -270,6 +271,11 @@ fn check(name: &str, reference: &Path, got: Result<PathBuf, String>, expect: Exp
 
 type Attack = Box<dyn FnOnce(&Outsider) + Send>;
 
+/// The catalogue of attacks on an open run.
+#[path = "catalogue.rs"]
+mod catalogue;
+use catalogue::attacks;
+
 #[test]
 fn outsiders_cannot_change_results_silently() {
     let dir = scratch("attacks");
@@ -298,219 +304,6 @@ fn with_secure_no_attack_reaches_the_run() {
     }
 }
 
-/// The attacks of issue #13, each with what it may do to an open run.
-fn attacks() -> Vec<(&'static str, Attack, Expect)> {
-    let forged_run: &'static [&'static str] = &["did not send", "outside the run"];
-    vec![
-        (
-            "random bytes and foreign runs on every key",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(20);
-                let mut x = 0x9e37_79b9_7f4a_7c15u64;
-                let mut keys = vec![o.keys.control()];
-                for i in 0..4 {
-                    keys.extend([o.keys.up(i), o.keys.forward(i), o.keys.backward(i)]);
-                }
-                for round in 0..200u64 {
-                    for k in &keys {
-                        x ^= x << 13;
-                        x ^= x >> 7;
-                        x ^= x << 17;
-                        let mut b = b"AT".to_vec();
-                        b.extend_from_slice(&proto::PROTOCOL_VERSION.to_le_bytes());
-                        b.extend_from_slice(&x.to_le_bytes()[..(round % 8) as usize]);
-                        o.put(k, b);
-                        let other = Envelope::new(
-                            RunId(round),
-                            Sender::Coordinator,
-                            1,
-                            Body::Step {
-                                t: 0.0,
-                                h: 1.0,
-                                steer: None,
-                            },
-                        );
-                        o.put(k, proto::encode(&other));
-                    }
-                }
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "replays of everything seen, identical",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(60);
-                let mut seen: Vec<_> = o.seen.lock().unwrap().clone();
-                if o.blind {
-                    // Behind the access control nothing is seen: replay made-up passes,
-                    // each twice, on every hitch key.
-                    let keys = (1..3).flat_map(|i| [o.keys.forward(i), o.keys.backward(i)]);
-                    seen = keys.map(|k| (k.clone(), o.guess(&k).1)).collect();
-                    seen.extend(seen.clone());
-                }
-                assert!(!seen.is_empty(), "nothing to replay");
-                for (k, b) in seen.iter().rev().take(400) {
-                    o.put(k, b.clone());
-                }
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "a bit-flipped Backward for a future step",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30);
-                let (mut env, _) = o.last_on(&o.keys.backward(2)).unwrap();
-                if let Body::Backward { load, .. } = &mut env.body {
-                    load.f0[0] = f64::from_bits(load.f0[0].to_bits() ^ 1 << 40);
-                }
-                for ahead in [2, 5, 50, 280] {
-                    env.step += ahead;
-                    o.put(&o.keys.backward(2), proto::encode(&env));
-                }
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "far-future floods on the hitch keys",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30);
-                let (env, _) = o.last_on(&o.keys.forward(1)).unwrap();
-                for k in 0..300 {
-                    let mut e = env.clone();
-                    e.step += 10 + k;
-                    o.put(&o.keys.forward(1), proto::encode(&e));
-                }
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "a conflicting duplicate of a hitch message",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30);
-                let (mut env, _) = o.last_on(&o.keys.backward(1)).unwrap();
-                if let Body::Backward { load, .. } = &mut env.body {
-                    load.f0[0] += 8.0;
-                }
-                o.put(&o.keys.backward(1), proto::encode(&env));
-            }),
-            Expect::Stopped(&["two different", "outside the run"]),
-        ),
-        (
-            "wrong senders on every key",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30);
-                let (env, _) = o.last_on(&o.keys.forward(1)).unwrap();
-                for s in [Sender::Coordinator, Sender::Unit(2), Sender::Unit(7)] {
-                    let mut e = env.clone();
-                    e.sender = s;
-                    o.put(&o.keys.forward(1), proto::encode(&e));
-                    o.put(&o.keys.up(1), proto::encode(&e));
-                }
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "fake liveliness tokens, declared and withdrawn",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30);
-                for key in [
-                    o.keys.alive(7),
-                    o.keys.alive(1),
-                    o.keys.alive(u32::MAX),
-                    o.keys.coordinator_alive(),
-                ] {
-                    let t = o.session.liveliness().declare_token(key).wait().unwrap();
-                    std::thread::sleep(Duration::from_millis(20));
-                    drop(t);
-                }
-                std::thread::sleep(Duration::from_millis(400));
-            }),
-            Expect::Unchanged,
-        ),
-        (
-            "a forged Stop",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(30).unwrap();
-                o.forge(
-                    &o.keys.control(),
-                    Sender::Coordinator,
-                    0,
-                    Body::Stop {
-                        reason: "forged".into(),
-                    },
-                );
-            }),
-            Expect::Stopped(forged_run),
-        ),
-        (
-            "a forged Observe seven seconds ahead",
-            Box::new(|o: &Outsider| {
-                let n = o.wait_for_step(30).unwrap();
-                o.forge(
-                    &o.keys.control(),
-                    Sender::Coordinator,
-                    n,
-                    Body::Observe {
-                        t: 7.3,
-                        dense: false,
-                        steer: None,
-                    },
-                );
-            }),
-            Expect::Stopped(&["did not send", "two different", "outside the run"]),
-        ),
-        (
-            "a forged Step for the next step",
-            Box::new(|o: &Outsider| {
-                let n = o.wait_for_step(30).unwrap();
-                o.forge(
-                    &o.keys.control(),
-                    Sender::Coordinator,
-                    n + 1,
-                    Body::Step {
-                        t: 0.3,
-                        h: 0.02,
-                        steer: None,
-                    },
-                );
-            }),
-            Expect::Stopped(&["did not send", "two different", "outside the run"]),
-        ),
-        (
-            "a forged Failed",
-            Box::new(|o: &Outsider| {
-                let n = o.wait_for_step(30).unwrap();
-                o.forge(
-                    &o.keys.up(1),
-                    Sender::Unit(1),
-                    n,
-                    Body::Failed {
-                        reason: "forged".into(),
-                        waiting_on: None,
-                    },
-                );
-            }),
-            Expect::Stopped(&["failed: forged"]),
-        ),
-        (
-            "messages of 10 000 run ids",
-            Box::new(|o: &Outsider| {
-                o.wait_for_step(10);
-                for r in 0..10_000u64 {
-                    let e = Envelope::new(
-                        RunId(r),
-                        Sender::Coordinator,
-                        1,
-                        Body::Commit { accept: false },
-                    );
-                    o.put(&o.keys.control(), proto::encode(&e));
-                }
-            }),
-            Expect::Unchanged,
-        ),
-    ]
-}
-
 #[test]
 fn the_lobby_cannot_be_hijacked_with_a_token() {
     let dir = scratch("lobby");
@@ -523,20 +316,20 @@ fn the_lobby_cannot_be_hijacked_with_a_token() {
     let silent = outsider_session(&ep);
     let _silent_token = silent
         .liveliness()
-        .declare_token(proto::keys::lobby_token(Role::Tractor, 1))
+        .declare_token(proto::keys::lobby_token(Seat::Any, Role::Tractor, 1))
         .wait()
         .unwrap();
     let liar = outsider_session(&ep);
     let _liar_token = liar
         .liveliness()
-        .declare_token(proto::keys::lobby_token(Role::Tractor, 2))
+        .declare_token(proto::keys::lobby_token(Seat::Any, Role::Tractor, 2))
         .wait()
         .unwrap();
     let liar2 = liar.clone();
     let configured = Arc::new(AtomicBool::new(false));
     let leaked = configured.clone();
     let _answers = liar
-        .declare_subscriber(proto::keys::configure(Role::Tractor, 2))
+        .declare_subscriber(proto::keys::configure(Seat::Any, Role::Tractor, 2))
         .callback(move |m| {
             let Ok(env) = proto::decode(&m.payload().to_bytes()) else {
                 return;
@@ -597,9 +390,12 @@ fn the_lobby_cannot_be_hijacked_with_a_token() {
         };
         let e = Envelope::new(other, Sender::Coordinator, 0, claim);
         let role = s.units[ids.iter().position(|x| x == id).unwrap()].role;
-        liar.put(proto::keys::configure(role, *id), proto::encode(&e))
-            .wait()
-            .unwrap();
+        liar.put(
+            proto::keys::configure(Seat::Any, role, *id),
+            proto::encode(&e),
+        )
+        .wait()
+        .unwrap();
     }
     // A second coordinator on the same network takes none of the claimed nodes.
     let second = Lockstep::start(
@@ -635,4 +431,128 @@ fn the_lobby_cannot_be_hijacked_with_a_token() {
         refusals.iter().all(|r| r.contains("serves run")),
         "{refusals:?}"
     );
+}
+
+/// Issue #26 item 3, the back-off: a silent peer squats the lobby token of the tractor's
+/// node id before that node comes. The claim it never answers must not keep that id out
+/// for good: the real node appears a second later and is asked again after the back-off,
+/// and the run completes as the undisturbed one (before, the id was passed over and no
+/// node appeared for unit 0 within the node timeout).
+#[test]
+fn a_silent_squatter_does_not_keep_a_node_out() {
+    let dir = scratch("lobby-squat");
+    let path = shortened("straight", 1.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let s = Scenario::load(&path).unwrap();
+    let token = net::RunToken::random().unwrap();
+    let (session, ep) = coordinator_session();
+    let id = net::random_id();
+    let squatter = outsider_session(&ep);
+    let _squat = squatter
+        .liveliness()
+        .declare_token(proto::keys::lobby_token(Seat::Any, Role::Tractor, id))
+        .wait()
+        .unwrap();
+    let _deaf = squatter
+        .declare_subscriber(proto::keys::configure(Seat::Any, Role::Tractor, id))
+        .callback(|_| {})
+        .wait()
+        .unwrap();
+    let opts = Options {
+        token: token.clone(),
+        node_timeout: Duration::from_secs(12),
+        ..options()
+    };
+    let (ep2, t2) = (ep.clone(), token.clone());
+    let tractor = std::thread::spawn(move || {
+        // After the coordinator's first claim went to the squatter alone.
+        std::thread::sleep(Duration::from_millis(1500));
+        let s = net::open(&NetOptions {
+            listen: vec!["tcp/127.0.0.1:0".into()],
+            connect: vec![ep2],
+            ..Default::default()
+        })?;
+        let r = node::runtime::serve(&s, Role::Tractor, id, Duration::from_secs(30), &t2);
+        let _ = s.close().wait();
+        r
+    });
+    let others = start_nodes_with(&ep, &roles(&s)[1..], &token);
+    let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap_or_else(|e| panic!("{e:#}"));
+    let out = dir.join("dist");
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
+    engine.stop("test done");
+    for n in others.into_iter().chain([tractor]) {
+        n.join().unwrap().unwrap();
+    }
+    assert_same(&reference, &out);
+    let _ = squatter.close().wait();
+}
+
+/// Issue #26 item 3, `--secure`: the holder of a spare certificate of the run's CA
+/// (certs for 4 units, a train of 3) declares the lobby tokens of every real node's id
+/// under every seat and listens on their configure keys, before the nodes come, and
+/// never answers. The access control lets its certificate sit only in unit 3's seat,
+/// which no unit of the train takes: the run completes as the undisturbed one.
+#[test]
+fn a_spare_certificate_cannot_hold_the_lobby() {
+    use net::secure::Who;
+    let dir = scratch("lobby-spare");
+    let path = shortened("straight", 1.0, &dir);
+    let reference = run_in_process(&path, dir.join("ref"));
+    let certs = dir.join("certs");
+    net::secure::issue(&certs, 4, false).unwrap();
+    let net = Net::Secure(certs);
+    let s = Scenario::load(&path).unwrap();
+    let opts = Options {
+        net: net.options(Who::Coordinator, vec![]),
+        token: net::RunToken::none(),
+        ..options()
+    };
+    let session = net::open(&opts.net).unwrap();
+    let ep = net::locators(&session)[0].clone();
+    let spare = Who::Unit(s.units.len() as u32);
+    let mut c = net::zenoh_config(&net.options(spare, vec![ep.clone()])).unwrap();
+    c.insert_json5("access_control/enabled", "false").unwrap();
+    let holder = zenoh::open(c).wait().unwrap();
+    let claims = Arc::new(Mutex::new(Vec::new()));
+    let mut held = Vec::new();
+    let mut deaf = Vec::new();
+    for (i, u) in s.units.iter().enumerate() {
+        // The secure test nodes serve unit i with node id i (start_secure_nodes).
+        for seat in [
+            Seat::Any,
+            Seat::Unit(i as u32),
+            Seat::Unit(s.units.len() as u32),
+        ] {
+            let token = proto::keys::lobby_token(seat, u.role, i as u64);
+            held.push(holder.liveliness().declare_token(token).wait().unwrap());
+            let seen = claims.clone();
+            let key = proto::keys::configure(seat, u.role, i as u64);
+            deaf.push(
+                holder
+                    .declare_subscriber(key.clone())
+                    .callback(move |_| seen.lock().unwrap().push(key.clone()))
+                    .wait()
+                    .unwrap(),
+            );
+        }
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let nodes = start_secure_nodes(&net, &ep, &roles(&s));
+    let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap_or_else(|e| panic!("{e:#}"));
+    let out = dir.join("dist");
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
+    engine.stop("test done");
+    for n in nodes {
+        n.join().unwrap().unwrap();
+    }
+    assert_same(&reference, &out);
+    let claims = claims.lock().unwrap();
+    assert!(
+        claims.is_empty(),
+        "the spare certificate received claims on {claims:?}"
+    );
+    let _ = holder.close().wait();
 }
