@@ -155,7 +155,7 @@ mod tests {
 
     #[test]
     fn inputs_are_checked_and_rejections_named() {
-        let limit = std::f64::consts::FRAC_PI_3;
+        let limit = dynamics::SteerInput::Psi.limit();
         assert_eq!(
             decode_input(&encode_input("ab", 0.25), "ab", limit),
             Ok(0.25)
@@ -172,8 +172,9 @@ mod tests {
         assert_eq!(decode_input(nan, "ab", limit), Err(Rejected::NotFinite));
         let inf = br#"{"run": "ab", "angle": -Infinity}"#;
         assert_eq!(decode_input(inf, "ab", limit), Err(Rejected::NotFinite));
-        // At the limit exactly: π/3 as Python's json.dumps writes it, and 60° in
-        // radians; both are the f64 nearest π/3 and |ψ| ≥ 60° is refused everywhere.
+        // At the limit exactly: π/3 as Python writes it (math.pi / 3), its negative, and
+        // π/3 to many digits (read correctly rounded: the double above); |ψ| ≥ 60° is
+        // refused everywhere.
         for text in [
             br#"{"run": "ab", "angle": 1.0471975511965976}"#.as_slice(),
             br#"{"run": "ab", "angle": -1.0471975511965976}"#,

@@ -137,14 +137,12 @@ fn replaced(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Create (or truncate) a file of the run for writing, never through a symbolic link:
-/// a link at `path` is an error naming it.
+/// Create (or truncate) a file of the run for writing and reading back (a rewind hashes
+/// what it keeps), never through a symbolic link: a link at `path` is an error naming it.
 pub fn create_file(path: &Path) -> anyhow::Result<File> {
-    open_no_follow(
-        OpenOptions::new().write(true).create(true).truncate(true),
-        path,
-    )
-    .with_context(|| format!("creating {}", path.display()))
+    let mut options = OpenOptions::new();
+    options.read(true).write(true).create(true).truncate(true);
+    open_no_follow(&mut options, path).with_context(|| format!("creating {}", path.display()))
 }
 
 /// Open an existing file of the run to read and write it, never through a symbolic link.

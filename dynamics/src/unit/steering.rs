@@ -163,8 +163,11 @@ impl Steering {
     }
 }
 
-/// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate).
-pub const MAX_STEER: f64 = std::f64::consts::FRAC_PI_3;
+/// |ψ| must stay below 60° (docs/model.md check list; tan ψ stays moderate). π/3 lies
+/// between two doubles: `FRAC_PI_3` is the upper, and what most programs compute for 60°
+/// (`math.pi / 3`, `60.0.to_radians()`) the lower. The limit is the lower, so that every
+/// written form of 60° is at it and refused.
+pub const MAX_STEER: f64 = 1.047_197_551_196_597_6;
 
 /// |θ| must stay below 45° (docs/model.md §2): beyond the 42° a tractor of the class
 /// articulates, and far from where N2a's denominator l_f + l_r cos θ would vanish.

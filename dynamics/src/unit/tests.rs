@@ -255,3 +255,27 @@ fn articulated_velocities_are_derivatives_of_positions() {
     let expect = front.omega.cross_matrix() * front.rotation;
     assert!((rd_f - expect).norm() < 1e-12, "front rotation rate");
 }
+
+/// 60° in every written form is at the steering limit (issue #26 item 11): Rust's
+/// FRAC_PI_3 and `60.0.to_radians()` / Python's `math.pi / 3` are two doubles a unit in
+/// the last place apart, and the limit is the lower, so neither passes.
+#[test]
+fn every_form_of_sixty_degrees_is_at_the_limit() {
+    use super::steering::MAX_STEER;
+    let forms = [
+        std::f64::consts::FRAC_PI_3,
+        60f64.to_radians(),
+        std::f64::consts::PI / 3.0,
+        "1.0471975511965976".parse::<f64>().unwrap(),
+    ];
+    for psi in forms {
+        assert!(psi >= MAX_STEER, "{psi:e} passes the limit {MAX_STEER:e}");
+        let law = Steering::Constant { angle: psi };
+        assert!(SteerInput::Psi.validate(&law).is_err(), "{psi:e}");
+    }
+    let below = f64::from_bits(MAX_STEER.to_bits() - 1);
+    assert!(SteerInput::Psi
+        .validate(&Steering::Constant { angle: below })
+        .is_ok());
+    assert!((MAX_STEER - std::f64::consts::FRAC_PI_3).abs() <= f64::EPSILON);
+}

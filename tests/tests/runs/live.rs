@@ -139,7 +139,7 @@ fn bad_live_input_is_dropped_and_silence_falls_back_to_the_safe_value() {
         format!(r#"{{"run": "{id}", "angle": NaN}}"#).into_bytes(),
         net::live::encode_input(&id, 1.2),
         net::live::encode_input("0000000000000000", 0.1),
-        net::live::encode_input(&id, std::f64::consts::FRAC_PI_3),
+        net::live::encode_input(&id, std::f64::consts::PI / 3.0),
         format!(r#"{{"run": "{id}", "angle": "NaN"}}"#).into_bytes(),
         format!(r#"{{"run": "{id}", "angle": -Infinity}}"#).into_bytes(),
         huge.into_bytes(),

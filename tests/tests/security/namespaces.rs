@@ -160,7 +160,7 @@ fn secure_local_run_matches_the_reference() {
 fn an_open_no_spawn_run_warns_and_a_secure_one_does_not() {
     let (dir, certs, scenario) = secure_case("warning");
     for (secure, listen) in [(false, "tcp/127.0.0.1:0"), (true, "tls/127.0.0.1:0")] {
-        let mut c = coordinator_cmd(&scenario, &dir.join("run"));
+        let mut c = coordinator_cmd(&scenario, &dir.join(format!("run-{secure}")));
         c.args(["--no-spawn", "--node-timeout", "0.5", "--listen", listen]);
         if secure {
             c.arg("--secure").arg(certs.join("coordinator"));
