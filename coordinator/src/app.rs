@@ -179,7 +179,7 @@ fn execute(
         cfg.restart_nodes == 0 || cfg.distributed.spawn,
         "--restart-nodes needs nodes started by the coordinator (not --no-spawn)"
     );
-    let (net_opts, private) = spawned_net(&cfg.distributed)?;
+    let (net_opts, private) = spawned_net(&cfg.distributed, scenario.units.len())?;
     let session = net::open(&net_opts)?;
     if !cfg.distributed.spawn && !cfg.quiet {
         println!(
@@ -213,6 +213,7 @@ fn execute(
 /// private folder (kept while the run goes) unless told otherwise.
 fn spawned_net(
     opts: &lockstep::Options,
+    units: usize,
 ) -> anyhow::Result<(NetOptions, Option<launch::PrivateDir>)> {
     let mut net_opts = opts.net.clone();
     if !(opts.spawn && net_opts.listen.is_empty() && net_opts.config_file.is_none()) {
@@ -223,7 +224,10 @@ fn spawned_net(
     net_opts
         .lease
         .get_or_insert(std::time::Duration::from_millis(net::LOCAL_LEASE_MS));
-    // The coordinator configures every node of a spawned run: they all agree.
-    net_opts.lowlatency.get_or_insert(true);
+    // The coordinator configures every node of a spawned run: they all agree. The
+    // low-latency transport only for trains it carries (lockstep::LOWLATENCY_MAX_UNITS).
+    net_opts
+        .lowlatency
+        .get_or_insert(units <= lockstep::LOWLATENCY_MAX_UNITS);
     Ok((net_opts, Some(dir)))
 }

@@ -114,6 +114,14 @@ pub struct Lockstep {
     steer: Option<f64>,
 }
 
+/// The most units a run on zenoh's low-latency transport may have. That transport sends
+/// from its receive path while holding the link's lock; with a peer per unit in a full
+/// mesh, the declarations of a long train's start can fill two peers' socket buffers
+/// towards each other and block both for good (measured here: 10 units start 3 of 3
+/// times, 12 units 1 of 2, 16 and 21 units never). Longer trains use the ordinary
+/// transport (the default then), whose queues do not block a receive.
+pub const LOWLATENCY_MAX_UNITS: usize = 8;
+
 /// Where spawned nodes log, and the transport settings they are started with.
 fn children(opts: &Options) -> Children {
     let mut children = Children::default();
@@ -299,6 +307,11 @@ impl Lockstep {
         session: Option<Session>,
         saved: Option<&[MemberState]>,
     ) -> anyhow::Result<Lockstep> {
+        let units = scenario.units.len();
+        anyhow::ensure!(
+            opts.net.lowlatency != Some(true) || units <= LOWLATENCY_MAX_UNITS,
+            "--lowlatency true carries at most {LOWLATENCY_MAX_UNITS} units, and this train has {units}: zenoh's low-latency transport sends from its receive path under the link's lock, so in a mesh of more peers two of them can block sending to each other for good (docs/protocol.md); give --lowlatency false"
+        );
         let session = match session {
             Some(s) => s,
             None => net::open(&opts.net)?,

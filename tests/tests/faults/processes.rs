@@ -285,6 +285,66 @@ fn nodes_die_with_a_killed_coordinator() {
     }
 }
 
+/// Issue #26 item 4: zenoh's low-latency transport can block for good in the mesh of a
+/// long train, so a spawned run of 9 units or more does not use it by default and refuses
+/// it when asked, at once and by name; 21 units without it start and run.
+#[test]
+fn long_trains_run_without_the_low_latency_transport() {
+    let dir = scratch("long-train");
+    let base = text(&shortened("harmonic-steer", 0.2, &dir));
+    let mut long = base.replacen(
+        "tool_height = 0.0 }\n",
+        "tool_height = 0.0 }\nrear_hitch_behind_axle = 1.0\nrear_hitch_height = 0.6\n",
+        1,
+    );
+    for k in 2..20 {
+        long.push_str(&format!(
+            "\n[[unit]]\nname = \"seeder{k}\"\npreset = \"jd-1840\"\n"
+        ));
+        if k < 19 {
+            long.push_str("rear_hitch_behind_axle = 1.0\nrear_hitch_height = 0.6\n");
+        }
+    }
+    let path = dir.join("long.toml");
+    std::fs::write(&path, long).unwrap();
+    let began = std::time::Instant::now();
+    let out = coordinator_cmd(&path, &dir.join("asked"))
+        .args([
+            "--max-units",
+            "21",
+            "--lowlatency",
+            "true",
+            "--rerun",
+            "off",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("at most 8 units") && err.contains("21"),
+        "{err}"
+    );
+    assert!(
+        began.elapsed() < Duration::from_secs(10),
+        "{:?}",
+        began.elapsed()
+    );
+    let out = coordinator_cmd(&path, &dir.join("run"))
+        .args(["--max-units", "21", "--rerun", "off"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows = text(&dir.join("run").join("timeseries.csv"))
+        .lines()
+        .count();
+    assert!(rows > 1, "{rows} lines");
+}
+
 #[test]
 fn binaries_answer_help_and_reject_bad_arguments() {
     let bin = binaries();
