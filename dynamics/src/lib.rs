@@ -11,6 +11,7 @@
 //! - `chain/`: Kane's equations of one unit as the three passes of the chain
 //!   elimination ([`Link`]), a unit being integrated ([`Member`]), the choreography
 //!   of the passes between neighbours ([`Exchange`]) and the whole train ([`Train`]).
+//! - `ground/`: the ground surface (flat, plane, grid, rough) and the wheel contact.
 //! - `solve/`: RK4 and Dormand–Prince 5(4), the schedule, the initial state.
 //! - [`presets`]: the default machines and the reference trains built from them.
 //! - [`exact`]: serde forms that restore `f64` state bit for bit (checkpoints).
@@ -22,6 +23,7 @@ mod chain;
 mod error;
 pub mod exact;
 mod forces;
+mod ground;
 mod krylov;
 pub mod presets;
 mod sample;
@@ -42,6 +44,12 @@ pub use unit::{
 // A unit's state vector and what crosses its hitches.
 pub use solve::Layout;
 pub use unit::{HitchLoad, HitchMotion};
+// The ground and gravity the train runs in.
+pub use ground::{
+    parse_asc, Contact, Grid, GridData, Ground, GroundError, IsoClass, Plane, PlaneSpec, Rough,
+    RoughSpec, World, BAND_LOW, BAND_RATIO, CONTACT_EVALUATIONS, HARMONICS, MAX_GRID_SAMPLES,
+    MAX_SLOPE_DEG, N0,
+};
 // Force laws and their powers.
 pub use forces::{ForceSwitches, GRAVITY};
 pub use forces::{PowerChannel, Powers};

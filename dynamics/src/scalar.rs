@@ -17,6 +17,13 @@ pub trait Scalar: RealField + Copy {
     fn c(x: f64) -> Self {
         Self::from_subset(&x)
     }
+
+    /// The real part (the value itself for `f64`): where a cell of a height grid is
+    /// chosen, a decision that carries no derivative.
+    #[inline]
+    fn re(&self) -> f64 {
+        nalgebra::convert_ref_unchecked::<Self, f64>(self)
+    }
 }
 
 impl<T: RealField + Copy> Scalar for T {}

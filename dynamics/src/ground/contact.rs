@@ -1,0 +1,127 @@
+//! Where a wheel meets the ground (docs/model.md §11): the foot of the normal from the
+//! wheel centre C, its distance d (the rolling radius, the tyre's deflection r0 − d) and
+//! the unit normal there.
+//!
+//! On a plane d = n·C exactly. On a curved surface the foot is found by
+//! [`CONTACT_EVALUATIONS`] evaluations of the surface: start below C, take the foot of
+//! the perpendicular from C on the tangent plane there, and repeat from that foot's plan
+//! point. Each step shrinks the foot's error by the factor κ d (κ the surface's
+//! curvature), and d's error is about ½ κ s² for a foot off by s (the bound is in
+//! docs/model.md §11). The tyre force acts along ∇_C d, exact by dual numbers: it is then
+//! the gradient of the spring energy ½ c (r0 − d)², so energy is conserved with any
+//! surface, and it is the normal at the foot to the same order (the gradient of the
+//! distance to a surface is the normal at the foot).
+
+use super::{Ground, GroundError};
+use crate::scalar::Scalar;
+use nalgebra::Vector3;
+use num_dual::{Derivative, DualSVec64};
+
+/// Surface evaluations per contact on a curved surface (one on a plane, none on flat).
+pub const CONTACT_EVALUATIONS: usize = 2;
+
+/// A contact in the scalar of the kinematics.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Foot<T> {
+    /// Distance from the centre to the ground along the normal [m].
+    pub distance: T,
+    /// Unit normal of the ground at the contact.
+    pub normal: Vector3<T>,
+}
+
+/// A wheel's contact, f64, with the direction the tyre force takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// Distance d from the wheel centre to the ground along the normal [m].
+    pub distance: f64,
+    /// The contact point on the ground.
+    pub point: Vector3<f64>,
+    /// Unit normal of the ground at the contact.
+    pub normal: Vector3<f64>,
+    /// ∇_C d: the direction of the tyre force and of the deflection rate ḋ = ∇d·v
+    /// (the normal on a plane; the normal to the contact's accuracy elsewhere).
+    pub direction: Vector3<f64>,
+}
+
+/// Unit normal (−H_X, −H_Y, 1)/√(1 + H_X² + H_Y²) from a surface's [H, H_X, H_Y].
+#[inline]
+pub(crate) fn normal_of<T: Scalar>(s: &[T; 3]) -> Vector3<T> {
+    let k = T::one() / (T::one() + s[1] * s[1] + s[2] * s[2]).sqrt();
+    Vector3::new(-s[1] * k, -s[2] * k, k)
+}
+
+/// The foot iteration; `visit(x, y)` sees every plan point where the surface is
+/// evaluated (to check that the ground covers it).
+#[inline]
+pub(crate) fn foot_visiting<T: Scalar>(
+    ground: &Ground,
+    c: &Vector3<T>,
+    mut visit: impl FnMut(f64, f64) -> Result<(), GroundError>,
+) -> Result<Foot<T>, GroundError> {
+    match ground {
+        Ground::Flat => Ok(Foot {
+            distance: c.z,
+            normal: Vector3::z(),
+        }),
+        Ground::Plane {
+            plane,
+            roughness: None,
+        } => Ok(Foot {
+            distance: plane.distance(c),
+            normal: plane.normal().map(T::c),
+        }),
+        _ => {
+            let (mut x, mut y) = (c.x, c.y);
+            let mut out = None;
+            for k in 0..CONTACT_EVALUATIONS {
+                visit(x.re(), y.re())?;
+                let s = ground.surface(x, y);
+                let n = normal_of(&s);
+                let d = n.x * (c.x - x) + n.y * (c.y - y) + n.z * (c.z - s[0]);
+                if k + 1 < CONTACT_EVALUATIONS {
+                    x = c.x - n.x * d;
+                    y = c.y - n.y * d;
+                }
+                out = Some(Foot {
+                    distance: d,
+                    normal: n,
+                });
+            }
+            Ok(out.expect("at least one evaluation"))
+        }
+    }
+}
+
+/// The foot, the caller having checked that the ground covers the points.
+#[inline]
+pub(crate) fn foot<T: Scalar>(ground: &Ground, c: &Vector3<T>) -> Foot<T> {
+    foot_visiting(ground, c, |_, _| Ok(())).expect("an unchecked foot cannot fail")
+}
+
+/// The contact of a wheel centred at `c`: checked (every evaluated point covered), with
+/// the tyre force's direction ∇_C d by dual numbers.
+pub(crate) fn contact(ground: &Ground, c: &Vector3<f64>) -> Result<Contact, GroundError> {
+    let f = foot_visiting(ground, c, |x, y| ground.covers(x, y))?;
+    let direction = match ground {
+        Ground::Flat => Vector3::z(),
+        Ground::Plane {
+            roughness: None, ..
+        } => f.normal,
+        _ => {
+            type D3 = DualSVec64<3>;
+            let cd: Vector3<D3> = Vector3::from_fn(|i, _| {
+                let mut e = nalgebra::SVector::<f64, 3>::zeros();
+                e[i] = 1.0;
+                D3::new(c[i], Derivative::some(e))
+            });
+            let d = foot(ground, &cd).distance;
+            d.eps.0.unwrap_or_default()
+        }
+    };
+    Ok(Contact {
+        distance: f.distance,
+        point: c - f.normal * f.distance,
+        normal: f.normal,
+        direction,
+    })
+}
