@@ -49,6 +49,19 @@ pub enum DynamicsError {
          diverged: try a smaller step)"
     )]
     Grounded { t: f64, wheel: String, height: f64 },
+    /// A wheel whose contact the ground cannot give (off a grid, or by NODATA).
+    #[error("wheel {wheel} (centre at X = {x} m, Y = {y} m, Z = {z} m) at t = {t} s: {reason}")]
+    OffGround {
+        t: f64,
+        wheel: String,
+        x: f64,
+        y: f64,
+        z: f64,
+        reason: String,
+    },
+    /// A ground that cannot be built or a start it does not cover.
+    #[error("{0}")]
+    Ground(#[from] crate::ground::GroundError),
     /// A tyre compressed to or past its free radius in the start pose.
     #[error(
         "in the start pose the tyre of wheel {name} is compressed by {deflection:.3} m, not \

@@ -60,9 +60,9 @@ pub use chain::{
 };
 // Integration, schedule and start.
 pub use solve::{
-    start_states, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast, Method, Planner,
-    PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance, MAX_SPEED, MIN_STEP,
-    MIN_TOLERANCE,
+    start_states, start_states_in, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast,
+    Method, Planner, PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance,
+    MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};

@@ -19,6 +19,7 @@
 use crate::error::DynamicsError;
 use crate::forces::{self, Applied, Context, ForceSwitches};
 use crate::forces::{PowerChannel, Powers};
+use crate::ground::{self, Contact, World};
 use crate::krylov;
 use crate::sample::{UnitSample, WheelSample};
 use crate::scalar::{gemm, gemm_tn};
@@ -40,6 +41,7 @@ type Square = SMatrix<f64, DIRECTIONS, DIRECTIONS>;
 pub struct Link {
     unit: UnitModel,
     forces: ForceSwitches,
+    world: World,
     layout: Layout,
     ev: Evaluation,
 }
@@ -63,6 +65,8 @@ struct Evaluation {
     qdot: Vec<f64>,
     /// Applied forces Φ per channel, tyre loads, drive and powers.
     applied: Applied,
+    /// Each wheel's contact with the ground (empty on flat ground).
+    contacts: Vec<Contact>,
     /// After the backward pass: u̇ = x_f − x_c a_D (padded to DIRECTIONS) and the front load.
     x_f: Dirs,
     x_c: SMatrix<f64, DIRECTIONS, 3>,
@@ -75,7 +79,13 @@ struct Evaluation {
 }
 
 impl Link {
+    /// A unit on flat ground under vertical gravity.
     pub fn new(unit: UnitModel, forces: ForceSwitches) -> Self {
+        Self::in_world(unit, forces, World::default())
+    }
+
+    /// A unit in `world`: on its ground, under its gravity.
+    pub fn in_world(unit: UnitModel, forces: ForceSwitches, world: World) -> Self {
         let layout = Layout::of(&unit);
         let nch = layout.channels;
         let nw = unit.chassis().wheels.len();
@@ -92,6 +102,7 @@ impl Link {
             e: Jac::zeros(),
             qdot: vec![0.0; unit.coords()],
             applied: Applied::new(nch, nw),
+            contacts: Vec::with_capacity(if world.ground.is_flat() { 0 } else { nw }),
             x_f: Dirs::zeros(),
             x_c: SMatrix::zeros(),
             front_load: None,
@@ -102,9 +113,20 @@ impl Link {
         Self {
             unit,
             forces,
+            world,
             layout,
             ev,
         }
+    }
+
+    /// The ground and gravity this unit runs in.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Moves the unit into `world` (before its first evaluation).
+    pub(crate) fn set_world(&mut self, world: World) {
+        *self = Self::in_world(self.unit.clone(), self.forces, world);
     }
 
     pub fn unit(&self) -> &UnitModel {
@@ -164,19 +186,37 @@ impl Link {
                 ev.w[d_front + i] = f.velocity[i];
             }
         }
+        let ground = &self.world.ground;
         let motion = self.unit.motion(&MotionInput {
             t,
             q,
             u,
             front: front.copied(),
+            ground,
         });
-        // The rolling rate v / Z and the drive's lever need every wheel centre above ground.
+        // Off flat ground: every wheel's contact, where the ground covers it.
+        ev.contacts.clear();
+        if !ground.is_flat() {
+            for (w, wm) in self.unit.chassis().wheels.iter().zip(&motion.wheels) {
+                let c = &wm.centre;
+                let k = ground::contact(ground, c).map_err(|e| DynamicsError::OffGround {
+                    t,
+                    wheel: w.name.clone(),
+                    x: c.x,
+                    y: c.y,
+                    z: c.z,
+                    reason: e.to_string(),
+                })?;
+                ev.contacts.push(k);
+            }
+        }
+        // The rolling rate v / d and the drive's lever need every wheel centre above ground.
         let mut wheels = self.unit.chassis().wheels.iter().zip(&motion.wheels);
-        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.centre.z)) {
+        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.clearance)) {
             return Err(DynamicsError::Grounded {
                 t,
                 wheel: w.name.clone(),
-                height: wm.centre.z,
+                height: wm.clearance,
             });
         }
         ev.qdot.copy_from_slice(&motion.qdot);
@@ -210,6 +250,7 @@ impl Link {
             q: qd,
             u: ud,
             front: front_d,
+            ground,
         });
         let eps = |x: &Dual| x.eps.0.unwrap_or_else(Dirs::zeros);
         let rows = |v: &Vector3<Dual>| {
@@ -249,6 +290,8 @@ impl Link {
             speed: y[self.layout.u().start],
             integral: self.layout.governor().map(|g| y[g]),
             switches: &self.forces,
+            world: &self.world,
+            contacts: &self.ev.contacts,
         };
         forces::apply(&cx, &mut self.ev.applied);
     }
@@ -379,12 +422,19 @@ impl Link {
         let angles = self.unit.angles(&y[l.q()]);
         let (roll, pitch) = krylov::roll_pitch(&m.rotation);
         let kinetic = 0.5 * ev.v.iter().zip(&ev.p).map(|(v, p)| v.dot(p)).sum::<f64>();
-        let potential = channels::potential(&self.unit, m, self.forces.g());
+        let potential = match &self.world.gravity {
+            None => channels::potential(&self.unit, m, self.forces.g()),
+            Some(g) => channels::potential_along(
+                &self.unit,
+                m,
+                &(g * f64::from(u8::from(self.forces.gravity))),
+            ),
+        };
         let spring: f64 = chassis
             .wheels
             .iter()
             .zip(&m.wheels)
-            .map(|(w, wm)| w.spring_energy(wm.centre.z))
+            .map(|(w, wm)| w.spring_energy(wm.clearance))
             .sum();
         UnitSample {
             t: ev.t,

@@ -7,6 +7,7 @@
 use super::link::Link;
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
+use crate::ground::World;
 use crate::sample::UnitSample;
 use crate::solve::{ErrorSum, Method, SubSteps, Tableau, Tolerance, UnitIntegrator};
 use crate::unit::{HitchLoad, HitchMotion, UnitModel};
@@ -98,6 +99,14 @@ impl Member {
             rate_obs: Vec::new(),
             live: None,
         })
+    }
+
+    /// This member in `world` (ground and gravity; flat and vertical by default). Given
+    /// before the first step, as the start states were computed in the same world.
+    pub fn in_world(mut self, world: World) -> Self {
+        self.link.set_world(world);
+        self.at_committed = false;
+        self
     }
 
     /// In macro coupling: integrate alone over each macro step with these sub-steps.

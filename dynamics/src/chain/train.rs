@@ -106,6 +106,23 @@ impl Train {
         Ok(Self::of(members, method))
     }
 
+    /// This train in `world` (ground and gravity; flat and vertical by default), given
+    /// before the first step: its start states come from [`crate::start_states_in`] with
+    /// the same world.
+    pub fn in_world(mut self, world: crate::ground::World) -> Self {
+        self.members = self
+            .members
+            .into_iter()
+            .map(|m| m.in_world(world.clone()))
+            .collect();
+        self
+    }
+
+    /// The ground and gravity the train runs in.
+    pub fn world(&self) -> &crate::ground::World {
+        self.members[0].link().world()
+    }
+
     fn of(members: Vec<Member>, method: Method) -> Self {
         Self {
             exchanges: Vec::with_capacity(members.len()),

@@ -46,7 +46,7 @@ impl ForceLaw for DriveTorque {
                 .filter(|&i| chassis.wheels[i].driven)
                 .collect();
             let radius =
-                driven.iter().map(|&i| m.wheels[i].centre.z).sum::<f64>() / driven.len() as f64;
+                driven.iter().map(|&i| m.wheels[i].clearance).sum::<f64>() / driven.len() as f64;
             let speed = cx.speed;
             let error = drive.set_speed - speed;
             if cx.switches.drive {
@@ -59,7 +59,7 @@ impl ForceLaw for DriveTorque {
                     error
                 };
                 for &i in &driven {
-                    out.torques[i] = force * m.wheels[i].centre.z / driven.len() as f64;
+                    out.torques[i] = force * m.wheels[i].clearance / driven.len() as f64;
                 }
             }
         }

@@ -1,4 +1,5 @@
-//! Gravity on each body's CM: Φ_C = (0, 0, −m g) (docs/model.md §4).
+//! Gravity on each body's CM: Φ_C = (0, 0, −m g) (docs/model.md §4), or m g⃗ for a world
+//! whose gravity is another vector (docs/model.md §11).
 
 use super::{Applied, Context, ForceLaw};
 
@@ -8,6 +9,16 @@ pub(crate) struct Gravity;
 impl ForceLaw for Gravity {
     fn apply(&self, cx: &Context, out: &mut Applied) {
         use crate::unit::Unit;
+        if let Some(g) = cx.world.gravity {
+            let g = if cx.switches.gravity { g } else { g * 0.0 };
+            out.phi[0] = g * cx.unit.chassis().mass;
+            if let Some(body) = cx.unit.hinged() {
+                let wheels = cx.unit.chassis().wheels.len();
+                let c = crate::unit::channels::hinged_cm(wheels, cx.unit.draft().is_some());
+                out.phi[c] = g * body.mass;
+            }
+            return;
+        }
         // Applied even when switched off (g = 0), as −m · 0: the same Φ bit for bit.
         out.phi[0].z = -cx.unit.chassis().mass * cx.switches.g();
         // A hinged half-frame's weight at its own CM.

@@ -12,6 +12,7 @@ mod power;
 mod resistance;
 mod tyre;
 
+use crate::ground::{Contact, World};
 use crate::unit::{Motion, Unit, UnitModel, Wheel, WheelMotion};
 use nalgebra::Vector3;
 pub use power::{PowerChannel, Powers};
@@ -72,6 +73,11 @@ pub(crate) struct Context<'a> {
     pub speed: f64,
     pub integral: Option<f64>,
     pub switches: &'a ForceSwitches,
+    /// The ground and gravity.
+    pub world: &'a World,
+    /// Each wheel's contact with the ground, in wheel order; empty on flat ground (whose
+    /// laws keep their flat expressions).
+    pub contacts: &'a [Contact],
 }
 
 impl Context<'_> {

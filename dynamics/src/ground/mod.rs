@@ -25,7 +25,7 @@ mod rough;
 mod world;
 
 pub use asc::parse_asc;
-pub(crate) use contact::contact;
+pub(crate) use contact::{contact, foot};
 pub use contact::{Contact, CONTACT_EVALUATIONS};
 pub use error::GroundError;
 pub use grid::{Grid, GridData, MAX_GRID_SAMPLES};

@@ -6,10 +6,16 @@
 //! max(0, r0 − Z)² over the heave, roll and pitch coordinates (tractor Z, α, β; each
 //! trailer α, β) with the plan position and headings held, found by Newton's method
 //! with exact gradient and Hessian from hyper-dual numbers.
+//!
+//! Off flat ground (or under gravity along another direction) the train is first set on
+//! the ground along its normal (`statics.rs`), and the equilibrium is completed there to
+//! Kane's static conditions: the reactions act along the constraints, not along the
+//! held coordinates (docs/model.md §11).
 
 use super::layout::Layout;
 use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
+use crate::ground::{Ground, World};
 use crate::krylov;
 use crate::scalar::Scalar;
 use crate::unit::{
@@ -54,18 +60,40 @@ pub fn start_states(
     start: &Start,
     forces: &ForceSwitches,
 ) -> Result<Vec<Vec<f64>>, DynamicsError> {
-    let mut q = undeformed_coords(units, start);
-    if start.equilibrium {
-        q = static_equilibrium(units, q, forces)?;
+    start_states_in(units, start, forces, &World::default())
+}
+
+/// [`start_states`] in `world`: the train set on its ground at the start pose, in the
+/// static equilibrium there if asked, and B moving along the ground's tangent plane.
+/// Refuses a start the ground does not cover (off a grid, by NODATA).
+pub fn start_states_in(
+    units: &[UnitModel],
+    start: &Start,
+    forces: &ForceSwitches,
+    world: &World,
+) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    if world.is_default() {
+        let mut q = undeformed_coords(units, start);
+        if start.equilibrium {
+            q = static_equilibrium(units, q, forces, world)?;
+        }
+        check_pose(units, &q, world)?;
+        return initial_states(units, q, start, forces, world);
     }
-    check_pose(units, &q)?;
-    initial_states(units, q, start, forces)
+    let mut q = super::statics::on_ground(units, start, world)?;
+    if start.equilibrium {
+        q = static_equilibrium(units, q, forces, world)?;
+        q = super::statics::kane_equilibrium(units, q, forces, world)?;
+    }
+    check_pose(units, &q, world)?;
+    initial_states(units, q, start, forces, world)
 }
 
 /// Each unit's motion at rest at coordinates q, front to back, handed to `each`.
-fn at_rest<T: Scalar>(
+pub(super) fn at_rest<T: Scalar>(
     units: &[UnitModel],
     q: &[Vec<T>],
+    ground: &Ground,
     mut each: impl FnMut(&UnitModel, &Motion<T>),
 ) {
     let mut front: Option<HitchMotion<T>> = None;
@@ -79,38 +107,66 @@ fn at_rest<T: Scalar>(
                 position: f.position,
                 velocity: Vector3::zeros(),
             }),
+            ground,
         });
         each(unit, &m);
         front = m.rear_hitch;
     }
 }
 
-/// Potential energy of the train at coordinates q (generic for exact derivatives).
-fn potential<T: Scalar>(units: &[UnitModel], q: &[Vec<T>], g: f64) -> T {
+/// Potential energy of the train at coordinates q (generic for exact derivatives), with
+/// gravity g along −Z or the world's gravity vector, and the tyres' deflections along the
+/// ground's normal (their centres' heights on flat ground).
+pub(super) fn potential<T: Scalar>(
+    units: &[UnitModel],
+    q: &[Vec<T>],
+    forces: &ForceSwitches,
+    world: &World,
+) -> T {
     let mut total = T::zero();
-    at_rest(units, q, |unit, m| {
-        total += channels::potential(unit, m, g);
+    let along = world
+        .gravity
+        .map(|g| g * f64::from(u8::from(forces.gravity)));
+    at_rest(units, q, &world.ground, |unit, m| {
+        total += match &along {
+            None => channels::potential(unit, m, forces.g()),
+            Some(g) => channels::potential_along(unit, m, g),
+        };
         for (w, wm) in unit.chassis().wheels.iter().zip(&m.wheels) {
-            total += w.spring_energy(wm.centre.z);
+            total += w.spring_energy(wm.clearance);
         }
     });
     total
 }
 
 /// Checks that every wheel centre of the start pose is above the ground (no tyre
-/// compressed to its radius).
-fn check_pose(units: &[UnitModel], q: &[Vec<f64>]) -> Result<(), DynamicsError> {
+/// compressed to its radius) and that the ground covers every wheel's contact.
+fn check_pose(units: &[UnitModel], q: &[Vec<f64>], world: &World) -> Result<(), DynamicsError> {
     let mut found = None;
     let mut index = 0;
-    at_rest(units, q, |unit, m| {
+    let ground = &world.ground;
+    at_rest(units, q, ground, |unit, m| {
         let wheels = &unit.chassis().wheels;
         for (j, (w, wm)) in wheels.iter().zip(&m.wheels).enumerate() {
-            if found.is_none() && !Wheel::centre_above_ground(wm.centre.z) {
+            if let (None, false) = (&found, ground.is_flat()) {
+                if let Err(e) = ground.contact(&wm.centre) {
+                    let c = &wm.centre;
+                    found = Some(DynamicsError::OffGround {
+                        t: 0.0,
+                        wheel: w.name.clone(),
+                        x: c.x,
+                        y: c.y,
+                        z: c.z,
+                        reason: format!("the start pose is not on the ground: {e}"),
+                    });
+                }
+            }
+            if found.is_none() && !Wheel::centre_above_ground(wm.clearance) {
                 found = Some(DynamicsError::Compressed {
                     unit: index,
                     wheel: j,
                     name: w.name.clone(),
-                    deflection: w.radius - wm.centre.z,
+                    deflection: w.radius - wm.clearance,
                     radius: w.radius,
                 });
             }
@@ -126,8 +182,8 @@ fn static_equilibrium(
     units: &[UnitModel],
     guess: Vec<Vec<f64>>,
     forces: &ForceSwitches,
+    world: &World,
 ) -> Result<Vec<Vec<f64>>, DynamicsError> {
-    let g = forces.g();
     let free: Vec<(usize, usize)> = units
         .iter()
         .enumerate()
@@ -150,7 +206,7 @@ fn static_equilibrium(
                     .collect()
             })
             .collect();
-        potential(units, &qd, g)
+        potential(units, &qd, forces, world)
     };
     let weight: f64 = units.iter().map(|u| u.mass()).sum::<f64>() * GRAVITY;
     let mut lambda = 0.0;
@@ -218,7 +274,7 @@ fn static_equilibrium(
     ))
 }
 
-fn check(units: &[UnitModel], q: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, DynamicsError> {
+pub(super) fn check(units: &[UnitModel], q: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, DynamicsError> {
     for (unit, qi) in units.iter().zip(&q) {
         if !krylov::is_regular(&unit.angles(qi)) || qi.iter().any(|x| !x.is_finite()) {
             return Err(DynamicsError::Equilibrium(
@@ -236,12 +292,17 @@ fn initial_states(
     coords: Vec<Vec<f64>>,
     start: &Start,
     forces: &ForceSwitches,
+    world: &World,
 ) -> Result<Vec<Vec<f64>>, DynamicsError> {
     let mut states = Vec::with_capacity(units.len());
     for (unit, q) in units.iter().zip(coords) {
         let l = Layout::of(unit);
         let mut y = vec![0.0; l.len()];
-        unit.start_speeds(&q, start.speed, &mut y[l.u()]);
+        if world.ground.is_flat() {
+            unit.start_speeds(&q, start.speed, &mut y[l.u()]);
+        } else {
+            super::statics::start_speeds(unit, &q, start.speed, &world.ground, &mut y[l.u()])?;
+        }
         y[l.q()].copy_from_slice(&q);
         states.push(y);
     }

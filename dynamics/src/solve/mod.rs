@@ -6,8 +6,9 @@ mod equilibrium;
 mod integrator;
 mod layout;
 mod schedule;
+mod statics;
 
-pub use equilibrium::{start_states, Start, MAX_SPEED};
+pub use equilibrium::{start_states, start_states_in, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, Dense, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;

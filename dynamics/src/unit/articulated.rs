@@ -231,6 +231,7 @@ impl Unit for Articulated {
             omega: scalar::mul(&rotation, &Vector3::new(w_x, w_y, w_z + theta_dot)),
         };
         let mut motion = assemble_placed(
+            inp.ground,
             &self.chassis,
             ChassisMotion {
                 rotation,

@@ -82,6 +82,17 @@ pub(crate) fn for_each<T: Scalar>(
     }
 }
 
+/// Gravitational potential energy of the unit's bodies, −Σ m g⃗ · C [J], for a world
+/// whose gravity is the vector g⃗ (docs/model.md §11).
+pub(crate) fn potential_along<T: Scalar>(unit: &UnitModel, m: &Motion<T>, g: &Vector3<f64>) -> T {
+    let g = g.map(T::c);
+    let own = -g.dot(&m.cm) * T::c(unit.chassis().mass);
+    match (unit.hinged(), &m.hinged) {
+        (Some(body), Some(bm)) => own - g.dot(&bm.cm) * T::c(body.mass),
+        _ => own,
+    }
+}
+
 /// Gravitational potential energy of the unit's bodies, Σ m g Z_C [J].
 pub(crate) fn potential<T: Scalar>(unit: &UnitModel, m: &Motion<T>, g: f64) -> T {
     let own = T::c(unit.chassis().mass * g) * m.cm.z;

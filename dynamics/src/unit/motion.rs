@@ -7,6 +7,7 @@
 use super::chassis::Chassis;
 use super::hitch::HitchMotion;
 use super::wheel::Wheel;
+use crate::ground::{self, Ground};
 use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,6 +21,8 @@ pub struct MotionInput<'a, T> {
     pub u: &'a [T],
     /// Position and velocity of the front hitch (world); `None` for the tractor.
     pub front: Option<HitchMotion<T>>,
+    /// The ground the wheels roll on.
+    pub ground: &'a Ground,
 }
 
 /// Motion of one wheel, world frame.
@@ -33,7 +36,10 @@ pub struct WheelMotion<T> {
     pub axle: Vector3<T>,
     /// Angular velocity of the spinning wheel.
     pub omega: Vector3<T>,
-    /// Rolling rate (v_centre · h) / Z_centre [rad/s] (eq. 15): the reported wheel speed.
+    /// Distance d of the centre from the ground along the normal (Z_centre on flat
+    /// ground): the dynamic rolling radius [m].
+    pub clearance: T,
+    /// Rolling rate (v_centre · h) / d [rad/s] (eq. 15): the reported wheel speed.
     pub rolling: T,
     /// Spin rate relative to the chassis about the axle [rad/s].
     pub spin: T,
@@ -44,7 +50,8 @@ pub struct WheelMotion<T> {
 pub struct ToolMotion<T> {
     pub position: Vector3<T>,
     pub velocity: Vector3<T>,
-    /// Horizontal unit vector along the unit's heading.
+    /// Unit vector along the unit's heading in the ground's tangent plane (horizontal
+    /// on flat ground).
     pub heading: Vector3<T>,
 }
 
@@ -99,18 +106,20 @@ pub(crate) struct ChassisMotion<T> {
 /// `steer(i)` is wheel i's steer angle and rate, `None` for a wheel heading along body x
 /// (angle and rate zero): the world heading and axle of those are computed once.
 pub(crate) fn assemble<T: Scalar>(
+    ground: &Ground,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
-    assemble_placed(chassis, body, steer, |_| None, rear_hitch, tool)
+    assemble_placed(ground, chassis, body, steer, |_| None, rear_hitch, tool)
 }
 
 /// [`assemble`] for wheels that may move relative to the chassis: `place(i)` says where
 /// wheel i is (see [`Placed`]), as an articulated tractor's front wheels swing with θ.
 pub(crate) fn assemble_placed<T: Scalar>(
+    ground: &Ground,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
@@ -156,7 +165,13 @@ pub(crate) fn assemble_placed<T: Scalar>(
                     )
                 }
             };
-            let rolling = velocity.dot(&heading) / centre.z;
+            // The rolling radius: the centre's height on flat ground, else its distance
+            // from the ground along the normal (docs/model.md §11).
+            let clearance = match ground {
+                Ground::Flat => centre.z,
+                _ => ground::foot(ground, &centre).distance,
+            };
+            let rolling = velocity.dot(&heading) / clearance;
             let spin = rolling - omega.dot(&axle);
             WheelMotion {
                 omega: omega + scalar::scale(&up, delta_dot) + scalar::scale(&axle, spin),
@@ -164,6 +179,7 @@ pub(crate) fn assemble_placed<T: Scalar>(
                 velocity,
                 heading,
                 axle,
+                clearance,
                 rolling,
                 spin,
             }
@@ -176,7 +192,15 @@ pub(crate) fn assemble_placed<T: Scalar>(
     let tool = tool.map(|r| {
         let (position, velocity) = point(r);
         let x = rotation.column(0);
-        let heading = Vector3::new(x[0], x[1], T::zero()).normalize();
+        let heading = match ground {
+            Ground::Flat => Vector3::new(x[0], x[1], T::zero()).normalize(),
+            // Body x projected on the tangent plane below the tool.
+            _ => {
+                let n = ground::foot(ground, &position).normal;
+                let x = x.into_owned();
+                (x - scalar::scale(&n, n.dot(&x))).normalize()
+            }
+        };
         ToolMotion {
             position,
             velocity,

@@ -222,6 +222,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         q: &q,
         u: &u,
         front: None,
+        ground: &crate::ground::Ground::Flat,
     });
     let qd: Vec<Dual64> = q
         .iter()
@@ -234,6 +235,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         q: &qd,
         u: &ud,
         front: None,
+        ground: &crate::ground::Ground::Flat,
     });
     let rate = |p: &Vector3<Dual64>| p.map(|x| x.eps);
     let close = |a: Vector3<f64>, b: &Vector3<f64>, what: &str| {

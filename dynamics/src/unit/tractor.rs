@@ -197,6 +197,7 @@ impl Unit for Tractor {
         let mu = self.ackermann_ratio();
         let wheels = &self.chassis.wheels;
         assemble(
+            inp.ground,
             &self.chassis,
             ChassisMotion {
                 rotation,

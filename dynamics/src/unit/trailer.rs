@@ -145,6 +145,7 @@ impl Unit for Trailer {
         let v_cm = front.velocity - scalar::mul(&rotation, &scalar::cross(&omega_body, &hitch));
         let rates = krylov::angle_rates(&angles, &omega_body);
         assemble(
+            inp.ground,
             &self.chassis,
             ChassisMotion {
                 rotation,

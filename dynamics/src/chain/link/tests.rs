@@ -3,6 +3,7 @@
 //! elimination against a monolithic solve.
 
 use super::*;
+use crate::ground::Ground;
 use crate::presets;
 use crate::solve::{start_states, Start};
 use crate::unit::Steering;
@@ -77,8 +78,15 @@ fn channel_values(
     q: &[f64],
     u: &[f64],
     front: Option<HitchMotion>,
+    ground: &Ground,
 ) -> (DVector<f64>, DVector<f64>, Vector3<f64>) {
-    let m = unit.motion(&MotionInput { t, q, u, front });
+    let m = unit.motion(&MotionInput {
+        t,
+        q,
+        u,
+        front,
+        ground,
+    });
     let n = 3 * Layout::of(unit).channels;
     let (mut v, mut p) = (DVector::zeros(n), DVector::zeros(n));
     channels::for_each(unit, &m, |c, vc, pc| {
@@ -107,16 +115,26 @@ const WAVY: Steering = Steering::Harmonic {
 
 #[test]
 fn dual_partials_match_central_differences() {
-    check_dual_partials(presets::paper_train(WAVY, 3.0, 0));
+    check_dual_partials(presets::paper_train(WAVY, 3.0, 0), &Ground::Flat);
+}
+
+/// The same on a rough slope: the rolling radius and the tool's heading go through the
+/// ground's contact, differentiated by the same dual numbers.
+#[test]
+fn dual_partials_match_central_differences_on_rough_ground() {
+    let ground = Ground::plane(4.0, 6.0)
+        .unwrap()
+        .with_roughness(crate::ground::IsoClass::D, 3);
+    check_dual_partials(presets::paper_train(WAVY, 3.0, 0), &ground);
 }
 
 /// The same for the articulated tractor: two half-frames, front wheels swinging with θ.
 #[test]
 fn dual_partials_match_central_differences_articulated() {
-    check_dual_partials(presets::articulated_train(WAVY, 3.0));
+    check_dual_partials(presets::articulated_train(WAVY, 3.0), &Ground::Flat);
 }
 
-fn check_dual_partials(units: Vec<UnitModel>) {
+fn check_dual_partials(units: Vec<UnitModel>, ground: &Ground) {
     let t = 1.3;
     // A tilted, turning state with all speeds non-zero.
     let states: Vec<Vec<f64>> = units
@@ -139,7 +157,8 @@ fn check_dual_partials(units: Vec<UnitModel>) {
         .collect();
     let mut front: Option<HitchMotion> = None;
     for (unit, y) in units.iter().zip(&states) {
-        let mut link = Link::new(unit.clone(), ForceSwitches::default());
+        let world = crate::ground::World::on(ground.clone());
+        let mut link = Link::in_world(unit.clone(), ForceSwitches::default(), world);
         let rear = link.forward(t, y, front.as_ref()).unwrap();
         let ev = link.ev.flat(&link);
         let l = Layout::of(unit);
@@ -150,8 +169,8 @@ fn check_dual_partials(units: Vec<UnitModel>) {
             let (mut up, mut dn) = (u.to_vec(), u.to_vec());
             up[k] += eps;
             dn[k] -= eps;
-            let (vp, pp, ep) = channel_values(unit, t, q, &up, front);
-            let (vm, pm, em) = channel_values(unit, t, q, &dn, front);
+            let (vp, pp, ep) = channel_values(unit, t, q, &up, front, ground);
+            let (vm, pm, em) = channel_values(unit, t, q, &dn, front, ground);
             close(
                 &DMatrix::from_column_slice(vp.len(), 1, ((vp - vm) / (2.0 * eps)).as_slice()),
                 &ev.ju.columns(k, 1).into(),
@@ -173,8 +192,8 @@ fn check_dual_partials(units: Vec<UnitModel>) {
                 let (mut fp, mut fm) = (f, f);
                 fp.velocity[j] += eps;
                 fm.velocity[j] -= eps;
-                let (vp, _, _) = channel_values(unit, t, q, u, Some(fp));
-                let (vm, _, _) = channel_values(unit, t, q, u, Some(fm));
+                let (vp, _, _) = channel_values(unit, t, q, u, Some(fp), ground);
+                let (vm, _, _) = channel_values(unit, t, q, u, Some(fm), ground);
                 close(
                     &DMatrix::from_column_slice(vp.len(), 1, ((vp - vm) / (2.0 * eps)).as_slice()),
                     &ev.jd.columns(j, 1).into(),
@@ -190,7 +209,7 @@ fn check_dual_partials(units: Vec<UnitModel>) {
                 position: f.position + f.velocity * s,
                 velocity: f.velocity,
             });
-            channel_values(unit, t + s, &qs, u, fs)
+            channel_values(unit, t + s, &qs, u, fs, ground)
         };
         let h = 1e-5;
         let ((_, pp, ep), (_, pm, em)) = (shifted(h), shifted(-h));
