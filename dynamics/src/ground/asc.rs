@@ -44,7 +44,7 @@ pub fn parse_asc(text: &str) -> Result<GridData, GroundError> {
             "nodata_value" => 5,
             _ => return Err(err(n, format!("unknown header key '{key}'"))),
         };
-        if slot < 4 && slot >= 2 {
+        if (2..4).contains(&slot) {
             centred[slot - 2] = k.ends_with("center");
         }
         let value = tok

@@ -95,14 +95,17 @@ impl Ground {
 
     /// This ground with roughness of `class` from `seed` on top (replacing any).
     pub fn with_roughness(self, class: IsoClass, seed: u64) -> Ground {
-        let r = Some(Rough::new(class, seed));
+        let r = Rough::new(class, seed);
         match self {
-            Ground::Flat | Ground::Rough(_) => Ground::Rough(r.expect("just made")),
+            Ground::Flat | Ground::Rough(_) => Ground::Rough(r),
             Ground::Plane { plane, .. } => Ground::Plane {
                 plane,
-                roughness: r,
+                roughness: Some(r),
             },
-            Ground::Grid { grid, .. } => Ground::Grid { grid, roughness: r },
+            Ground::Grid { grid, .. } => Ground::Grid {
+                grid,
+                roughness: Some(r),
+            },
         }
     }
 
