@@ -59,7 +59,15 @@ pub enum DynamicsError {
         z: f64,
         reason: String,
     },
-    /// A ground that cannot be built or a start it does not cover.
+    /// A start pose the ground does not cover: `what` names the wheel or the point.
+    #[error("the start pose is not on the ground: {what} at X = {x} m, Y = {y} m: {reason}")]
+    StartOffGround {
+        what: String,
+        x: f64,
+        y: f64,
+        reason: String,
+    },
+    /// A ground that cannot be built.
     #[error("{0}")]
     Ground(#[from] crate::ground::GroundError),
     /// A tyre compressed to or past its free radius in the start pose.

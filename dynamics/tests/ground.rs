@@ -267,3 +267,112 @@ fn plane_and_its_grid_start_alike_in_equilibrium() {
         }
     }
 }
+
+/// Largest |E(t) − E(0)| / K(0) of a conservative run (ψ constant; drive, damping,
+/// resistance and draft off) from the static equilibrium at 3 m/s, RK4 at 1 ms.
+fn energy_drift(world: World, duration: f64) -> f64 {
+    let units = presets::paper_train(Steering::Constant { angle: 0.1 }, 3.0, 0);
+    let mut tr = train_in(units, ForceSwitches::CONSERVATIVE, start(3.0, true), world);
+    let s = run(&mut tr, 0.001, duration, 500);
+    let energy = |r: &[UnitSample]| r.iter().map(UnitSample::energy).sum::<f64>();
+    let (e0, k0) = (energy(&s[0]), s[0].iter().map(|u| u.kinetic).sum::<f64>());
+    s.iter()
+        .map(|r| (energy(r) - e0).abs() / k0)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn energy_is_conserved_on_a_plane_and_on_a_rough_surface() {
+    // The flat run's bound (tests/physics.rs): 1e-6 of the initial kinetic energy. The
+    // tyre force is −∂(½ c δ²)/∂C with δ from the same contact as the rolling radius, so
+    // the relief changes nothing in kind: E = K + Σ m g Z + Σ ½ c δ² is conserved.
+    let flat = energy_drift(World::default(), 6.0);
+    let plane = energy_drift(World::on(Ground::plane(4.0, -6.0).unwrap()), 6.0);
+    let rough = Ground::plane(2.0, 3.0)
+        .unwrap()
+        .with_roughness(IsoClass::C, 21);
+    let rough = energy_drift(World::on(rough), 6.0);
+    eprintln!("energy drift / K0: flat {flat:e}, plane {plane:e}, rough {rough:e}");
+    for (what, d) in [("flat", flat), ("plane", plane), ("rough", rough)] {
+        assert!(d < 1e-6, "{what}: drift {d:e} of K0");
+    }
+}
+
+/// A grid of flat samples over X in [x0, x0 + 0.5 (nc)], Y in [−15, 15].
+fn flat_grid(x0: f64, nc: usize, nodata_at: Option<(usize, usize)>) -> Ground {
+    let nr = 60;
+    let mut values = vec![0.0; nc * nr];
+    if let Some((r, c)) = nodata_at {
+        values[r * nc + c] = -9999.0;
+    }
+    Ground::grid(GridData {
+        ncols: nc,
+        nrows: nr,
+        xllcorner: x0,
+        yllcorner: -15.0,
+        cellsize: 0.5,
+        nodata: Some(-9999.0),
+        values,
+    })
+    .unwrap()
+}
+
+#[test]
+fn a_start_off_the_grid_is_refused() {
+    let units = presets::paper_train(HARMONIC, 3.0, 0);
+    let world = World::on(flat_grid(-5.0, 80, None));
+    let e = start_states_in(&units, &start(3.0, true), &ForceSwitches::default(), &world)
+        .unwrap_err()
+        .to_string();
+    // The seeder's wheels stand some 14 m behind the tractor, at X < −5.
+    assert!(
+        e.contains("off the grid") && e.contains("start pose"),
+        "{e}"
+    );
+    assert!(e.contains("unit 2"), "{e}");
+    eprintln!("{e}");
+}
+
+fn run_to_error(world: World) -> String {
+    let units = presets::paper_train(HARMONIC, 3.0, 0);
+    let mut tr = train_in(units, ForceSwitches::default(), start(3.0, true), world);
+    let schedule = Schedule {
+        method: Method::Rk4,
+        duration: 10.0,
+        step: 0.01,
+        output_interval: 0.1,
+        tolerance: Tolerance::default(),
+        max_step: 0.05,
+        coupling: Coupling::Exact,
+    };
+    tr.run(schedule, |_, _| {}).unwrap_err().to_string()
+}
+
+#[test]
+fn a_wheel_leaving_the_grid_stops_the_run_and_is_named() {
+    // Covered up to X = 10 − 1.5·0.5 = 9.25 m; the front wheels (1.8 m ahead of the
+    // tractor's CM) get there after about 2.5 s at 3 m/s.
+    let e = run_to_error(World::on(flat_grid(-30.0, 80, None)));
+    eprintln!("{e}");
+    assert!(e.contains("wheel 1"), "a front wheel (11 or 12): {e}");
+    assert!(e.contains("off the grid") && e.contains("X = 9.2"), "{e}");
+    let t: f64 = e
+        .split("t = ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((2.0..3.5).contains(&t), "t = {t}");
+}
+
+#[test]
+fn nodata_under_the_path_stops_the_run() {
+    // A NODATA sample at X ≈ 5.25 m on the track of the tractor's left wheels (Y ≈ 1 m).
+    let (row, col) = (60 - 1 - 32, (5.25f64 + 30.0) as usize * 2);
+    let e = run_to_error(World::on(flat_grid(-30.0, 120, Some((row, col)))));
+    eprintln!("{e}");
+    assert!(e.contains("NODATA") && e.contains("wheel"), "{e}");
+}

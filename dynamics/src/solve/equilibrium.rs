@@ -150,14 +150,11 @@ fn check_pose(units: &[UnitModel], q: &[Vec<f64>], world: &World) -> Result<(), 
         for (j, (w, wm)) in wheels.iter().zip(&m.wheels).enumerate() {
             if let (None, false) = (&found, ground.is_flat()) {
                 if let Err(e) = ground.contact(&wm.centre) {
-                    let c = &wm.centre;
-                    found = Some(DynamicsError::OffGround {
-                        t: 0.0,
-                        wheel: w.name.clone(),
-                        x: c.x,
-                        y: c.y,
-                        z: c.z,
-                        reason: format!("the start pose is not on the ground: {e}"),
+                    found = Some(DynamicsError::StartOffGround {
+                        what: format!("wheel {} of unit {index}", w.name),
+                        x: wm.centre.x,
+                        y: wm.centre.y,
+                        reason: e.to_string(),
                     });
                 }
             }

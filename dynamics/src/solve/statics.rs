@@ -26,8 +26,16 @@ fn tilt(n: &Vector3<f64>) -> (f64, f64) {
     ((-n.y).asin(), n.x.atan2(n.z))
 }
 
-fn normal_at(ground: &Ground, x: f64, y: f64) -> Result<Vector3<f64>, DynamicsError> {
-    Ok(ground.normal(x, y)?)
+/// The normal below `what` at (x, y), or the error naming it.
+fn normal_at(ground: &Ground, x: f64, y: f64, what: &str) -> Result<Vector3<f64>, DynamicsError> {
+    ground
+        .normal(x, y)
+        .map_err(|e| DynamicsError::StartOffGround {
+            what: what.into(),
+            x,
+            y,
+            reason: e.to_string(),
+        })
 }
 
 /// The start pose on the ground: every unit's body z along the ground's normal below its
@@ -44,10 +52,10 @@ pub(crate) fn on_ground(
         .iter()
         .map(|u| u.undeformed_coords(start.x, start.y, start.heading))
         .collect();
-    let n = normal_at(ground, start.x, start.y)?;
+    let n = normal_at(ground, start.x, start.y, "the tractor's CM")?;
     let (a, b) = tilt(&n);
     let lift = q[0][2];
-    q[0][2] = ground.height(start.x, start.y)? + lift / n.z;
+    q[0][2] = ground.surface(start.x, start.y)[0] + lift / n.z;
     q[0][3] = a;
     q[0][4] = b;
     // Trailers in turn, each tilted to the normal below its front hitch.
@@ -57,7 +65,8 @@ pub(crate) fn on_ground(
         let p = hitch
             .expect("check_chain: every unit ahead has a rear hitch")
             .position;
-        let (a, b) = tilt(&normal_at(ground, p.x, p.y)?);
+        let what = format!("the front hitch of unit {i}");
+        let (a, b) = tilt(&normal_at(ground, p.x, p.y, &what)?);
         q[i][0] = a;
         q[i][1] = b;
     }
@@ -224,7 +233,7 @@ pub(crate) fn start_speeds(
     if !unit.is_leader() {
         return Ok(());
     }
-    let n = normal_at(ground, q[0], q[1])?;
+    let n = normal_at(ground, q[0], q[1], "the tractor's CM")?;
     let m = krylov::rotation(&unit.angles(q)).transpose() * n;
     let slope = m.x / m.z;
     let v_bx = speed / (1.0 + slope * slope).sqrt();
