@@ -13,15 +13,12 @@
 //! held coordinates (docs/model.md §11).
 
 use super::layout::Layout;
+use super::rest::{at_rest, check, potential};
 use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
-use crate::ground::{Ground, World};
-use crate::krylov;
-use crate::scalar::Scalar;
-use crate::unit::{
-    channels, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED,
-};
-use nalgebra::{DMatrix, DVector, Vector3};
+use crate::ground::World;
+use crate::unit::{Unit, UnitModel, Wheel, SIGN_SMOOTHING_SPEED};
+use nalgebra::{DMatrix, DVector};
 use num_dual::HyperDual64;
 use serde::{Deserialize, Serialize};
 
@@ -80,63 +77,13 @@ pub fn start_states_in(
         check_pose(units, &q, world)?;
         return initial_states(units, q, start, forces, world);
     }
-    let mut q = super::statics::on_ground(units, start, world)?;
+    let mut q = super::statics::on_ground(units, (start.x, start.y, start.heading), world)?;
     if start.equilibrium {
         q = static_equilibrium(units, q, forces, world)?;
         q = super::statics::kane_equilibrium(units, q, forces, world)?;
     }
     check_pose(units, &q, world)?;
     initial_states(units, q, start, forces, world)
-}
-
-/// Each unit's motion at rest at coordinates q, front to back, handed to `each`.
-pub(super) fn at_rest<T: Scalar>(
-    units: &[UnitModel],
-    q: &[Vec<T>],
-    ground: &Ground,
-    mut each: impl FnMut(&UnitModel, &Motion<T>),
-) {
-    let mut front: Option<HitchMotion<T>> = None;
-    for (unit, q) in units.iter().zip(q) {
-        let u = vec![T::zero(); unit.speeds()];
-        let m = unit.motion(&MotionInput {
-            t: T::zero(),
-            q,
-            u: &u,
-            front: front.map(|f| HitchMotion {
-                position: f.position,
-                velocity: Vector3::zeros(),
-            }),
-            ground,
-        });
-        each(unit, &m);
-        front = m.rear_hitch;
-    }
-}
-
-/// Potential energy of the train at coordinates q (generic for exact derivatives), with
-/// gravity g along −Z or the world's gravity vector, and the tyres' deflections along the
-/// ground's normal (their centres' heights on flat ground).
-pub(super) fn potential<T: Scalar>(
-    units: &[UnitModel],
-    q: &[Vec<T>],
-    forces: &ForceSwitches,
-    world: &World,
-) -> T {
-    let mut total = T::zero();
-    let along = world
-        .gravity
-        .map(|g| g * f64::from(u8::from(forces.gravity)));
-    at_rest(units, q, &world.ground, |unit, m| {
-        total += match &along {
-            None => channels::potential(unit, m, forces.g()),
-            Some(g) => channels::potential_along(unit, m, g),
-        };
-        for (w, wm) in unit.chassis().wheels.iter().zip(&m.wheels) {
-            total += w.spring_energy(wm.clearance);
-        }
-    });
-    total
 }
 
 /// Checks that every wheel centre of the start pose is above the ground (no tyre
@@ -269,17 +216,6 @@ fn static_equilibrium(
     Err(DynamicsError::Equilibrium(
         "Newton did not converge in 200 iterations".into(),
     ))
-}
-
-pub(super) fn check(units: &[UnitModel], q: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, DynamicsError> {
-    for (unit, qi) in units.iter().zip(&q) {
-        if !krylov::is_regular(&unit.angles(qi)) || qi.iter().any(|x| !x.is_finite()) {
-            return Err(DynamicsError::Equilibrium(
-                "the equilibrium pose is degenerate (the train tips over)".into(),
-            ));
-        }
-    }
-    Ok(q)
 }
 
 /// Full initial states from coordinates: speeds from the start speed and the

@@ -5,6 +5,7 @@
 mod equilibrium;
 mod integrator;
 mod layout;
+mod rest;
 mod schedule;
 mod statics;
 

@@ -10,13 +10,12 @@
 //! of the train but the tractor's forward speed (held by the brake), q̇_k the rates of all
 //! coordinates when speed k alone is one.
 
-use super::equilibrium::{at_rest, check, potential};
+use super::rest::{at_rest, check, potential};
 use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
 use crate::ground::{Ground, World};
 use crate::krylov;
 use crate::unit::{HitchMotion, MotionInput, Unit, UnitModel};
-use crate::Start;
 use nalgebra::{DMatrix, DVector, Vector3};
 use num_dual::Dual64;
 
@@ -44,18 +43,18 @@ fn normal_at(ground: &Ground, x: f64, y: f64, what: &str) -> Result<Vector3<f64>
 /// undeformed pose turned onto the plane, tyres just touching.
 pub(crate) fn on_ground(
     units: &[UnitModel],
-    start: &Start,
+    (x, y, heading): (f64, f64, f64),
     world: &World,
 ) -> Result<Vec<Vec<f64>>, DynamicsError> {
     let ground = &world.ground;
     let mut q: Vec<Vec<f64>> = units
         .iter()
-        .map(|u| u.undeformed_coords(start.x, start.y, start.heading))
+        .map(|u| u.undeformed_coords(x, y, heading))
         .collect();
-    let n = normal_at(ground, start.x, start.y, "the tractor's CM")?;
+    let n = normal_at(ground, x, y, "the tractor's CM")?;
     let (a, b) = tilt(&n);
     let lift = q[0][2];
-    q[0][2] = ground.surface(start.x, start.y)[0] + lift / n.z;
+    q[0][2] = ground.surface(x, y)[0] + lift / n.z;
     q[0][3] = a;
     q[0][4] = b;
     // Trailers in turn, each tilted to the normal below its front hitch.
