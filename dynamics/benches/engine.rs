@@ -5,11 +5,16 @@
 //!
 //! `cargo bench --workspace --bench engine` prints the table (numbers in BENCHMARKS.md);
 //! `<exe> profile N` runs N RK4 steps of h = 10 ms and nothing else (for callgrind/perf);
+//! `<exe> ground` prints the cost per right-hand side of the same train on a plane, a
+//! grid, a rough surface and a rough plane against flat ground (RK4, 10 ms, 20 s).
 //! `<exe> params` prints the units and start states as JSON, and `<exe> csv` prints the CM of every unit every 0.05 s of the tight reference run (the
 //! peer in bench/ is checked against it).
 
-use dynamics::presets::harmonic_train;
-use dynamics::{Decision, Method, Planner, Schedule, Tolerance};
+use dynamics::presets::{self, harmonic_train};
+use dynamics::{
+    start_states_in, Decision, ForceSwitches, GridData, Ground, IsoClass, Method, Planner,
+    Schedule, Start, Tolerance, World,
+};
 use nalgebra::Vector3;
 use std::time::Instant;
 
@@ -135,7 +140,93 @@ fn main() {
                 println!("{t:.6},{}", cols.join(","));
             });
         }
+        Some("ground") => ground_table(),
         _ => table(),
+    }
+}
+
+/// The harmonic train in `world`, started on undeformed tyres as [`harmonic_train`].
+fn harmonic_train_in(world: World) -> dynamics::Train {
+    let units = presets::paper_train(presets::HARMONIC, 3.0, 0);
+    let start = Start {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+        speed: 3.0,
+        equilibrium: false,
+    };
+    let forces = ForceSwitches::default();
+    let y = start_states_in(&units, &start, &forces, &world).expect("the train starts");
+    dynamics::Train::new(units, forces, y, Method::Rk4, 0.0)
+        .expect("valid")
+        .in_world(world)
+}
+
+/// Time on CPU per right-hand side [µs] of a 20 s RK4 run at 10 ms: best of five.
+fn per_rhs(world: &World) -> f64 {
+    let tol = Tolerance::default();
+    let ctl = dynamics::Controller {
+        h_min: 1e-9,
+        h_max: 1.0,
+    };
+    let n = 2000;
+    (0..5)
+        .map(|_| {
+            let mut train = harmonic_train_in(world.clone());
+            let cpu = on_cpu();
+            for i in 1..=n {
+                train.step(0.01, &tol, &ctl).unwrap();
+                train.set_time(i as f64 * 0.01);
+            }
+            (on_cpu() - cpu) / (4 * n) as f64 * 1e6
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn ground_table() {
+    // A grid over the run's path (X −25…75 m, Y −15…35 m, 0.5 m) sampling class C roughness.
+    let rough = Ground::rough(IsoClass::C, 1);
+    let (nc, nr, h) = (200, 100, 0.5);
+    let values = (0..nr)
+        .flat_map(|r| {
+            let rough = &rough;
+            (0..nc).map(move |c| {
+                let x = -25.0 + (c as f64 + 0.5) * h;
+                let y = -15.0 + ((nr - r) as f64 - 0.5) * h;
+                rough.height(x, y).unwrap()
+            })
+        })
+        .collect();
+    let grid = Ground::grid(GridData {
+        ncols: nc,
+        nrows: nr,
+        xllcorner: -25.0,
+        yllcorner: -15.0,
+        cellsize: h,
+        nodata: None,
+        values,
+    })
+    .unwrap();
+    let plane = Ground::plane(3.0, 5.0).unwrap();
+    let cases = [
+        ("flat", Ground::Flat),
+        ("plane 3°, 5°", plane.clone()),
+        ("grid 200 × 100 (class C samples)", grid),
+        ("rough class C", rough),
+        (
+            "plane + rough class C",
+            plane.with_roughness(IsoClass::C, 1),
+        ),
+    ];
+    println!("| ground | per RHS on CPU [µs] | against flat |");
+    println!("|---|---|---|");
+    let mut flat = f64::NAN;
+    for (name, g) in cases {
+        let t = per_rhs(&World::on(g));
+        if flat.is_nan() {
+            flat = t;
+        }
+        println!("| {name} | {t:.2} | {:.2}× |", t / flat);
     }
 }
 

@@ -193,6 +193,7 @@ impl Link {
             u,
             front: front.copied(),
             ground,
+            contacts: None,
         });
         // Off flat ground: every wheel's contact, where the ground covers it.
         ev.contacts.clear();
@@ -205,6 +206,18 @@ impl Link {
                     x: c.x,
                     y: c.y,
                     z: c.z,
+                    reason: e.to_string(),
+                })?;
+                ev.contacts.push(k);
+            }
+            if let Some(tool) = &motion.tool {
+                let p = &tool.position;
+                let k = ground::contact(ground, p).map_err(|e| DynamicsError::OffGround {
+                    t,
+                    wheel: "(the tool line)".into(),
+                    x: p.x,
+                    y: p.y,
+                    z: p.z,
                     reason: e.to_string(),
                 })?;
                 ev.contacts.push(k);
@@ -251,6 +264,7 @@ impl Link {
             u: ud,
             front: front_d,
             ground,
+            contacts: (!ground.is_flat()).then_some(&ev.contacts[..]),
         });
         let eps = |x: &Dual| x.eps.0.unwrap_or_else(Dirs::zeros);
         let rows = |v: &Vector3<Dual>| {

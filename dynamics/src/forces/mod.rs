@@ -75,8 +75,8 @@ pub(crate) struct Context<'a> {
     pub switches: &'a ForceSwitches,
     /// The ground and gravity.
     pub world: &'a World,
-    /// Each wheel's contact with the ground, in wheel order; empty on flat ground (whose
-    /// laws keep their flat expressions).
+    /// Each wheel's contact with the ground, in wheel order, then the tool point's; empty
+    /// on flat ground (whose laws keep their flat expressions).
     pub contacts: &'a [Contact],
 }
 

@@ -14,7 +14,7 @@
 
 use super::{Ground, GroundError};
 use crate::scalar::Scalar;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use num_dual::{Derivative, DualSVec64};
 
 /// Surface evaluations per contact on a curved surface (one on a plane, none on flat).
@@ -41,6 +41,26 @@ pub struct Contact {
     /// ∇_C d: the direction of the tyre force and of the deflection rate ḋ = ∇d·v
     /// (the normal on a plane; the normal to the contact's accuracy elsewhere).
     pub direction: Vector3<f64>,
+    /// ∂n/∂C: how the normal turns as the centre moves (zero on a plane).
+    pub normal_jacobian: Matrix3<f64>,
+}
+
+impl Contact {
+    /// The distance at a point near the centre this contact was found for, to first
+    /// order, in the scalar of the kinematics: d + ∇d · (c − c_re). Exact for first-order
+    /// dual numbers at the same real point (their only use), and d itself for f64.
+    #[inline]
+    pub(crate) fn distance_at<T: Scalar>(&self, c: &Vector3<T>) -> T {
+        let dc = c - c.map(|x| T::c(x.re()));
+        T::c(self.distance) + dc.dot(&self.direction.map(T::c))
+    }
+
+    /// The normal at a nearby point, to first order: n + ∂n/∂C (c − c_re).
+    #[inline]
+    pub(crate) fn normal_at<T: Scalar>(&self, c: &Vector3<T>) -> Vector3<T> {
+        let dc = c - c.map(|x| T::c(x.re()));
+        self.normal.map(T::c) + self.normal_jacobian.map(T::c) * dc
+    }
 }
 
 /// Unit normal (−H_X, −H_Y, 1)/√(1 + H_X² + H_Y²) from a surface's [H, H_X, H_Y].
@@ -101,27 +121,39 @@ pub(crate) fn foot<T: Scalar>(ground: &Ground, c: &Vector3<T>) -> Foot<T> {
 /// The contact of a wheel centred at `c`: checked (every evaluated point covered), with
 /// the tyre force's direction ∇_C d by dual numbers.
 pub(crate) fn contact(ground: &Ground, c: &Vector3<f64>) -> Result<Contact, GroundError> {
-    let f = foot_visiting(ground, c, |x, y| ground.covers(x, y))?;
-    let direction = match ground {
-        Ground::Flat => Vector3::z(),
-        Ground::Plane {
+    let check = |x, y| ground.covers(x, y);
+    let (distance, normal, direction, normal_jacobian) = match ground {
+        Ground::Flat
+        | Ground::Plane {
             roughness: None, ..
-        } => f.normal,
+        } => {
+            let f = foot_visiting(ground, c, check)?;
+            (f.distance, f.normal, f.normal, Matrix3::zeros())
+        }
         _ => {
+            // One pass in dual numbers along the three components of C: the real parts
+            // are the f64 contact's, the dual parts ∇d and ∂n/∂C.
             type D3 = DualSVec64<3>;
             let cd: Vector3<D3> = Vector3::from_fn(|i, _| {
                 let mut e = nalgebra::SVector::<f64, 3>::zeros();
                 e[i] = 1.0;
                 D3::new(c[i], Derivative::some(e))
             });
-            let d = foot(ground, &cd).distance;
-            d.eps.0.unwrap_or_default()
+            let f = foot_visiting(ground, &cd, check)?;
+            let eps = |x: &D3| x.eps.0.unwrap_or_default();
+            let jac = Matrix3::from_rows(&[
+                eps(&f.normal.x).transpose(),
+                eps(&f.normal.y).transpose(),
+                eps(&f.normal.z).transpose(),
+            ]);
+            (f.distance.re, f.normal.map(|x| x.re), eps(&f.distance), jac)
         }
     };
     Ok(Contact {
-        distance: f.distance,
-        point: c - f.normal * f.distance,
-        normal: f.normal,
+        distance,
+        point: c - normal * distance,
+        normal,
         direction,
+        normal_jacobian,
     })
 }

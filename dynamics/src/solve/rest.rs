@@ -29,6 +29,7 @@ pub(super) fn at_rest<T: Scalar>(
                 velocity: Vector3::zeros(),
             }),
             ground,
+            contacts: None,
         });
         each(unit, &m);
         front = m.rear_hitch;

@@ -106,6 +106,7 @@ fn direction(
             u: &u,
             front,
             ground,
+            contacts: None,
         });
         out.push(m.qdot.clone());
         front = m.rear_hitch;

@@ -9,7 +9,7 @@
 //! in the straight pose (θ = 0), rear body coordinates; at θ they swing about H.
 
 use super::steering::{SteerInput, Steering};
-use super::{assemble_placed, BodyMotion, Chassis, ChassisMotion, Draft, Drive};
+use super::{assemble_placed, BodyMotion, Chassis, ChassisMotion, Draft, Drive, Under};
 use super::{Motion, MotionInput, Outline, Unit};
 use crate::error::{shown, ParamError};
 use crate::krylov;
@@ -231,7 +231,7 @@ impl Unit for Articulated {
             omega: scalar::mul(&rotation, &Vector3::new(w_x, w_y, w_z + theta_dot)),
         };
         let mut motion = assemble_placed(
-            inp.ground,
+            Under::of(inp),
             &self.chassis,
             ChassisMotion {
                 rotation,

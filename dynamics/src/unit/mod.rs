@@ -23,7 +23,7 @@ pub use articulated::{Articulated, HalfFrame, MAX_ARTICULATION};
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
-pub(crate) use motion::{assemble, assemble_placed, ChassisMotion};
+pub(crate) use motion::{assemble, assemble_placed, ChassisMotion, Under};
 pub use motion::{BodyMotion, Motion, MotionInput, ToolMotion, WheelMotion};
 pub use outline::{HingedOutline, Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
 pub use spec::{

@@ -7,7 +7,7 @@
 use super::chassis::Chassis;
 use super::hitch::HitchMotion;
 use super::wheel::Wheel;
-use crate::ground::{self, Ground};
+use crate::ground::{self, Contact, Ground};
 use crate::scalar::{self, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
@@ -23,6 +23,10 @@ pub struct MotionInput<'a, T> {
     pub front: Option<HitchMotion<T>>,
     /// The ground the wheels roll on.
     pub ground: &'a Ground,
+    /// The contacts found at the real part of this state, per wheel and then the tool
+    /// point: the kinematics in dual numbers expands around them (first order, exact),
+    /// not evaluating the surface again. `None`: find the foot on the surface.
+    pub contacts: Option<&'a [Contact]>,
 }
 
 /// Motion of one wheel, world frame.
@@ -93,6 +97,23 @@ pub struct BodyMotion<T> {
 /// else its arm from the CM and its velocity relative to the chassis (body axes).
 pub(crate) type Placed<T> = Option<(Vector3<T>, Vector3<T>)>;
 
+/// The ground under a unit's kinematics: the surface, and the contacts found at the
+/// state's real part if known (see [`MotionInput::contacts`]).
+#[derive(Clone, Copy)]
+pub(crate) struct Under<'a> {
+    pub ground: &'a Ground,
+    pub contacts: Option<&'a [Contact]>,
+}
+
+impl<'a> Under<'a> {
+    pub fn of<T>(input: &MotionInput<'a, T>) -> Self {
+        Self {
+            ground: input.ground,
+            contacts: input.contacts,
+        }
+    }
+}
+
 /// The chassis part of a unit's motion, from which [`assemble`] completes the rest.
 pub(crate) struct ChassisMotion<T> {
     pub rotation: Matrix3<T>,
@@ -106,20 +127,20 @@ pub(crate) struct ChassisMotion<T> {
 /// `steer(i)` is wheel i's steer angle and rate, `None` for a wheel heading along body x
 /// (angle and rate zero): the world heading and axle of those are computed once.
 pub(crate) fn assemble<T: Scalar>(
-    ground: &Ground,
+    under: Under,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
-    assemble_placed(ground, chassis, body, steer, |_| None, rear_hitch, tool)
+    assemble_placed(under, chassis, body, steer, |_| None, rear_hitch, tool)
 }
 
 /// [`assemble`] for wheels that may move relative to the chassis: `place(i)` says where
 /// wheel i is (see [`Placed`]), as an articulated tractor's front wheels swing with θ.
 pub(crate) fn assemble_placed<T: Scalar>(
-    ground: &Ground,
+    under: Under,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
@@ -127,6 +148,7 @@ pub(crate) fn assemble_placed<T: Scalar>(
     rear_hitch: Option<&Vector3<f64>>,
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
+    let (ground, contacts) = (under.ground, under.contacts);
     let ChassisMotion {
         rotation,
         cm,
@@ -167,9 +189,10 @@ pub(crate) fn assemble_placed<T: Scalar>(
             };
             // The rolling radius: the centre's height on flat ground, else its distance
             // from the ground along the normal (docs/model.md §11).
-            let clearance = match ground {
-                Ground::Flat => centre.z,
-                _ => ground::foot(ground, &centre).distance,
+            let clearance = match (ground, contacts) {
+                (Ground::Flat, _) => centre.z,
+                (_, Some(k)) => k[i].distance_at(&centre),
+                (_, None) => ground::foot(ground, &centre).distance,
             };
             let rolling = velocity.dot(&heading) / clearance;
             let spin = rolling - omega.dot(&axle);
@@ -196,7 +219,10 @@ pub(crate) fn assemble_placed<T: Scalar>(
             Ground::Flat => Vector3::new(x[0], x[1], T::zero()).normalize(),
             // Body x projected on the tangent plane below the tool.
             _ => {
-                let n = ground::foot(ground, &position).normal;
+                let n = match contacts {
+                    Some(k) => k[chassis.wheels.len()].normal_at(&position),
+                    None => ground::foot(ground, &position).normal,
+                };
                 let x = x.into_owned();
                 (x - scalar::scale(&n, n.dot(&x))).normalize()
             }

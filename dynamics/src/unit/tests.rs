@@ -223,6 +223,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         u: &u,
         front: None,
         ground: &crate::ground::Ground::Flat,
+        contacts: None,
     });
     let qd: Vec<Dual64> = q
         .iter()
@@ -236,6 +237,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         u: &ud,
         front: None,
         ground: &crate::ground::Ground::Flat,
+        contacts: None,
     });
     let rate = |p: &Vector3<Dual64>| p.map(|x| x.eps);
     let close = |a: Vector3<f64>, b: &Vector3<f64>, what: &str| {

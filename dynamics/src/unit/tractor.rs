@@ -6,7 +6,7 @@
 
 use super::steering::{Steer, Steering};
 use super::{
-    assemble, Chassis, ChassisMotion, Draft, HalfFrame, Motion, MotionInput, Outline, Unit,
+    assemble, Chassis, ChassisMotion, Draft, HalfFrame, Motion, MotionInput, Outline, Under, Unit,
 };
 use crate::error::ParamError;
 use crate::krylov;
@@ -197,7 +197,7 @@ impl Unit for Tractor {
         let mu = self.ackermann_ratio();
         let wheels = &self.chassis.wheels;
         assemble(
-            inp.ground,
+            Under::of(inp),
             &self.chassis,
             ChassisMotion {
                 rotation,

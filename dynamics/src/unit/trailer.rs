@@ -5,7 +5,7 @@
 //! (no lateral velocity of the axle midpoint) fixes ω_z.
 
 use super::{
-    assemble, Chassis, ChassisMotion, Drive, HalfFrame, Motion, MotionInput, Outline, Unit,
+    assemble, Chassis, ChassisMotion, Drive, HalfFrame, Motion, MotionInput, Outline, Under, Unit,
 };
 use crate::error::ParamError;
 use crate::krylov;
@@ -145,7 +145,7 @@ impl Unit for Trailer {
         let v_cm = front.velocity - scalar::mul(&rotation, &scalar::cross(&omega_body, &hitch));
         let rates = krylov::angle_rates(&angles, &omega_body);
         assemble(
-            inp.ground,
+            Under::of(inp),
             &self.chassis,
             ChassisMotion {
                 rotation,

@@ -86,6 +86,7 @@ fn channel_values(
         u,
         front,
         ground,
+        contacts: None,
     });
     let n = 3 * Layout::of(unit).channels;
     let (mut v, mut p) = (DVector::zeros(n), DVector::zeros(n));
