@@ -187,15 +187,19 @@ impl Link {
             }
         }
         let ground = &self.world.ground;
-        let motion = self.unit.motion(&MotionInput {
+        let input = |ground, contacts| MotionInput {
             t,
             q,
             u,
             front: front.copied(),
             ground,
-            contacts: None,
-        });
-        // Off flat ground: every wheel's contact, where the ground covers it.
+            contacts,
+        };
+        let first = if ground.is_flat() { ground } else { &ground::FLAT };
+        let mut motion = self.unit.motion(&input(first, None::<&[Contact]>));
+        // Off flat ground: every wheel's contact, where the ground covers it, found once
+        // at the centres (which the ground does not move: a flat evaluation gives them),
+        // then the kinematics at this state expands around them.
         ev.contacts.clear();
         if !ground.is_flat() {
             for (w, wm) in self.unit.chassis().wheels.iter().zip(&motion.wheels) {
@@ -222,6 +226,7 @@ impl Link {
                 })?;
                 ev.contacts.push(k);
             }
+            motion = self.unit.motion(&input(ground, Some(&ev.contacts[..])));
         }
         // The rolling rate v / d and the drive's lever need every wheel centre above ground.
         let mut wheels = self.unit.chassis().wheels.iter().zip(&motion.wheels);

@@ -71,12 +71,13 @@ pub(crate) fn normal_of<T: Scalar>(s: &[T; 3]) -> Vector3<T> {
 }
 
 /// The foot iteration; `visit(x, y)` sees every plan point where the surface is
-/// evaluated (to check that the ground covers it).
+/// evaluated (to check that the ground covers it), `surface(x, y)` evaluates it.
 #[inline]
-pub(crate) fn foot_visiting<T: Scalar>(
+fn foot_visiting<T: Scalar>(
     ground: &Ground,
     c: &Vector3<T>,
     mut visit: impl FnMut(f64, f64) -> Result<(), GroundError>,
+    surface: impl Fn(T, T) -> [T; 3],
 ) -> Result<Foot<T>, GroundError> {
     match ground {
         Ground::Flat => Ok(Foot {
@@ -95,7 +96,7 @@ pub(crate) fn foot_visiting<T: Scalar>(
             let mut out = None;
             for k in 0..CONTACT_EVALUATIONS {
                 visit(x.re(), y.re())?;
-                let s = ground.surface(x, y);
+                let s = surface(x, y);
                 let n = normal_of(&s);
                 let d = n.x * (c.x - x) + n.y * (c.y - y) + n.z * (c.z - s[0]);
                 if k + 1 < CONTACT_EVALUATIONS {
@@ -115,7 +116,8 @@ pub(crate) fn foot_visiting<T: Scalar>(
 /// The foot, the caller having checked that the ground covers the points.
 #[inline]
 pub(crate) fn foot<T: Scalar>(ground: &Ground, c: &Vector3<T>) -> Foot<T> {
-    foot_visiting(ground, c, |_, _| Ok(())).expect("an unchecked foot cannot fail")
+    foot_visiting(ground, c, |_, _| Ok(()), |x, y| ground.surface(x, y))
+        .expect("an unchecked foot cannot fail")
 }
 
 /// The contact of a wheel centred at `c`: checked (every evaluated point covered), with
@@ -127,7 +129,7 @@ pub(crate) fn contact(ground: &Ground, c: &Vector3<f64>) -> Result<Contact, Grou
         | Ground::Plane {
             roughness: None, ..
         } => {
-            let f = foot_visiting(ground, c, check)?;
+            let f = foot_visiting(ground, c, check, |x, y| ground.surface(x, y))?;
             (f.distance, f.normal, f.normal, Matrix3::zeros())
         }
         _ => {
@@ -139,7 +141,7 @@ pub(crate) fn contact(ground: &Ground, c: &Vector3<f64>) -> Result<Contact, Grou
                 e[i] = 1.0;
                 D3::new(c[i], Derivative::some(e))
             });
-            let f = foot_visiting(ground, &cd, check)?;
+            let f = foot_visiting(ground, &cd, check, |x, y| ground.surface_expanded(x, y))?;
             let eps = |x: &D3| x.eps.0.unwrap_or_default();
             let jac = Matrix3::from_rows(&[
                 eps(&f.normal.x).transpose(),

@@ -82,6 +82,12 @@ fn weights<T: Scalar>(t: T) -> ([T; 4], [T; 4]) {
     (w, d)
 }
 
+/// Second derivatives in t of the Catmull–Rom weights.
+#[inline]
+fn second(t: f64) -> [f64; 4] {
+    [2.0 - 3.0 * t, 9.0 * t - 5.0, 4.0 - 9.0 * t, 3.0 * t - 1.0]
+}
+
 impl Grid {
     /// A grid from its data: at least 4 × 4 samples, at most [`MAX_GRID_SAMPLES`], a
     /// positive finite cell size, finite corner and values.
@@ -207,6 +213,36 @@ impl Grid {
         let v = (y - T::c(d.yllcorner)) * T::c(inv) - T::c(0.5);
         let (i, j) = (Self::cell(u.re(), d.ncols), Self::cell(v.re(), d.nrows));
         self.in_cell(i, j, u - T::c(i as f64), v - T::c(j as f64))
+    }
+
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y), f64.
+    #[inline]
+    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        let d = &*self.data;
+        let (u, v) = self.index(x, y);
+        let (i, j) = (Self::cell(u, d.ncols), Self::cell(v, d.nrows));
+        let (tx, ty) = (u - i as f64, v - j as f64);
+        let ((wx, dx), (wy, dy)) = (weights(tx), weights(ty));
+        let (ddx, ddy) = (second(tx), second(ty));
+        let mut o = [0.0; 6];
+        for b in 0..4 {
+            let (mut h, mut hx, mut hxx) = (0.0, 0.0, 0.0);
+            for a in 0..4 {
+                let p = self.at(i + a - 1, j + b - 1);
+                h += wx[a] * p;
+                hx += dx[a] * p;
+                hxx += ddx[a] * p;
+            }
+            o[0] += wy[b] * h;
+            o[1] += wy[b] * hx;
+            o[2] += dy[b] * h;
+            o[3] += wy[b] * hxx;
+            o[4] += dy[b] * hx;
+            o[5] += ddy[b] * h;
+        }
+        let inv = 1.0 / d.cellsize;
+        let inv2 = inv * inv;
+        [o[0], o[1] * inv, o[2] * inv, o[3] * inv2, o[4] * inv2, o[5] * inv2]
     }
 
     /// Height and gradient in cell (i, j) at local coordinates (tx, ty).

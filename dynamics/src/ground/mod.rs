@@ -22,6 +22,7 @@ mod grid;
 mod plane;
 mod prng;
 mod rough;
+mod trig;
 mod world;
 
 pub use asc::parse_asc;
@@ -36,6 +37,9 @@ pub use world::World;
 use crate::scalar::Scalar;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+
+/// Flat ground, for a reference that outlives any train.
+pub(crate) static FLAT: Ground = Ground::Flat;
 
 /// The ground surface.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -145,6 +149,42 @@ impl Ground {
             Ground::Grid { grid, roughness } => add(grid.surface(x, y), roughness),
             Ground::Rough(r) => r.surface(x, y),
         }
+    }
+
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y), f64,
+    /// unchecked.
+    #[inline]
+    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        let add = |a: [f64; 6], r: &Option<Rough>| match r {
+            None => a,
+            Some(r) => {
+                let b = r.surface2(x, y);
+                std::array::from_fn(|i| a[i] + b[i])
+            }
+        };
+        match self {
+            Ground::Flat => [0.0; 6],
+            Ground::Plane { plane, roughness } => add(plane.surface2(x, y), roughness),
+            Ground::Grid { grid, roughness } => add(grid.surface2(x, y), roughness),
+            Ground::Rough(r) => r.surface2(x, y),
+        }
+    }
+
+    /// [`Ground::surface`] from one f64 evaluation with the Hessian, expanded in the
+    /// dual part: exact for f64 and first-order dual numbers (not for hyper-duals, whose
+    /// gradient would need third derivatives): the fast path of a run's evaluations.
+    #[inline]
+    pub(crate) fn surface_expanded<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
+        let (xr, yr) = (x.re(), y.re());
+        let s = self.surface2(xr, yr);
+        let (dx, dy) = (x - T::c(xr), y - T::c(yr));
+        let c = |i: usize| T::c(s[i]);
+        let quad = (c(3) * dx * dx + c(4) * dx * dy * T::c(2.0) + c(5) * dy * dy) * T::c(0.5);
+        [
+            c(0) + c(1) * dx + c(2) * dy + quad,
+            c(1) + c(3) * dx + c(4) * dy,
+            c(2) + c(4) * dx + c(5) * dy,
+        ]
     }
 
     /// Height H(x, y) [m].

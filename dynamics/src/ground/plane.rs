@@ -114,6 +114,12 @@ impl Plane {
         [a * x + b * y, a, b]
     }
 
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y).
+    #[inline]
+    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        [self.a * x + self.b * y, self.a, self.b, 0.0, 0.0, 0.0]
+    }
+
     /// Signed distance of a point from the plane along its normal, n·C (the plane passes
     /// through the origin): exact, no iteration.
     #[inline]

@@ -12,11 +12,12 @@
 //! a random direction and a random phase.
 //!
 //! Determinism: the generator is [`SplitMix64`]; bands, amplitudes and directions use
-//! only +, −, ×, / and √ (IEEE 754 rounds them the same everywhere); the evaluation uses
-//! `sin_cos` of std, the one platform function involved: nodes built for the same
-//! platform agree to the bit.
+//! only +, −, ×, / and √ (IEEE 754 rounds them the same everywhere), and so does the
+//! evaluation's sine and cosine (`trig.rs`, not the platform's libm): every node agrees to
+//! the bit.
 
 use super::prng::SplitMix64;
+use super::trig;
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -173,12 +174,30 @@ impl Rough {
         })
     }
 
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y): one sine
+    /// and cosine per harmonic.
+    #[inline]
+    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        let mut o = [0.0; 6];
+        for h in self.harmonics.iter() {
+            let (s, c) = trig::sin_cos(x * h.kx + y * h.ky + h.phase);
+            let (s, c) = (s * h.amplitude, c * h.amplitude);
+            o[0] += c;
+            o[1] -= s * h.kx;
+            o[2] -= s * h.ky;
+            o[3] -= c * h.kx * h.kx;
+            o[4] -= c * h.kx * h.ky;
+            o[5] -= c * h.ky * h.ky;
+        }
+        o
+    }
+
     /// Height and gradient of the roughness at (x, y).
     #[inline]
     pub(crate) fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
         let mut out = [T::zero(); 3];
         for h in self.harmonics.iter() {
-            let (s, c) = (x * T::c(h.kx) + y * T::c(h.ky) + T::c(h.phase)).sin_cos();
+            let (s, c) = trig::sin_cos_of(x * T::c(h.kx) + y * T::c(h.ky) + T::c(h.phase));
             out[0] += c * T::c(h.amplitude);
             let s = s * T::c(h.amplitude);
             out[1] -= s * T::c(h.kx);

@@ -1,0 +1,98 @@
+//! sin and cos from IEEE 754's basic operations only, so that a rough surface has the same
+//! bits on every platform (std's `sin_cos` is the platform's libm), and cheaply: the
+//! rough surface evaluates one per harmonic.
+//!
+//! Reduction by π/2 in two parts (Cody & Waite; the split of fdlibm's `__ieee754_rem_pio2`,
+//! π/2 = PIO2_HI + PIO2_LO with PIO2_HI of 33 bits, so n · PIO2_HI is exact for
+//! |n| < 2²⁰), then the Taylor polynomials on |r| ≤ π/4 to r¹⁵ and r¹⁶ (truncation below
+//! 4e-17). Accurate to a few units in the last place for |x| ≤ 2¹⁹ (8·10⁵ rad, some 45 km
+//! at the roughness's highest frequency); beyond, std's functions are used.
+
+use crate::scalar::Scalar;
+
+const PIO2_HI: f64 = 1.570_796_326_734_125_6;
+const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+const TWO_OVER_PI: f64 = 0.636_619_772_367_581_4;
+const LIMIT: f64 = 524_288.0;
+
+/// (sin x, cos x).
+#[inline]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= LIMIT) {
+        return x.sin_cos();
+    }
+    let n = (x * TWO_OVER_PI).round();
+    let r = (x - n * PIO2_HI) - n * PIO2_LO;
+    let r2 = r * r;
+    // 1/k! for the odd and even terms.
+    let s = r
+        + r * r2
+            * (-1.0 / 6.0
+                + r2 * (1.0 / 120.0
+                    + r2 * (-1.0 / 5040.0
+                        + r2 * (1.0 / 362_880.0
+                            + r2 * (-1.0 / 39_916_800.0
+                                + r2 * (1.0 / 6_227_020_800.0 - r2 / 1_307_674_368_000.0))))));
+    let c = 1.0
+        + r2 * (-0.5
+            + r2 * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0
+                    + r2 * (1.0 / 40_320.0
+                        + r2 * (-1.0 / 3_628_800.0
+                            + r2 * (1.0 / 479_001_600.0
+                                + r2 * (-1.0 / 87_178_291_200.0
+                                    + r2 / 20_922_789_888_000.0)))))));
+    match (n as i64).rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// (sin x, cos x) in any scalar: the values at the real part, expanded to second order in
+/// x − x_re (exact for f64, first-order dual numbers and hyper-dual numbers, whose
+/// third powers of the dual part vanish).
+#[inline]
+pub(crate) fn sin_cos_of<T: Scalar>(x: T) -> (T, T) {
+    let re = x.re();
+    let (s, c) = sin_cos(re);
+    let d = x - T::c(re);
+    let h = d * d * T::c(0.5);
+    (
+        T::c(s) + d * T::c(c) - h * T::c(s),
+        T::c(c) - d * T::c(s) - h * T::c(c),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agrees_with_std_to_a_few_ulps() {
+        // Against the platform's libm over 2·10⁵ arguments up to 10⁴ rad: 4e-16, a few
+        // units in the last place of values of order one (the reduction's error grows
+        // as n · 2⁻⁵³ · PIO2_LO, negligible here).
+        let mut worst = 0.0f64;
+        for k in 0..200_000 {
+            let x = (k as f64 - 100_000.0) * 0.0501 + 0.1 * (k % 7) as f64;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 4e-16, "{worst:e}");
+        let (s, c) = sin_cos(1e7);
+        assert_eq!((s, c), 1e7f64.sin_cos());
+    }
+
+    #[test]
+    fn expands_exactly_for_duals() {
+        use num_dual::{Dual64, HyperDual64};
+        let x = 2.3;
+        let (s, c) = sin_cos_of(Dual64::new(x, 1.0));
+        assert!((s.eps - x.cos()).abs() < 1e-15 && (c.eps + x.sin()).abs() < 1e-15);
+        let (s, _) = sin_cos_of(HyperDual64::new(x, 1.0, 1.0, 0.0));
+        assert!((s.eps1eps2 + x.sin()).abs() < 1e-15);
+    }
+}
