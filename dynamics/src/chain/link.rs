@@ -195,7 +195,11 @@ impl Link {
             ground,
             contacts,
         };
-        let first = if ground.is_flat() { ground } else { &ground::FLAT };
+        let first = if ground.is_flat() {
+            ground
+        } else {
+            &ground::FLAT
+        };
         let mut motion = self.unit.motion(&input(first, None::<&[Contact]>));
         // Off flat ground: every wheel's contact, where the ground covers it, found once
         // at the centres (which the ground does not move: a flat evaluation gives them),

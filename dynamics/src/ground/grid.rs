@@ -242,7 +242,14 @@ impl Grid {
         }
         let inv = 1.0 / d.cellsize;
         let inv2 = inv * inv;
-        [o[0], o[1] * inv, o[2] * inv, o[3] * inv2, o[4] * inv2, o[5] * inv2]
+        [
+            o[0],
+            o[1] * inv,
+            o[2] * inv,
+            o[3] * inv2,
+            o[4] * inv2,
+            o[5] * inv2,
+        ]
     }
 
     /// Height and gradient in cell (i, j) at local coordinates (tx, ty).

@@ -1,7 +1,7 @@
 //! An inclined plane through the origin: H = X tan σ_g + Y tan σ_c (docs/model.md §11),
 //! σ_g the grade along world X and σ_c the cross slope along world Y, in degrees.
 
-use super::GroundError;
+use super::{trig, GroundError};
 use crate::scalar::Scalar;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -63,7 +63,12 @@ impl Plane {
     pub fn new(grade: f64, cross: f64) -> Result<Self, GroundError> {
         check("grade", grade)?;
         check("cross slope", cross)?;
-        let (a, b) = (grade.to_radians().tan(), cross.to_radians().tan());
+        // tan by the ground's own sine and cosine: the same bits on every node.
+        let tan = |deg: f64| {
+            let (s, c) = trig::sin_cos(deg.to_radians());
+            s / c
+        };
+        let (a, b) = (tan(grade), tan(cross));
         let steepest = (a * a + b * b).sqrt().atan().to_degrees();
         check("steepest slope (fall line)", steepest)?;
         let k = 1.0 / (1.0 + a * a + b * b).sqrt();

@@ -84,6 +84,21 @@ pub(crate) struct Harmonic {
 pub struct Rough {
     spec: RoughSpec,
     harmonics: Arc<[Harmonic]>,
+    /// The same, by component in blocks of [`BLOCK`], for the f64 evaluation.
+    blocks: Arc<[Block]>,
+}
+
+/// Harmonics evaluated together (their sines and cosines vectorise).
+const BLOCK: usize = 8;
+const _: () = assert!(HARMONICS.is_multiple_of(BLOCK));
+
+/// [`BLOCK`] harmonics by component.
+#[derive(Clone, Copy, Debug)]
+struct Block {
+    kx: [f64; BLOCK],
+    ky: [f64; BLOCK],
+    phase: [f64; BLOCK],
+    amplitude: [f64; BLOCK],
 }
 
 impl PartialEq for Rough {
@@ -143,10 +158,20 @@ impl Rough {
                 lo = hi;
                 h
             })
+            .collect::<Vec<Harmonic>>();
+        let blocks = harmonics
+            .chunks(BLOCK)
+            .map(|c| Block {
+                kx: std::array::from_fn(|i| c[i].kx),
+                ky: std::array::from_fn(|i| c[i].ky),
+                phase: std::array::from_fn(|i| c[i].phase),
+                amplitude: std::array::from_fn(|i| c[i].amplitude),
+            })
             .collect();
         Self {
             spec: RoughSpec { class, seed },
-            harmonics,
+            harmonics: harmonics.into(),
+            blocks,
         }
     }
 
@@ -179,15 +204,19 @@ impl Rough {
     #[inline]
     pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
         let mut o = [0.0; 6];
-        for h in self.harmonics.iter() {
-            let (s, c) = trig::sin_cos(x * h.kx + y * h.ky + h.phase);
-            let (s, c) = (s * h.amplitude, c * h.amplitude);
-            o[0] += c;
-            o[1] -= s * h.kx;
-            o[2] -= s * h.ky;
-            o[3] -= c * h.kx * h.kx;
-            o[4] -= c * h.kx * h.ky;
-            o[5] -= c * h.ky * h.ky;
+        for b in self.blocks.iter() {
+            let arg: [f64; BLOCK] = std::array::from_fn(|i| x * b.kx[i] + y * b.ky[i] + b.phase[i]);
+            let (s, c) = trig::sin_cos_many(&arg);
+            for i in 0..BLOCK {
+                let (s, c) = (s[i] * b.amplitude[i], c[i] * b.amplitude[i]);
+                let (kx, ky) = (b.kx[i], b.ky[i]);
+                o[0] += c;
+                o[1] -= s * kx;
+                o[2] -= s * ky;
+                o[3] -= c * kx * kx;
+                o[4] -= c * kx * ky;
+                o[5] -= c * ky * ky;
+            }
         }
         o
     }

@@ -12,27 +12,50 @@ use crate::scalar::Scalar;
 
 const PIO2_HI: f64 = 1.570_796_326_734_125_6;
 const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
-const TWO_OVER_PI: f64 = 0.636_619_772_367_581_4;
+const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 const LIMIT: f64 = 524_288.0;
 
 /// (sin x, cos x).
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= LIMIT) {
+    if x.is_nan() || x.abs() > LIMIT {
         return x.sin_cos();
     }
+    reduced(x)
+}
+
+/// sin and cos of each of `x`, written for the compiler to vectorise: no branch but the
+/// quadrant's selects (the same numbers as [`sin_cos`], element by element).
+#[inline]
+pub(crate) fn sin_cos_many<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let (mut s, mut c) = ([0.0; N], [0.0; N]);
+    if x.iter().all(|x| x.abs() <= LIMIT) {
+        for i in 0..N {
+            (s[i], c[i]) = reduced(x[i]);
+        }
+    } else {
+        for i in 0..N {
+            (s[i], c[i]) = sin_cos(x[i]);
+        }
+    }
+    (s, c)
+}
+
+/// sin and cos for |x| ≤ [`LIMIT`].
+#[inline(always)]
+fn reduced(x: f64) -> (f64, f64) {
     let n = (x * TWO_OVER_PI).round();
     let r = (x - n * PIO2_HI) - n * PIO2_LO;
     let r2 = r * r;
     // 1/k! for the odd and even terms.
-    let s = r
-        + r * r2
-            * (-1.0 / 6.0
-                + r2 * (1.0 / 120.0
-                    + r2 * (-1.0 / 5040.0
-                        + r2 * (1.0 / 362_880.0
-                            + r2 * (-1.0 / 39_916_800.0
-                                + r2 * (1.0 / 6_227_020_800.0 - r2 / 1_307_674_368_000.0))))));
+    let s = r + r
+        * r2
+        * (-1.0 / 6.0
+            + r2 * (1.0 / 120.0
+                + r2 * (-1.0 / 5040.0
+                    + r2 * (1.0 / 362_880.0
+                        + r2 * (-1.0 / 39_916_800.0
+                            + r2 * (1.0 / 6_227_020_800.0 - r2 / 1_307_674_368_000.0))))));
     let c = 1.0
         + r2 * (-0.5
             + r2 * (1.0 / 24.0
@@ -40,14 +63,13 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
                     + r2 * (1.0 / 40_320.0
                         + r2 * (-1.0 / 3_628_800.0
                             + r2 * (1.0 / 479_001_600.0
-                                + r2 * (-1.0 / 87_178_291_200.0
-                                    + r2 / 20_922_789_888_000.0)))))));
-    match (n as i64).rem_euclid(4) {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+                                + r2 * (-1.0 / 87_178_291_200.0 + r2 / 20_922_789_888_000.0)))))));
+    // Quadrant q = n mod 4: swap for odd q, sine negative for q = 2, 3, cosine for 1, 2.
+    let q = (n as i64) & 3;
+    let (a, b) = if q & 1 == 1 { (c, s) } else { (s, c) };
+    let sa = if q & 2 == 2 { -a } else { a };
+    let cb = if (q + 1) & 2 == 2 { -b } else { b };
+    (sa, cb)
 }
 
 /// (sin x, cos x) in any scalar: the values at the real part, expanded to second order in
