@@ -117,8 +117,11 @@ fn flat_ground_is_the_default_bit_for_bit() {
 /// tyre law's kink max(0, ·) at first contact costs RK4 its order, and the two runs
 /// cross it inside a step differently. Tolerance 1e-9 relative to each quantity's scale.
 fn rotation_check(ground: Ground, n: Vector3<f64>) {
+    rotation_check_of(presets::paper_train(HARMONIC, 3.0, 0), ground, n);
+}
+
+fn rotation_check_of(units: Vec<UnitModel>, ground: Ground, n: Vector3<f64>) {
     let q = plane_frame(&n);
-    let units = presets::paper_train(HARMONIC, 3.0, 0);
     let forces = ForceSwitches::default();
     let flat_world = World::default().with_gravity(q.transpose() * Vector3::new(0.0, 0.0, -G));
     let y_flat = start_states_in(&units, &start(3.0, true), &forces, &flat_world).unwrap();
@@ -204,6 +207,21 @@ fn rotation_check(ground: Ground, n: Vector3<f64>) {
 fn a_plane_is_a_rotation() {
     let p = Plane::new(6.0, 10.0).unwrap();
     rotation_check(Ground::plane(6.0, 10.0).unwrap(), p.normal());
+}
+
+#[test]
+fn a_plane_is_a_rotation_for_the_articulated_train() {
+    // Two half-frames, each with its own weight (the gravity vector on the hinged body).
+    let p = Plane::fall_line(200.0, 9.0).unwrap();
+    let ground = Ground::Plane {
+        plane: p.clone(),
+        roughness: None,
+    };
+    rotation_check_of(
+        presets::articulated_train(HARMONIC, 3.0),
+        ground,
+        p.normal(),
+    );
 }
 
 #[test]

@@ -409,3 +409,30 @@ fn asc_errors_name_the_line_and_the_fault() {
     let (l, r) = asc_error(&with("nrows 5", "rows 5"));
     assert!(l == 2 && r.contains("unknown header key"), "{l} {r}");
 }
+
+#[test]
+fn the_expanded_surface_has_the_exact_first_derivatives() {
+    // The run's fast path (one f64 evaluation with the Hessian, expanded in the dual part)
+    // against the surface evaluated in dual numbers throughout: the same values and first
+    // derivatives to rounding (1e-12), for every kind with curvature.
+    use num_dual::Dual64;
+    let grounds = [
+        Ground::Grid {
+            grid: random_grid(9, 12),
+            roughness: Some(Rough::new(IsoClass::D, 2)),
+        },
+        Ground::plane(5.0, 1.0)
+            .unwrap()
+            .with_roughness(IsoClass::E, 4),
+    ];
+    for g in &grounds {
+        for &(x, y, dx, dy) in &[(7.3, 8.1, 1.0, 0.0), (9.9, 5.2, 0.3, -0.8)] {
+            let (xd, yd) = (Dual64::new(x, dx), Dual64::new(y, dy));
+            let (a, b) = (g.surface(xd, yd), g.surface_expanded(xd, yd));
+            for k in 0..3 {
+                assert!((a[k].re - b[k].re).abs() < 1e-12, "{k}: {a:?} {b:?}");
+                assert!((a[k].eps - b[k].eps).abs() < 1e-12 * a[k].eps.abs().max(1.0));
+            }
+        }
+    }
+}
