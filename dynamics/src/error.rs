@@ -49,11 +49,12 @@ pub enum DynamicsError {
          diverged: try a smaller step)"
     )]
     Grounded { t: f64, wheel: String, height: f64 },
-    /// A wheel whose contact the ground cannot give (off a grid, or by NODATA).
-    #[error("wheel {wheel} (centre at X = {x} m, Y = {y} m, Z = {z} m) at t = {t} s: {reason}")]
+    /// A wheel (or the tool line) whose contact the ground cannot give: off a grid, or
+    /// next to NODATA. `what` names it ("wheel 11").
+    #[error("{what} (at X = {x} m, Y = {y} m, Z = {z} m) at t = {t} s: {reason}")]
     OffGround {
         t: f64,
-        wheel: String,
+        what: String,
         x: f64,
         y: f64,
         z: f64,

@@ -206,30 +206,7 @@ impl Link {
         // then the kinematics at this state expands around them.
         ev.contacts.clear();
         if !ground.is_flat() {
-            for (w, wm) in self.unit.chassis().wheels.iter().zip(&motion.wheels) {
-                let c = &wm.centre;
-                let k = ground::contact(ground, c).map_err(|e| DynamicsError::OffGround {
-                    t,
-                    wheel: w.name.clone(),
-                    x: c.x,
-                    y: c.y,
-                    z: c.z,
-                    reason: e.to_string(),
-                })?;
-                ev.contacts.push(k);
-            }
-            if let Some(tool) = &motion.tool {
-                let p = &tool.position;
-                let k = ground::contact(ground, p).map_err(|e| DynamicsError::OffGround {
-                    t,
-                    wheel: "(the tool line)".into(),
-                    x: p.x,
-                    y: p.y,
-                    z: p.z,
-                    reason: e.to_string(),
-                })?;
-                ev.contacts.push(k);
-            }
+            find_contacts(&self.unit, ground, &motion, t, &mut ev.contacts)?;
             motion = self.unit.motion(&input(ground, Some(&ev.contacts[..])));
         }
         // The rolling rate v / d and the drive's lever need every wheel centre above ground.
@@ -489,6 +466,34 @@ impl Link {
             work: Powers::from_slice(&y[l.work()]),
         }
     }
+}
+
+/// Every wheel's contact with the ground, then the tool point's, into `out`; a point the
+/// ground does not cover stops the run, naming it.
+fn find_contacts(
+    unit: &UnitModel,
+    ground: &ground::Ground,
+    motion: &Motion<f64>,
+    t: f64,
+    out: &mut Vec<Contact>,
+) -> Result<(), DynamicsError> {
+    let at = |what: String, p: &Vector3<f64>| {
+        ground::contact(ground, p).map_err(|e| DynamicsError::OffGround {
+            t,
+            what,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            reason: e.to_string(),
+        })
+    };
+    for (w, wm) in unit.chassis().wheels.iter().zip(&motion.wheels) {
+        out.push(at(format!("wheel {}", w.name), &wm.centre)?);
+    }
+    if let Some(tool) = &motion.tool {
+        out.push(at("the tool line".into(), &tool.position)?);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
