@@ -42,6 +42,29 @@ use serde::{Deserialize, Serialize};
 pub(crate) static FLAT: Ground = Ground::Flat;
 
 /// The ground surface.
+///
+/// A caller builds one from configuration values or .asc text, puts it in a [`World`]
+/// and gives that to the start and the train:
+///
+/// ```
+/// use dynamics::{presets, start_states_in, ForceSwitches, Ground, IsoClass, Method};
+/// use dynamics::{Start, Train, World};
+/// let ground = Ground::plane(2.0, 5.0)?.with_roughness(IsoClass::C, 7);
+/// let world = World::on(ground);
+/// let units = presets::paper_train(presets::HARMONIC, 3.0, 0);
+/// let start = Start { x: 0.0, y: 0.0, heading: 0.0, speed: 3.0, equilibrium: true };
+/// let forces = ForceSwitches::default();
+/// let y = start_states_in(&units, &start, &forces, &world)?;
+/// let mut train = Train::new(units, forces, y, Method::Rk4, 0.0)?.in_world(world);
+/// let s = train.samples()?;
+/// // The ground under the tractor, and its wheels' loads (for a load transfer ratio).
+/// let (x, y) = (s[0].position.x, s[0].position.y);
+/// let under: f64 = train.world().ground.height(x, y)?;
+/// assert!(s[0].position.z > under);
+/// let loads: Vec<f64> = s[0].wheels.iter().map(|w| w.load).collect();
+/// assert!(loads.iter().all(|&n| n > 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Ground {
