@@ -436,3 +436,62 @@ fn the_expanded_surface_has_the_exact_first_derivatives() {
         }
     }
 }
+
+#[test]
+fn roughness_profiles_have_the_iso_spectrum() {
+    // The structure function of a profile along X, D(Δ) = E[(H(x + Δ) − H(x))²]
+    // = 2 ∫ G_d(n) (1 − cos 2πnΔ) dn, against its closed form for ISO's G_d over the
+    // band (quadrature here): the check that the isotropic 2-D surface has ISO's profile
+    // spectrum. Tolerance: 4 % for the band's ends (a profile also sees harmonics at
+    // κ cos θ below the lowest band; computed for this band: ≤ 2 % at Δ = 1–2 m) plus
+    // three standard deviations of the mean over 48 seeds, estimated from their spread.
+    let class = IsoClass::B;
+    let g0 = class.reference_psd();
+    let hi = Rough::band_high();
+    let closed = |delta: f64| {
+        let (a, b, n) = (BAND_LOW.ln(), hi.ln(), 20_000);
+        let step = (b - a) / n as f64;
+        (0..n)
+            .map(|i| {
+                let f = (a + (i as f64 + 0.5) * step).exp();
+                (1.0 - (2.0 * std::f64::consts::PI * f * delta).cos()) / f * step
+            })
+            .sum::<f64>()
+            * 2.0
+            * g0
+            * N0
+            * N0
+    };
+    for delta in [1.0, 2.0] {
+        let seeds = 48;
+        let per: Vec<f64> = (0..seeds)
+            .map(|seed| {
+                let r = Rough::new(class, seed);
+                let mut rng = SplitMix64::new(500 + seed);
+                let n = 3000;
+                (0..n)
+                    .map(|_| {
+                        let (x, y) = (5000.0 * rng.unit(), 5000.0 * rng.unit());
+                        let d = r.surface2(x + delta, y)[0] - r.surface2(x, y)[0];
+                        d * d
+                    })
+                    .sum::<f64>()
+                    / n as f64
+            })
+            .collect();
+        let mean = per.iter().sum::<f64>() / seeds as f64;
+        let var = per.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (seeds - 1) as f64;
+        let sigma = (var / seeds as f64).sqrt();
+        let want = closed(delta);
+        let tol = 0.04 * want + 3.0 * sigma;
+        eprintln!("Δ = {delta} m: D {mean:e} ± {sigma:e}, closed form {want:e}");
+        assert!(
+            (mean - want).abs() < tol,
+            "Δ = {delta}: {mean:e} against {want:e}"
+        );
+        assert!(
+            3.0 * sigma < 0.1 * want,
+            "too few samples to tell: σ = {sigma:e}"
+        );
+    }
+}
