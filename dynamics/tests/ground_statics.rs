@@ -203,3 +203,48 @@ fn each_unit_of_the_train_balances_its_weight_on_a_cross_slope() {
         100.0 * correction
     );
 }
+
+/// The equilibrium start converges on steep planes and on rough ground: every tyre
+/// loaded, and the loads' sum within 1 % of the weight's normal component (the lateral
+/// reactions' share stays well below that at these slopes).
+#[test]
+fn the_start_stands_on_steep_and_rough_ground() {
+    let cases = [
+        (Ground::plane(25.0, 0.0).unwrap(), 25.0f64),
+        (Ground::plane(0.0, 20.0).unwrap(), 20.0),
+        (Ground::fall_line(135.0, 15.0).unwrap(), 15.0),
+        (
+            Ground::plane(3.0, 4.0)
+                .unwrap()
+                .with_roughness(IsoClass::D, 5),
+            5.0,
+        ),
+    ];
+    for (ground, slope) in cases {
+        let units = presets::paper_train(Steering::STRAIGHT, 0.0, 0);
+        let weight: f64 = units.iter().map(|u| u.mass()).sum::<f64>() * G;
+        let start = Start {
+            x: 0.0,
+            y: 0.0,
+            heading: 0.0,
+            speed: 0.0,
+            equilibrium: true,
+        };
+        let forces = ForceSwitches::CONSERVATIVE;
+        let world = World::on(ground);
+        let y = start_states_in(&units, &start, &forces, &world).unwrap();
+        let s = Train::new(units, forces, y, Method::Rk4, 0.0)
+            .unwrap()
+            .in_world(world)
+            .samples()
+            .unwrap();
+        let loads: Vec<f64> = s
+            .iter()
+            .flat_map(|u| u.wheels.iter().map(|w| w.load))
+            .collect();
+        assert!(loads.iter().all(|&n| n > 0.0), "{loads:?}");
+        let ratio = loads.iter().sum::<f64>() / (weight * slope.to_radians().cos());
+        eprintln!("slope {slope}°: Σ N / (m g cos σ) = {ratio:.5}");
+        assert!((ratio - 1.0).abs() < 0.01, "slope {slope}°: {ratio}");
+    }
+}
