@@ -1,7 +1,7 @@
 //! `coordinator`: run an agritrain scenario.
 
 use clap::{Args, Parser, Subcommand};
-use coordinator::scenario::Limits;
+use scenario::Limits;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -26,6 +26,10 @@ enum Command {
         /// Output folder (default: a new folder under runs/ named after the scenario and time).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the run that --out holds (its timeseries.csv, checkpoint.bin,
+        /// summary.json and scenario.toml); without it such a folder is refused.
+        #[arg(long, requires = "out")]
+        force: bool,
         /// The coupling of the units, over the scenario's `[run] coupling`: `exact` (every
         /// stage solved across the chain) or `macro` (one exchange per macro step).
         #[arg(long, value_name = "exact|macro")]
@@ -34,7 +38,7 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         macro_step: Option<f64>,
         #[command(flatten)]
-        how: HowArgs,
+        how: RunArgs,
     },
     /// Continue a run from the checkpoint in its folder (checkpoint.bin), in either mode:
     /// the finished files are those of a run that never stopped.
@@ -42,7 +46,7 @@ enum Command {
         /// The run folder, e.g. runs/harmonic-steer-20261215-153000.
         dir: PathBuf,
         #[command(flatten)]
-        how: HowArgs,
+        how: RunArgs,
     },
     /// Run a base scenario many times with parameters varied (a sweep file, TOML), in
     /// process on every core; one row per run in sweep.csv, a figure per merit.
@@ -71,8 +75,9 @@ enum Command {
         /// Where: DIR/coordinator, DIR/unit-0 … DIR/unit-{N-1}, DIR/ca (the CA's key,
         /// needed by no participant), DIR/README.txt.
         dir: PathBuf,
-        /// Number of units in the train (N).
-        #[arg(long, value_name = "N", default_value_t = 3)]
+        /// Number of units in the train (N, at most 4096).
+        #[arg(long, value_name = "N", default_value_t = 3,
+              value_parser = clap::value_parser!(u32).range(1..=proto::MAX_UNITS as i64))]
         units: u32,
         /// Replace the certificates already in DIR.
         #[arg(long)]
@@ -82,7 +87,7 @@ enum Command {
 
 /// How to run, for `run` and `resume` alike.
 #[derive(Args)]
-struct HowArgs {
+struct RunArgs {
     /// Run the whole train in this process (the single-process reference).
     #[arg(long)]
     in_process: bool,
@@ -150,6 +155,10 @@ struct HowArgs {
     #[arg(long, value_name = "N", default_value_t = Limits::default().max_scenario_bytes,
           value_parser = clap::value_parser!(u64).range(1..))]
     max_scenario_bytes: u64,
+    /// Most units in the train: a distributed run starts one node process per unit.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_units,
+          value_parser = clap::value_parser!(u32).range(1..=scenario::MAX_UNITS as i64))]
+    max_units: u32,
     /// Start a node that is lost (killed, exited, frozen, cut off) again, up to K times
     /// in the run, the train going back to the latest checkpoint; spawned nodes only.
     #[arg(long, value_name = "K", default_value_t = 0)]
@@ -174,10 +183,10 @@ struct HowArgs {
     live_name: Option<String>,
 }
 
-impl HowArgs {
+impl RunArgs {
     /// The options, or what is wrong with a flag's value.
-    fn options(self) -> Result<coordinator::How, String> {
-        let HowArgs {
+    fn options(self) -> Result<coordinator::RunConfig, String> {
+        let RunArgs {
             in_process,
             quiet,
             listen,
@@ -195,6 +204,7 @@ impl HowArgs {
             max_steps,
             max_rows,
             max_scenario_bytes,
+            max_units,
             restart_nodes,
             pace,
             live,
@@ -226,6 +236,15 @@ impl HowArgs {
         let node_timeout = node_timeout.unwrap_or(if no_spawn { 300.0 } else { 30.0 });
         let node_timeout = seconds("--node-timeout", node_timeout)?;
         let step_timeout = seconds("--step-timeout", step_timeout)?;
+        // The nodes wait twice the step for a command and refuse more than an hour.
+        let most = Duration::from_millis(proto::Deadlines::MAX_MS / 2);
+        if step_timeout > most {
+            return Err(format!(
+                "--step-timeout {} s is longer than the {} s a node accepts",
+                step_timeout.as_secs_f64(),
+                most.as_secs()
+            ));
+        }
         if restart_nodes > 0 && (no_spawn || in_process) {
             return Err(format!(
                 "--restart-nodes {restart_nodes} needs nodes that the coordinator starts (not {})",
@@ -267,10 +286,10 @@ impl HowArgs {
                 }
             );
         }
-        Ok(coordinator::How {
+        Ok(coordinator::RunConfig {
             in_process,
             quiet,
-            distributed: coordinator::lockstep::Options {
+            distributed: leader::Options {
                 net: coordinator::NetOptions {
                     listen,
                     connect,
@@ -287,10 +306,12 @@ impl HowArgs {
                 node_logs: None,
             },
             rerun,
+            figures: true,
             limits: Limits {
                 max_steps,
                 max_rows,
                 max_scenario_bytes,
+                max_units,
             },
             restart_nodes,
             live: coordinator::LiveOptions {
@@ -305,11 +326,11 @@ impl HowArgs {
 }
 
 /// What a command does, once its options are checked.
-type Job = Box<dyn FnOnce(&coordinator::How) -> anyhow::Result<()>>;
+type Job = Box<dyn FnOnce(&coordinator::RunConfig) -> anyhow::Result<()>>;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let (how, job): (HowArgs, Job) = match cli.command {
+    let (how, job): (RunArgs, Job) = match cli.command {
         Command::Certs { dir, units, force } => return certs(&dir, units, force),
         Command::Sweep {
             sweep,
@@ -319,7 +340,7 @@ fn main() -> ExitCode {
             quiet,
             max_steps,
         } => {
-            let opts = coordinator::sweep::SweepOptions {
+            let opts = sweep::SweepOptions {
                 sweep,
                 out,
                 keep_runs,
@@ -330,7 +351,7 @@ fn main() -> ExitCode {
                     ..Limits::default()
                 },
             };
-            return match coordinator::sweep::sweep(&opts) {
+            return match sweep::sweep(&opts) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e:#}");
@@ -341,6 +362,7 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            force,
             coupling,
             macro_step,
             how,
@@ -357,7 +379,8 @@ fn main() -> ExitCode {
                 let opts = coordinator::RunOptions {
                     scenario,
                     out,
-                    how: how.clone(),
+                    force,
+                    config: how.clone(),
                     set_run,
                 };
                 coordinator::run(&opts).map(drop)
@@ -375,13 +398,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    coordinator::run::interrupt::install();
+    run::interrupt::install();
     match job(&how) {
         Ok(()) => net::exit_now(0),
         Err(e) => {
             eprintln!("error: {e:#}");
-            match coordinator::run::interrupt::received() {
-                Some(s) => net::exit_now(coordinator::run::interrupt::exit_code(s)),
+            match run::interrupt::received() {
+                Some(s) => net::exit_now(run::interrupt::exit_code(s)),
                 None => net::exit_now(exit_code(&e)),
             }
         }

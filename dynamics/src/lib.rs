@@ -61,9 +61,10 @@ pub use chain::{
 // Integration, schedule and start.
 pub use solve::{
     start_states, start_states_in, Controller, Coupling, Decision, Dense, ErrorSum, LoadForecast,
-    Method, Planner, PlannerState, Progress, Schedule, Start, SubSteps, Tableau, Tolerance,
-    MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
+    MemberCoupling, Method, Planner, PlannerState, Progress, Schedule, Start, SubSteps, Tableau,
+    Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
+pub use solve::{walk, Walker};
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{UnitSample, WheelSample};

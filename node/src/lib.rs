@@ -7,6 +7,8 @@
 
 pub mod cli;
 pub mod lobby;
+mod outbox;
 pub mod runtime;
+mod wait;
 
 pub use proto::Role;

@@ -6,10 +6,9 @@
 //! Any error sends `Failed` and ends the node.
 
 use crate::lobby::Lobby;
-use dynamics::{
-    Exchange, HitchLoad, HitchMotion, Knot, Member, MemberState, Pass, PassStage, Side, Track,
-};
-use nalgebra::Vector3;
+use crate::outbox::{Outbox, To};
+use crate::wait::{describe_places, waiting_on, Interrupt, Source};
+use dynamics::{Exchange, Member, MemberState, Pass, PassStage, Side};
 use net::{DropKind, Event, Inbox, Judged, RunToken, Stream, UnitConfig, Wire};
 use proto::{
     Body, Configure, DropCount, Envelope, Evaluation, Keys, Phase, Place, Role, RunId, Sender,
@@ -51,7 +50,7 @@ pub fn serve_as(
     inbox.subscribe(session, &lobby.key())?;
     let announced = session
         .liveliness()
-        .declare_token(proto::keys::lobby_token(role, id))
+        .declare_token(proto::keys::lobby_token(lobby.seat(), role, id))
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let (run, cfg) = lobby
@@ -110,36 +109,7 @@ pub fn serve_as(
     result
 }
 
-/// Fault injection for tests: a node started with this variable set to n does not send
-/// its n-th message (counting from Ready), as if the network had lost it.
-pub const LOSE_ENV: &str = "AGRITRAIN_FAULT_LOSE_SEND";
-
-/// Who a message comes from: one stream each.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum From {
-    Coordinator = 0,
-    Ahead = 1,
-    Behind = 2,
-}
-
-/// Why waiting ended without the message awaited.
-#[derive(Debug, thiserror::Error)]
-enum Interrupt {
-    /// The coordinator stopped the run: a normal end.
-    #[error("stopped by the coordinator: {0}")]
-    Stopped(String),
-    /// A neighbour stayed silent past the deadline.
-    #[error("{what}")]
-    Silent { unit: u32, what: String },
-}
-
-/// The unit a failed node waited for in vain, if that is why it failed.
-fn waiting_on(e: &anyhow::Error) -> Option<u32> {
-    match e.downcast_ref::<Interrupt>() {
-        Some(Interrupt::Silent { unit, .. }) => Some(*unit),
-        _ => None,
-    }
-}
+pub use crate::outbox::LOSE_ENV;
 
 /// A configured node.
 struct Node {
@@ -158,11 +128,9 @@ struct Node {
     /// Error tolerances of adaptive methods.
     tol: dynamics::Tolerance,
     deadlines: proto::Deadlines,
-    up: zenoh::pubsub::Publisher<'static>,
-    to_behind: Option<zenoh::pubsub::Publisher<'static>>,
-    to_ahead: Option<zenoh::pubsub::Publisher<'static>>,
+    outbox: Outbox,
     _token: zenoh::liveliness::LivelinessToken,
-    /// The streams of the coordinator and the two neighbours, by [`From`], and the key
+    /// The streams of the coordinator and the two neighbours, by [`Source`], and the key
     /// each arrives on (none for a neighbour the unit does not have).
     streams: [Stream; 3],
     stream_keys: [Option<String>; 3],
@@ -170,13 +138,6 @@ struct Node {
     step: u64,
     /// The step number of the latest `Step` taken (ahead of `step` until it commits).
     latest: u64,
-    /// The last message sent on each publisher ([`Node::outputs`]' order), to send again.
-    last_sent: std::cell::RefCell<[Option<Vec<u8>>; 3]>,
-    /// Whether this node has had to send again (warned once).
-    resent: bool,
-    /// Messages sent so far, and the one to lose (fault injection: [`LOSE_ENV`]).
-    sends: std::cell::Cell<u64>,
-    lose: Option<u64>,
 }
 
 impl Node {
@@ -190,9 +151,12 @@ impl Node {
         let keys = Keys::new(run);
         let (index, units) = (cfg.index, cfg.units);
         anyhow::ensure!(
-            index < units && units <= 4096,
+            index < units && units <= proto::MAX_UNITS,
             "configured as unit {index} of a train of {units}"
         );
+        if let Some(why) = cfg.deadlines.problem() {
+            anyhow::bail!("configured with {why}");
+        }
         let unit = UnitConfig::from_document(&cfg.unit)?;
         let saved = MemberState {
             state: cfg.state,
@@ -201,7 +165,7 @@ impl Node {
             memory: cfg.memory,
         };
         let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?
-            .with_sub_steps(unit.sub_steps);
+            .with_coupling(unit.coupling);
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {
@@ -253,103 +217,41 @@ impl Node {
             id: lobby.id,
             index,
             units,
-            // Macro steps are fixed; each unit controls its own sub-steps.
-            tolerance_adaptive: member.tableau().e.is_some() && unit.sub_steps.is_none(),
-            alone: unit.sub_steps.is_some(),
+            tolerance_adaptive: member.awaits_verdict(),
+            alone: member.steps_alone(),
             tol: unit.tolerance,
             member,
             deadlines: cfg.deadlines,
-            up,
-            to_behind,
-            to_ahead,
+            outbox: Outbox::new(run, index, up, to_behind, to_ahead),
             _token: token,
             streams: Default::default(),
             stream_keys,
             step: 0,
             latest: 0,
-            last_sent: Default::default(),
-            resent: false,
-            sends: Default::default(),
-            lose: std::env::var(LOSE_ENV).ok().and_then(|v| v.parse().ok()),
         };
         node.send_up(0, Body::Ready);
         Ok(node)
     }
 
-    fn send(
-        &self,
-        to: &zenoh::pubsub::Publisher<'static>,
-        step: u64,
-        body: Body,
-    ) -> anyhow::Result<()> {
-        let bytes = proto::encode(&Envelope::new(
-            self.run,
-            Sender::Unit(self.index),
-            step,
-            body,
-        ));
-        let slot = self
-            .outputs()
-            .position(|p| std::ptr::eq(p, to))
-            .unwrap_or_default();
-        self.last_sent.borrow_mut()[slot] = Some(bytes.clone());
-        let sent = self.sends.get() + 1;
-        self.sends.set(sent);
-        if self.lose == Some(sent) {
-            // Fault injection (tests): this message is lost on its way.
-            return Ok(());
-        }
-        to.put(bytes)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("sending on {}: {e}", to.key_expr()))
-    }
-
-    /// The node's publishers: up, to the unit behind, to the unit ahead.
-    fn outputs(&self) -> impl Iterator<Item = &zenoh::pubsub::Publisher<'static>> {
-        [
-            Some(&self.up),
-            self.to_behind.as_ref(),
-            self.to_ahead.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-    }
-
-    /// Send again the last message on each publisher: after [`net::RESEND`] without
-    /// the awaited message, one of ours may have been lost with a link that was
-    /// replaced; a copy that did arrive is dropped by its receiver as a duplicate.
-    fn resend(&mut self) {
-        if !self.resent {
-            self.resent = true;
-            eprintln!(
-                "warning: {} waited {} ms in vain; sending its last messages again (once per {} ms of waiting)",
-                self.inbox.drops().owner,
-                net::RESEND.as_millis(),
-                net::RESEND.as_millis()
-            );
-        }
-        let last = self.last_sent.borrow().clone();
-        for (p, bytes) in self.outputs().zip(last) {
-            if let Some(b) = bytes {
-                let _ = p.put(b).wait();
-            }
-        }
-    }
-
     fn send_up(&self, step: u64, body: Body) {
-        let _ = self.send(&self.up, step, body);
+        let _ = self.outbox.send(To::Coordinator, step, body);
+    }
+
+    /// Send again what may have been lost ([`Outbox::resend`]).
+    fn resend(&mut self) {
+        self.outbox.resend(&self.inbox.drops().owner);
     }
 
     /// The stream a message on `key` belongs to, if its sender is the one that
     /// publishes there.
-    fn source(&self, key: &str, env: &Envelope) -> Option<From> {
-        let from = [From::Coordinator, From::Ahead, From::Behind]
+    fn source(&self, key: &str, env: &Envelope) -> Option<Source> {
+        let from = [Source::Coordinator, Source::Ahead, Source::Behind]
             .into_iter()
             .find(|&f| self.stream_keys[f as usize].as_deref() == Some(key))?;
         let sender = match from {
-            From::Coordinator => Sender::Coordinator,
-            From::Ahead => Sender::Unit(self.index - 1),
-            From::Behind => Sender::Unit(self.index + 1),
+            Source::Coordinator => Sender::Coordinator,
+            Source::Ahead => Sender::Unit(self.index - 1),
+            Source::Behind => Sender::Unit(self.index + 1),
         };
         (env.sender == sender).then_some(from)
     }
@@ -373,7 +275,12 @@ impl Node {
     /// Wait up to `limit_ms` for a message from `from` at one of the `awaited` places.
     /// Everything else is judged by its stream: held, dropped and counted, or, if it
     /// conflicts with what was taken, an error. A Stop ends the wait ([`Interrupt`]).
-    fn receive(&mut self, from: From, awaited: &[Slot], limit_ms: u64) -> anyhow::Result<Envelope> {
+    fn receive(
+        &mut self,
+        from: Source,
+        awaited: &[Slot],
+        limit_ms: u64,
+    ) -> anyhow::Result<Envelope> {
         let key = self.stream_keys[from as usize]
             .as_deref()
             .unwrap_or_default();
@@ -381,11 +288,18 @@ impl Node {
             return Ok(env);
         }
         let deadline = net::deadline(Duration::from_millis(limit_ms));
+        // Sent again after RESEND without the awaited message, whatever else came
+        // meanwhile: the other side's own resends and duplicates keep coming while both
+        // wait, and must not hold back the copy that the other side lacks.
+        let mut quiet_since = std::time::Instant::now();
         loop {
-            let slice = deadline.min(std::time::Instant::now() + net::RESEND);
+            if quiet_since.elapsed() >= net::RESEND && std::time::Instant::now() < deadline {
+                self.resend();
+                quiet_since = std::time::Instant::now();
+            }
+            let slice = deadline.min(quiet_since + net::RESEND);
             let Some(event) = self.inbox.next(slice) else {
                 if std::time::Instant::now() < deadline {
-                    self.resend();
                     continue;
                 }
                 let what = format!(
@@ -394,9 +308,9 @@ impl Node {
                     describe_places(awaited)
                 );
                 let unit = match from {
-                    From::Coordinator => anyhow::bail!(what),
-                    From::Ahead => self.index - 1,
-                    From::Behind => self.index + 1,
+                    Source::Coordinator => anyhow::bail!(what),
+                    Source::Ahead => self.index - 1,
+                    Source::Behind => self.index + 1,
                 };
                 return Err(Interrupt::Silent { unit, what }.into());
             };
@@ -425,12 +339,12 @@ impl Node {
                 self.inbox.drops().drop(DropKind::Sender, &key, &detail);
                 continue;
             };
-            if let (From::Coordinator, Body::Stop { reason }) = (source, &env.body) {
+            if let (Source::Coordinator, Body::Stop { reason }) = (source, &env.body) {
                 return Err(Interrupt::Stopped(reason.clone()).into());
             }
             let here: &[Slot] = if source == from { awaited } else { &[] };
             let next = self.early();
-            let early: &[Slot] = if source == From::Ahead { &next } else { &[] };
+            let early: &[Slot] = if source == Source::Ahead { &next } else { &[] };
             let stream = &mut self.streams[source as usize];
             match stream.judge_counted(env, &bytes, (here, early), self.inbox.drops(), &key) {
                 Judged::Taken(env) => return Ok(env),
@@ -471,11 +385,11 @@ impl Node {
         }
     }
 
-    fn describe(&self, from: From) -> String {
+    fn describe(&self, from: Source) -> String {
         match from {
-            From::Coordinator => "the coordinator".into(),
-            From::Ahead => format!("unit {} (ahead)", self.index.wrapping_sub(1)),
-            From::Behind => format!("unit {} (behind)", self.index + 1),
+            Source::Coordinator => "the coordinator".into(),
+            Source::Ahead => format!("unit {} (ahead)", self.index.wrapping_sub(1)),
+            Source::Behind => format!("unit {} (behind)", self.index + 1),
         }
     }
 
@@ -497,7 +411,7 @@ impl Node {
                 Slot::new(next, Place::Observe),
                 Slot::new(self.step, Place::Snapshot),
             ];
-            let env = self.receive(From::Coordinator, &awaited, self.deadlines.command_ms)?;
+            let env = self.receive(Source::Coordinator, &awaited, self.deadlines.command_ms)?;
             match env.body {
                 Body::Step { t, h, steer } => {
                     self.latest = next;
@@ -517,7 +431,7 @@ impl Node {
                         self.send_up(next, Body::Done { error: Some(error) });
                         let commit = [Slot::new(next, Place::Commit)];
                         let verdict =
-                            self.receive(From::Coordinator, &commit, self.deadlines.command_ms)?;
+                            self.receive(Source::Coordinator, &commit, self.deadlines.command_ms)?;
                         match verdict.body {
                             Body::Commit { accept } => self.member.commit(accept),
                             other => anyhow::bail!(
@@ -588,13 +502,13 @@ impl Node {
                 return Ok(());
             };
             let from = match side {
-                Side::Ahead => From::Ahead,
-                Side::Behind => From::Behind,
+                Side::Ahead => Source::Ahead,
+                Side::Behind => Source::Behind,
             };
-            let wire = wire_stage(evaluation, stage)?;
+            let wire = net::pass::wire_stage(evaluation, stage)?;
             let awaited = [Slot::new(step, Place::Pass(wire))];
             let env = self.receive(from, &awaited, self.deadlines.neighbour_ms)?;
-            let pass = pass_of(env.body)?;
+            let pass = net::pass::from_body(env.body)?;
             x.take(&mut self.member, side, stage, pass, &mut |s, st, p| {
                 outbox.push((s, st, p))
             })?;
@@ -610,67 +524,11 @@ impl Node {
         stage: PassStage,
         pass: Pass,
     ) -> anyhow::Result<()> {
-        let stage = wire_stage(evaluation, stage)?;
         let to = match side {
-            Side::Ahead => &self.to_ahead,
-            Side::Behind => &self.to_behind,
+            Side::Ahead => To::Ahead,
+            Side::Behind => To::Behind,
         };
-        let to = to
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("unit {} has no neighbour {side:?}", self.index))?;
-        let body = match pass {
-            Pass::Forward { accel, motion } => Body::Forward {
-                stage,
-                accel: accel.map(|a| a.to_wire()),
-                motion: motion.map(|m| m.to_wire()),
-            },
-            Pass::Backward(load) => Body::Backward {
-                stage,
-                load: load.to_wire(),
-            },
-            Pass::Track { accel, track } => Body::Track {
-                stage,
-                accel: accel.map(|a| a.to_wire()),
-                knots: track.knots().to_vec().to_wire(),
-            },
-        };
-        self.send(to, step, body)
+        let body = net::pass::to_body(evaluation, stage, pass)?;
+        self.outbox.send(to, step, body)
     }
-}
-
-/// The wire's name of a pass of `evaluation`.
-fn wire_stage(evaluation: Evaluation, stage: PassStage) -> anyhow::Result<Stage> {
-    let phase = match stage {
-        PassStage::Stage(s) => Phase::Stage(u8::try_from(s)?),
-        PassStage::Final => Phase::Closing,
-    };
-    Ok(Stage::new(evaluation, phase))
-}
-
-/// The pass a hitch message carries.
-fn pass_of(body: Body) -> anyhow::Result<Pass> {
-    Ok(match body {
-        Body::Forward { accel, motion, .. } => Pass::Forward {
-            accel: accel.map(Vector3::from_wire).transpose()?,
-            motion: motion.map(HitchMotion::from_wire).transpose()?,
-        },
-        Body::Backward { load, .. } => Pass::Backward(HitchLoad::from_wire(load)?),
-        Body::Track { accel, knots, .. } => Pass::Track {
-            accel: accel.map(Vector3::from_wire).transpose()?,
-            track: Track::new(Vec::<Knot>::from_wire(knots)?)?,
-        },
-        other => anyhow::bail!("expected a hitch pass, got {}", other.kind()),
-    })
-}
-
-/// The awaited places, for an error message.
-fn describe_places(awaited: &[Slot]) -> String {
-    let v: Vec<String> = awaited
-        .iter()
-        .map(|s| match s.place {
-            Place::Pass(st) => format!("step {} {:?} {:?}", s.step, st.evaluation, st.phase),
-            p => format!("{p:?} of step {}", s.step),
-        })
-        .collect();
-    v.join(" or ")
 }

@@ -1,10 +1,10 @@
 //! The distributed run over zenoh against the single-process reference, and its faults.
 
 use agritrain_tests::*;
-use coordinator::lockstep::{Lockstep, Options};
-use coordinator::scenario::Scenario;
+use leader::{Lockstep, Options};
 use net::NetOptions;
 use proto::Role;
+use scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -27,6 +27,18 @@ mod attacks;
 /// Resume and restarts with the real binaries.
 #[path = "faults/restart.rs"]
 mod restart;
+
+/// The real binaries: results, kills, freezes, signals and bad arguments.
+#[path = "faults/processes.rs"]
+mod processes;
+
+/// Outages of the network while a train runs.
+#[path = "faults/outage.rs"]
+mod outage;
+
+/// `--secure` runs across network namespaces and on one machine.
+#[path = "security/namespaces.rs"]
+mod namespaces;
 
 /// The macro-step coupling over the wire.
 #[path = "coupling/macro_step.rs"]
@@ -96,7 +108,7 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
     let nodes = start_nodes(&ep, &roles(&s));
     let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     engine.stop("test done");
     for n in nodes {
         n.join().unwrap().unwrap();
@@ -108,7 +120,7 @@ fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
     let mut engine = coordinator::InProcess::new(&s).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     out
 }
 
@@ -343,7 +355,7 @@ fn jammed_run_changes_nothing(path: &Path, dir: &Path) {
     std::thread::sleep(Duration::from_millis(200));
     let out = dir.join("dist");
     std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, &coordinator::Extras::none()).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let drops = engine.drops();
     engine.stop("test done");
@@ -385,37 +397,6 @@ fn coordinator_cmd(scenario: &Path, out: &Path) -> std::process::Command {
     c
 }
 
-#[test]
-fn real_binaries_run_and_match_the_reference() {
-    let dir = scratch("binaries");
-    let path = shortened("harmonic-steer", 3.0, &dir);
-    let reference = run_in_process(&path, dir.join("ref"));
-    let out = dir.join("dist");
-    let status = coordinator_cmd(&path, &out).status().unwrap();
-    assert!(status.success(), "coordinator exited with {status}");
-    assert_same(&reference, &out);
-    // And the in-process flag of the same binary.
-    let status = coordinator_cmd(&path, &dir.join("inproc"))
-        .arg("--in-process")
-        .status()
-        .unwrap();
-    assert!(status.success());
-    assert_same(&reference, &dir.join("inproc"));
-}
-
-/// The real `tractor-node` binary runs an articulated tractor when the scenario names
-/// one, and the run equals the in-process reference bit for bit.
-#[test]
-fn real_binaries_run_an_articulated_tractor() {
-    let dir = scratch("binaries-articulated");
-    let path = shortened("articulated-harmonic", 2.0, &dir);
-    let reference = run_in_process(&path, dir.join("ref"));
-    let out = dir.join("dist");
-    let status = coordinator_cmd(&path, &out).status().unwrap();
-    assert!(status.success(), "coordinator exited with {status}");
-    assert_same(&reference, &out);
-}
-
 /// Children of a process, by their command line.
 fn children_of(pid: u32) -> Vec<(u32, String)> {
     let mut out = Vec::new();
@@ -442,319 +423,7 @@ fn children_of(pid: u32) -> Vec<(u32, String)> {
     out
 }
 
-/// Start a long distributed run, wait until some rows are on disk, then do `fault` to the
-/// hopper's node process. Returns (exit status, stderr, CSV path).
-fn fault_run(
-    name: &str,
-    step_timeout: &str,
-    fault: impl FnOnce(u32),
-) -> (std::process::ExitStatus, String, PathBuf) {
-    let dir = scratch(name);
-    let path = shortened("harmonic-steer", 60.0, &dir);
-    let out = dir.join("run");
-    let mut child = coordinator_cmd(&path, &out)
-        .args(["--step-timeout", step_timeout])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let csv = out.join("timeseries.csv");
-    let began = std::time::Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(&csv)
-            .map(|t| t.lines().count())
-            .unwrap_or(0);
-        if rows > 20 {
-            break;
-        }
-        if let Some(status) = child.try_wait().unwrap() {
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "the run ended early ({status}): {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        assert!(
-            began.elapsed() < Duration::from_secs(120),
-            "the run did not get going"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let hopper = children_of(child.id())
-        .into_iter()
-        .find(|(_, c)| c.contains("hopper-node"))
-        .expect("hopper-node running");
-    // A local run opens no TCP port: the node listens on a unix socket in a folder only
-    // this user may enter, and gets its run token in its environment, not its arguments.
-    let listen = hopper.1.split("--listen ").nth(1).unwrap_or("");
-    let sock = listen
-        .strip_prefix("unixsock-stream/")
-        .unwrap_or_else(|| panic!("the node listens on {listen}"));
-    let folder = Path::new(sock.split(' ').next().unwrap()).parent().unwrap();
-    use std::os::unix::fs::PermissionsExt;
-    let mode = std::fs::metadata(folder).unwrap().permissions().mode() & 0o777;
-    assert_eq!(mode, 0o700, "{}", folder.display());
-    assert!(
-        !hopper.1.contains("TOKEN") && !hopper.1.contains("token"),
-        "{}",
-        hopper.1
-    );
-    fault(hopper.0);
-    let out = child.wait_with_output().unwrap();
-    let _ = std::process::Command::new("kill")
-        .args(["-9", &hopper.0.to_string()])
-        .stderr(std::process::Stdio::null())
-        .status();
-    (
-        out.status,
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-        csv,
-    )
-}
-
-/// Every completed step is on disk: each line complete, and every output instant up to
-/// the last completed step written (the one being observed when the node failed may be
-/// missing).
-fn check_files_hold_completed_steps(stderr: &str, csv: &Path) {
-    let (header, rows) = read_csv(csv);
-    assert!(rows.iter().all(|r| r.len() == header.len()));
-    let number = |after: &str| -> u64 {
-        stderr
-            .split(after)
-            .nth(1)
-            .and_then(|s| s.split_whitespace().next())
-            .and_then(|s| s.trim_end_matches(';').parse().ok())
-            .unwrap_or_else(|| panic!("no '{after}' in: {stderr}"))
-    };
-    let last_step = number("last completed step ");
-    let on_disk = number("s; ");
-    assert_eq!(rows.len() as u64, on_disk, "{stderr}");
-    // Output every 5 steps (0.05 s at 0.01 s): rows at steps 0, 5, 10, …
-    assert!(
-        (last_step / 5..=last_step / 5 + 1).contains(&on_disk),
-        "{stderr}"
-    );
-    assert!(last_step > 50, "{stderr}");
-}
-
-/// Send `signal` to the hopper's node mid-run: the run must stop, naming the node and
-/// the last completed step, with every completed output on disk.
-fn fault_stops_the_run(name: &str, step_timeout: &str, signal: &str, blamed: &str) {
-    let (status, stderr, csv) = fault_run(name, step_timeout, |pid| {
-        std::process::Command::new("kill")
-            .args([signal, &pid.to_string()])
-            .status()
-            .unwrap();
-    });
-    assert!(!status.success());
-    assert!(
-        stderr.contains(blamed) && stderr.contains("last completed step"),
-        "{stderr}"
-    );
-    // The healthy nodes are not the first to speak: the coordinator's error is the
-    // only error line.
-    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error")).collect();
-    assert_eq!(errors.len(), 1, "{stderr}");
-    assert!(
-        errors[0].starts_with("error: ") && errors[0].contains(blamed),
-        "{stderr}"
-    );
-    check_files_hold_completed_steps(&stderr, &csv);
-}
-
-#[test]
-fn a_killed_node_stops_the_run_with_its_name() {
-    fault_stops_the_run("killed", "10", "-9", "node of unit 1 (hopper, hopper-node)");
-}
-
-#[test]
-fn a_frozen_node_is_caught_by_the_deadline() {
-    // The first to miss a deadline is named; its neighbours are described as waiting on it.
-    fault_stops_the_run(
-        "frozen",
-        "1",
-        "-STOP",
-        "the node of unit 1 (hopper, hopper-node) is frozen or unreachable",
-    );
-}
-
-/// SIGINT or SIGTERM to the coordinator: it stops the nodes, writes summary.json
-/// (completed = false, with the reason) and the figures, and exits 128 + the signal.
-#[test]
-fn a_signal_to_the_coordinator_ends_the_run_cleanly() {
-    for (signal, code) in [("-TERM", 143), ("-INT", 130)] {
-        let dir = scratch(&format!("signal{signal}"));
-        let path = shortened("harmonic-steer", 60.0, &dir);
-        let out = dir.join("run");
-        let child = coordinator_cmd(&path, &out)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let csv = out.join("timeseries.csv");
-        let began = std::time::Instant::now();
-        while std::fs::read_to_string(&csv)
-            .map(|t| t.lines().count())
-            .unwrap_or(0)
-            < 20
-        {
-            assert!(
-                began.elapsed() < Duration::from_secs(120),
-                "the run did not get going"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let nodes = children_of(child.id());
-        assert_eq!(nodes.len(), 3, "{nodes:?}");
-        std::process::Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status()
-            .unwrap();
-        let stopped = std::time::Instant::now();
-        let result = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&result.stderr);
-        assert_eq!(result.status.code(), Some(code), "{stderr}");
-        assert!(stopped.elapsed() < Duration::from_secs(5), "{stderr}");
-        let summary: serde_json::Value =
-            serde_json::from_str(&text(&out.join("summary.json"))).unwrap();
-        assert_eq!(summary["run"]["completed"], false, "{summary}");
-        let name = if signal == "-TERM" {
-            "SIGTERM"
-        } else {
-            "SIGINT"
-        };
-        assert!(
-            summary["run"]["stopped_by"]
-                .as_str()
-                .unwrap()
-                .contains(name),
-            "{summary}"
-        );
-        for figure in ["fig6-wheel-speeds.png", "fig7-cm-velocities.png"] {
-            assert!(out.join(figure).exists(), "{figure} missing");
-        }
-        // The nodes were stopped, not orphaned.
-        for (pid, _) in nodes {
-            assert!(
-                !Path::new(&format!("/proc/{pid}")).exists()
-                    || std::fs::read_to_string(format!("/proc/{pid}/stat"))
-                        .unwrap_or_default()
-                        .contains(") Z"),
-                "node {pid} outlived the coordinator"
-            );
-        }
-        check_files_hold_completed_steps(&stderr, &csv);
-    }
-}
-
-#[test]
-fn binaries_answer_help_and_reject_bad_arguments() {
-    let bin = binaries();
-    for b in ["coordinator", "tractor-node", "hopper-node", "seeder-node"] {
-        let out = std::process::Command::new(bin.join(b))
-            .arg("--help")
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{b} --help");
-        assert!(
-            String::from_utf8_lossy(&out.stdout).contains("Usage"),
-            "{b}"
-        );
-        let out = std::process::Command::new(bin.join(b))
-            .arg("--bogus")
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{b} --bogus");
-        assert!(
-            String::from_utf8_lossy(&out.stderr).contains("Usage"),
-            "{b}"
-        );
-    }
-    // Values that parse but cannot be used: an error naming the option, never a panic.
-    let scenario = scenario("straight");
-    let scenario = scenario.to_str().unwrap();
-    let cases: &[(&str, &[&str], &str)] = &[
-        (
-            "coordinator",
-            &["run", scenario, "--step-timeout", "1e300"],
-            "--step-timeout",
-        ),
-        (
-            "coordinator",
-            &["run", scenario, "--step-timeout", "1e19"],
-            "--step-timeout",
-        ),
-        (
-            "coordinator",
-            &["run", scenario, "--node-timeout", "1e20"],
-            "--node-timeout",
-        ),
-        (
-            "coordinator",
-            &["run", scenario, "--step-timeout", "NaN"],
-            "--step-timeout",
-        ),
-        (
-            "coordinator",
-            &[
-                "run",
-                scenario,
-                "--no-spawn",
-                "--token-file",
-                "/nonexistent",
-            ],
-            "/nonexistent",
-        ),
-        (
-            "tractor-node",
-            &["--connect", "tcp/127.0.0.1:1", "--wait", "1e300"],
-            "--wait",
-        ),
-        (
-            "hopper-node",
-            &["--connect", "tcp/127.0.0.1:1", "--wait=-1"],
-            "--wait",
-        ),
-        (
-            "seeder-node",
-            &[
-                "--connect",
-                "tcp/127.0.0.1:1",
-                "--token-file",
-                "/nonexistent",
-            ],
-            "/nonexistent",
-        ),
-    ];
-    for (b, args, named) in cases {
-        let out = std::process::Command::new(bin.join(b))
-            .args(*args)
-            .env_remove(net::claim::TOKEN_ENV)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{b} {args:?}: {err}");
-        assert!(
-            err.contains(named) && !err.contains("panicked"),
-            "{b} {args:?}: {err}"
-        );
-    }
-}
-
 // ---- wire security (docs/security.md) -------------------------------------------------
-
-/// `coordinator certs DIR --units 3` with the real binary.
-fn make_certs(dir: &Path) {
-    let out = std::process::Command::new(binaries().join("coordinator"))
-        .arg("certs")
-        .arg(dir)
-        .args(["--units", "3"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "coordinator certs: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 /// Stdout and stderr of a process into `log`.out and `log`.err.
 fn logged(mut c: std::process::Command, log: &Path) -> std::process::Command {
@@ -809,13 +478,6 @@ fn wait_for_text(path: &Path, needle: &str, limit: Duration) -> bool {
     false
 }
 
-/// A golden scenario (a few seconds simulated) copied into `dir`.
-fn golden_scenario(dir: &Path) -> PathBuf {
-    let path = dir.join("straight.toml");
-    std::fs::copy(root().join("tests/golden/straight.toml"), &path).unwrap();
-    path
-}
-
 /// `coordinator run --in-process` with the real binary; returns `out`.
 fn reference_run(scenario: &Path, out: PathBuf) -> PathBuf {
     let status = coordinator_cmd(scenario, &out)
@@ -826,46 +488,7 @@ fn reference_run(scenario: &Path, out: PathBuf) -> PathBuf {
     out
 }
 
-/// A scratch folder for a secure test, a run's certificates in it and a golden
-/// scenario: (folder, certificates, scenario).
-fn secure_case(name: &str) -> (PathBuf, PathBuf, PathBuf) {
-    let dir = scratch(name);
-    let certs = dir.join("certs");
-    make_certs(&certs);
-    let scenario = golden_scenario(&dir);
-    (dir, certs, scenario)
-}
-
 const NODES: [&str; 3] = ["tractor-node", "hopper-node", "seeder-node"];
-
-/// The secure coordinator in namespace side 0, waiting for nodes; returns its number in
-/// the pair once it listens.
-fn start_secure_coordinator(
-    pair: &mut netns::Pair,
-    scenario: &Path,
-    out: &Path,
-    identity: &Path,
-    node_timeout: &str,
-    dir: &Path,
-) -> usize {
-    let mut c = pair.command(0, &binaries().join("coordinator"));
-    c.arg("run")
-        .arg(scenario)
-        .arg("--out")
-        .arg(out)
-        .arg("--secure")
-        .arg(identity)
-        .args([
-            "--no-spawn",
-            "--rerun",
-            "off",
-            "--node-timeout",
-            node_timeout,
-        ])
-        .arg("--listen")
-        .arg(format!("tls/{}:7447", netns::ADDRESSES[0]));
-    adopt_listening_coordinator(pair, c, dir)
-}
 
 /// Start a `--no-spawn` coordinator command in a namespace pair, logging into
 /// `dir`/coordinator.{out,err}; returns its number in the pair once it listens.
@@ -888,19 +511,6 @@ fn adopt_listening_coordinator(
     n
 }
 
-/// A node binary in namespace side 1 with the identity folder `identity`.
-fn start_secure_node(pair: &mut netns::Pair, binary: &str, identity: &Path, dir: &Path) -> usize {
-    let mut c = pair.command(1, &binaries().join(binary));
-    c.arg("--secure")
-        .arg(identity)
-        .arg("--connect")
-        .arg(format!("tls/{}:7447", netns::ADDRESSES[0]))
-        .arg("--listen")
-        .arg(format!("tls/{}:0", netns::ADDRESSES[1]))
-        .args(["--wait", "60"]);
-    pair.adopt(logged(c, &dir.join(binary)).spawn().unwrap())
-}
-
 /// A pair of network namespaces, or `None` (with the reason printed) where they cannot
 /// be made.
 fn namespaces() -> Option<netns::Pair> {
@@ -911,245 +521,4 @@ fn namespaces() -> Option<netns::Pair> {
             None
         }
     }
-}
-
-#[test]
-fn secure_run_across_two_network_namespaces_matches_the_reference() {
-    let Some(mut pair) = namespaces() else {
-        return;
-    };
-    let (dir, certs, scenario) = secure_case("netns-secure");
-    let reference = reference_run(&scenario, dir.join("ref"));
-    let out = dir.join("dist");
-    let identity = certs.join("coordinator");
-    let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "60", &dir);
-    let nodes: Vec<usize> = NODES
-        .iter()
-        .enumerate()
-        .map(|(i, b)| start_secure_node(&mut pair, b, &certs.join(format!("unit-{i}")), &dir))
-        .collect();
-    let status = wait_exit(pair.child(c), Duration::from_secs(120), "the coordinator");
-    assert!(status.success(), "coordinator: {status}\n{}", logs(&dir));
-    for (n, name) in nodes.into_iter().zip(NODES) {
-        let status = wait_exit(pair.child(n), Duration::from_secs(20), name);
-        assert!(status.success(), "{name}: {status}\n{}", logs(&dir));
-    }
-    assert_same(&reference, &out);
-    // Secure and not: the coordinator warned of nothing.
-    assert!(!text(&dir.join("coordinator.err")).contains("not secured"));
-}
-
-#[test]
-fn a_node_of_another_ca_cannot_join_across_network_namespaces() {
-    let Some(mut pair) = namespaces() else {
-        return;
-    };
-    let (dir, certs, scenario) = secure_case("netns-foreign");
-    let foreign = dir.join("foreign");
-    make_certs(&foreign);
-    let identity = certs.join("coordinator");
-    let out = dir.join("dist");
-    let c = start_secure_coordinator(&mut pair, &scenario, &out, &identity, "5", &dir);
-    // The tractor's identity comes from another run's CA; the others are this run's.
-    let tractor = start_secure_node(&mut pair, NODES[0], &foreign.join("unit-0"), &dir);
-    for (i, b) in NODES.iter().enumerate().skip(1) {
-        start_secure_node(&mut pair, b, &certs.join(format!("unit-{i}")), &dir);
-    }
-    let status = wait_exit(pair.child(c), Duration::from_secs(60), "the coordinator");
-    assert!(!status.success());
-    let err = text(&dir.join("coordinator.err"));
-    assert!(
-        err.contains("no node appeared within 5 s for unit 0 (tractor, a tractor-node)")
-            && !err.contains("unit 1"),
-        "{}",
-        logs(&dir)
-    );
-    let status = wait_exit(pair.child(tractor), Duration::from_secs(30), "the tractor");
-    assert!(!status.success(), "the foreign tractor-node: {status}");
-}
-
-#[test]
-fn secure_local_run_matches_the_reference() {
-    let (dir, certs, scenario) = secure_case("secure-local");
-    let reference = reference_run(&scenario, dir.join("ref"));
-    // The coordinator starts the nodes with the unit folders beside its own.
-    let out = dir.join("dist");
-    let status = coordinator_cmd(&scenario, &out)
-        .arg("--secure")
-        .arg(certs.join("coordinator"))
-        .args(["--rerun", "off"])
-        .status()
-        .unwrap();
-    assert!(status.success(), "coordinator exited with {status}");
-    assert_same(&reference, &out);
-    // A unit's identity is not the coordinator's.
-    let out = coordinator_cmd(&scenario, &dir.join("wrong"))
-        .arg("--secure")
-        .arg(certs.join("unit-0"))
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not the coordinator's"));
-}
-
-#[test]
-fn an_open_no_spawn_run_warns_and_a_secure_one_does_not() {
-    let (dir, certs, scenario) = secure_case("warning");
-    for (secure, listen) in [(false, "tcp/127.0.0.1:0"), (true, "tls/127.0.0.1:0")] {
-        let mut c = coordinator_cmd(&scenario, &dir.join("run"));
-        c.args(["--no-spawn", "--node-timeout", "0.5", "--listen", listen]);
-        if secure {
-            c.arg("--secure").arg(certs.join("coordinator"));
-        }
-        let out = c.output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            !out.status.success() && err.contains("no node appeared"),
-            "{err}"
-        );
-        assert_eq!(
-            err.contains("anyone who can reach its listening port can join the run"),
-            !secure,
-            "{err}"
-        );
-    }
-}
-
-/// An open run across the two namespaces (coordinator on side 0, nodes on side 1) with
-/// the given lease, and an outage of the link of `outage` once it is going. Returns the
-/// output folder, the coordinator's status, and how long after the link went down the
-/// coordinator and the last node exited.
-fn run_through_outage(
-    pair: &mut netns::Pair,
-    scenario: &Path,
-    dir: &Path,
-    lease: &str,
-    outage: Duration,
-) -> (PathBuf, std::process::ExitStatus, Duration, Duration) {
-    std::fs::create_dir_all(dir).unwrap();
-    let out = dir.join("run");
-    let mut c = pair.command(0, &binaries().join("coordinator"));
-    c.arg("run").arg(scenario).arg("--out").arg(&out);
-    c.args([
-        "--no-spawn",
-        "--rerun",
-        "off",
-        "--lease",
-        lease,
-        "--step-timeout",
-        "10",
-    ]);
-    c.arg("--listen")
-        .arg(format!("tcp/{}:7447", netns::ADDRESSES[0]));
-    let log = dir.join("coordinator");
-    let coordinator = pair.adopt(logged(c, &log).spawn().unwrap());
-    assert!(
-        wait_for_text(
-            &log.with_extension("out"),
-            "waiting up to",
-            Duration::from_secs(30)
-        ),
-        "{}",
-        logs(dir)
-    );
-    let nodes: Vec<usize> = NODES
-        .iter()
-        .map(|b| {
-            let mut c = pair.command(1, &binaries().join(b));
-            c.arg("--connect")
-                .arg(format!("tcp/{}:7447", netns::ADDRESSES[0]));
-            c.arg("--listen")
-                .arg(format!("tcp/{}:0", netns::ADDRESSES[1]));
-            c.args(["--lease", lease]);
-            pair.adopt(logged(c, &dir.join(b)).spawn().unwrap())
-        })
-        .collect();
-    let csv = out.join("timeseries.csv");
-    let began = std::time::Instant::now();
-    while std::fs::read_to_string(&csv)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
-        < 30
-    {
-        assert!(
-            began.elapsed() < Duration::from_secs(60),
-            "no rows\n{}",
-            logs(dir)
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    pair.set_link(1, false).unwrap();
-    let down = std::time::Instant::now();
-    // Watch the coordinator while the link is down: when it exits is what counts.
-    let mut exited = None;
-    while down.elapsed() < outage {
-        if exited.is_none() {
-            if let Ok(Some(status)) = pair.child(coordinator).try_wait() {
-                exited = Some((status, down.elapsed()));
-            }
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    pair.set_link(1, true).unwrap();
-    let (status, coordinator_exit) = match exited {
-        Some(e) => e,
-        None => {
-            let status = wait_exit(
-                pair.child(coordinator),
-                Duration::from_secs(120),
-                "the coordinator",
-            );
-            (status, down.elapsed())
-        }
-    };
-    for n in nodes {
-        wait_exit(pair.child(n), Duration::from_secs(30), "a node");
-    }
-    (out, status, coordinator_exit, down.elapsed())
-}
-
-#[test]
-fn outages_shorter_than_the_lease_are_survived_and_longer_ones_detected_within_it() {
-    let Some(mut pair) = namespaces() else {
-        return;
-    };
-    let dir = scratch("outage");
-    let scenario = shortened("harmonic-steer", 10.0, &dir);
-    let reference = reference_run(&scenario, dir.join("ref"));
-    // A 0.6 s outage under a 2 s lease: the transport retransmits, the run goes on and
-    // its numbers are those of an undisturbed run.
-    let short = dir.join("short");
-    let (out, status, _, _) = run_through_outage(
-        &mut pair,
-        &scenario,
-        &short,
-        "2",
-        Duration::from_millis(600),
-    );
-    assert!(status.success(), "{status}\n{}", logs(&short));
-    assert_same(&reference, &out);
-    // A 4 s outage under a 1 s lease: noticed within the lease, confirmed by two
-    // liveliness queries 0.5 s apart (about 1.1 s), and everyone exits within a second
-    // of that; the bound leaves room for a loaded machine and still lies before the link
-    // comes back.
-    let long = dir.join("long");
-    let (_, status, coordinator, last) =
-        run_through_outage(&mut pair, &scenario, &long, "1", Duration::from_secs(4));
-    let err = text(&long.join("coordinator.err"));
-    assert!(!status.success(), "{}", logs(&long));
-    assert!(
-        err.contains("went away") || err.contains("frozen or unreachable"),
-        "{err}"
-    );
-    assert!(
-        coordinator < Duration::from_millis(3800),
-        "the coordinator took {coordinator:?}\n{err}"
-    );
-    // Nodes notice the coordinator gone within their lease too; the link came back
-    // after 4 s, so each exited before it or just after.
-    assert!(
-        last < Duration::from_secs(6),
-        "the last node exited after {last:?}\n{}",
-        logs(&long)
-    );
 }

@@ -8,15 +8,17 @@ mod layout;
 mod rest;
 mod schedule;
 mod statics;
+mod walk;
 
 pub use equilibrium::{start_states, start_states_in, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, Dense, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
 pub use schedule::{
-    Coupling, LoadForecast, Planner, PlannerState, Progress, Schedule, SubSteps, MIN_STEP,
-    MIN_TOLERANCE,
+    Coupling, LoadForecast, MemberCoupling, Planner, PlannerState, Progress, Schedule, SubSteps,
+    MIN_STEP, MIN_TOLERANCE,
 };
+pub use walk::{walk, Walker};
 
 #[cfg(test)]
 mod tests;
