@@ -228,6 +228,7 @@ fn configure(
             forces: scenario.forces,
             unit: model,
             coupling: scenario.schedule.member_coupling(),
+            world: scenario.world.clone(),
         };
         let index = i as u32;
         let proof = claim.token.proof(

@@ -5,7 +5,7 @@
 //! arrives to the bit (docs/protocol.md, "Configuration").
 
 use crate::edge::WireError;
-use dynamics::{ForceSwitches, MemberCoupling, Method, Tolerance, UnitModel};
+use dynamics::{ForceSwitches, MemberCoupling, Method, Tolerance, UnitModel, World};
 use serde::{Deserialize, Serialize};
 
 /// What a node needs to know about its unit besides its state.
@@ -19,6 +19,10 @@ pub struct UnitConfig {
     pub unit: UnitModel,
     /// Exact, or macro with the macro step and the unit's own sub-steps.
     pub coupling: MemberCoupling,
+    /// The ground and gravity (flat by default), a grid's samples included: a node on
+    /// another machine needs nothing but its binary and an endpoint.
+    #[serde(default)]
+    pub world: World,
 }
 
 impl UnitConfig {

@@ -165,7 +165,8 @@ impl Node {
             memory: cfg.memory,
         };
         let member = Member::resume(unit.unit, unit.forces, saved, unit.method)?
-            .with_coupling(unit.coupling);
+            .with_coupling(unit.coupling)
+            .in_world(unit.world);
         inbox.drops().owner = format!("{} node (unit {index})", cfg.name);
         inbox.subscribe(session, &keys.control())?;
         if index > 0 {

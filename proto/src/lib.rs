@@ -28,7 +28,8 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 5: macro coupling (`Track`, `Configure.memory`, `Saved.memory`).
 /// 6: the live steering value in `Step` and `Observe` (`steer`).
 /// 7: the lobby keys carry the seat (`any`, or the one unit a `--secure` node serves).
-pub const PROTOCOL_VERSION: u16 = 7;
+/// 8: the world (ground and gravity) in the unit's configuration.
+pub const PROTOCOL_VERSION: u16 = 8;
 
 /// The most units a train may have anywhere: a scenario (`--max-units` stops here), the
 /// certificates of a secure run, a node's configuration.

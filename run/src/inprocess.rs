@@ -18,7 +18,8 @@ impl InProcess {
             scenario.schedule.method,
             0.0,
             scenario.schedule.member_coupling(),
-        )?;
+        )?
+        .in_world(scenario.world.clone());
         Ok(Self { train })
     }
 
@@ -30,7 +31,8 @@ impl InProcess {
             saved,
             scenario.schedule.method,
             scenario.schedule.member_coupling(),
-        )?;
+        )?
+        .in_world(scenario.world.clone());
         Ok(Self { train })
     }
 }

@@ -18,6 +18,8 @@ pub(super) struct File {
     pub forces: ForceSwitches,
     #[serde(default)]
     pub output: OutputSection,
+    #[serde(default)]
+    pub ground: crate::ground::GroundSection,
     pub unit: Vec<toml::Table>,
 }
 

@@ -8,6 +8,7 @@
 
 mod error;
 mod file;
+pub mod ground;
 mod limits;
 pub mod name;
 mod places;
@@ -78,6 +79,9 @@ pub struct Scenario {
     /// `live`, or a table with `hold = true`); `None` for a law of time.
     #[serde(default)]
     pub held: Option<HeldSteering>,
+    /// The ground and gravity the train runs in (`[ground]`; flat by default).
+    #[serde(default)]
+    pub world: dynamics::World,
 }
 
 /// The source of a steering value set at each step boundary and held over the step.
@@ -240,7 +244,11 @@ impl Scenario {
             ));
         }
         let models: Vec<UnitModel> = units.iter().map(|u| u.model.clone()).collect();
-        start::states(&models, &specs, &start, &file.forces).map_err(|p| match p {
+        let world = ground::world(&file.ground, path).map_err(|(k, r)| places.error(&k, r))?;
+        if let Err(e) = world.ground.covers(start.x, start.y) {
+            return Err(places.error("start.x", format!("the start is off the ground: {e}")));
+        }
+        start::states(&models, &specs, &start, &file.forces, &world).map_err(|p| match p {
             start::Problem::Key(k, r) => places.error(&k, r),
             start::Problem::Unit(mut u) => {
                 u.name = Some(units[u.index].name.clone());
@@ -271,6 +279,7 @@ impl Scenario {
             text: text.to_string(),
             limits: *limits,
             held,
+            world,
         })
     }
 
@@ -287,7 +296,7 @@ impl Scenario {
     /// Every unit's state at the start (the static equilibrium or undeformed tyres,
     /// moving at the start speed), in train order: the one place a run's start is built.
     pub fn start_states(&self) -> Result<Vec<Vec<f64>>, dynamics::DynamicsError> {
-        dynamics::start_states(&self.models(), &self.start, &self.forces)
+        dynamics::start_states_in(&self.models(), &self.start, &self.forces, &self.world)
     }
 
     /// [`Scenario::start_states`] as the units' saved states at t = 0 (what a node is

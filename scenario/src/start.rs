@@ -62,6 +62,7 @@ pub(super) fn states(
     specs: &[UnitSpec],
     start: &Start,
     forces: &ForceSwitches,
+    world: &dynamics::World,
 ) -> Result<(), Problem> {
     let unit = |index: usize, key: String, reason: String| {
         Problem::Unit(UnitProblem {
@@ -71,7 +72,7 @@ pub(super) fn states(
             reason,
         })
     };
-    match dynamics::start_states(models, start, forces) {
+    match dynamics::start_states_in(models, start, forces, world) {
         Ok(_) => Ok(()),
         Err(e @ DynamicsError::Compressed { unit: i, wheel, .. }) => Err(unit(
             i,

@@ -204,6 +204,7 @@ fn configs() -> Vec<UnitConfig> {
             forces: dynamics::ForceSwitches::CONSERVATIVE,
             unit,
             coupling: dynamics::MemberCoupling::Exact,
+            world: dynamics::World::default(),
         })
         .collect()
 }

@@ -178,6 +178,16 @@ fn cases() -> Vec<Case> {
         edit("unknown tractor key", TRACTOR_MASS, "mass = 13500.0\nmas = 1.0", "unit[0] (tractor).mas", "mas = 1.0", "unknown field"),
         edit("syntax error", "wheelbase = 3.05", "wheelbase = = 3.05", "unit[0].wheelbase", "wheelbase", "invalid"),
         edit("unterminated string", "name = \"straight\"", "name = \"straight", "name", "name =", "invalid"),
+        // The ground (issue #21): a slope the model does not take, a key of another kind, a
+        // missing grid file, a start off the grid.
+        edit("a cross slope of 45°", "[run]", "[ground]\nkind = \"plane\"\ncross = 45.0\n\n[run]", "ground.cross", "cross = 45.0", "45°"),
+        edit("a grade of NaN", "[run]", "[ground]\nkind = \"plane\"\ngrade = nan\n\n[run]", "ground.grade", "grade = nan", "not a slope"),
+        edit("a grid key on a plane", "[run]", "[ground]\nkind = \"plane\"\nfile = \"x.asc\"\n\n[run]", "ground.file", "file = \"x.asc\"", "not a key of ground kind"),
+        edit("an unknown ground key", "[run]", "[ground]\nkind = \"plane\"\ncolour = 1\n\n[run]", "ground.colour", "colour = 1", "unknown field"),
+        edit("an unknown ground kind", "[run]", "[ground]\nkind = \"moon\"\n\n[run]", "ground.kind", "kind = \"moon\"", "unknown variant"),
+        edit("a grid file that is not there", "[run]", "[ground]\nkind = \"grid\"\nfile = \"nowhere.asc\"\n\n[run]", "ground.file", "file = \"nowhere.asc\"", "nowhere.asc"),
+        edit("an ISO class beyond H", "[run]", "[ground]\nkind = \"rough\"\nclass = \"Z\"\n\n[run]", "ground.class", "class = \"Z\"", "A to H"),
+        Case { key: Some("start.x"), at: Some("x = -500.0"), ..whole("a start off the grid", Input::Text(off_the_grid), 2, "off the ground") },
         // Names are identifiers (issue #26 item 9): a run folder or a node log outside its folder, a CSV header split.
         edit("a name that climbs out of runs/", "name = \"straight\"", "name = \"../../x\"", "name", "name = \"../../x\"", "only letters, digits"),
         edit("an absolute name", "name = \"straight\"", "name = \"/tmp/x\"", "name", "name = \"/tmp/x\"", "only letters, digits"),
@@ -237,6 +247,13 @@ fn diverging(text: &str) -> String {
         "output_interval = 0.5",
         1,
     )
+}
+
+/// The shipped field's grid under `scenarios/straight.toml`, the start 500 m off it.
+fn off_the_grid(text: &str) -> String {
+    let asc = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/field-dem.asc");
+    text.replacen("[run]", &format!("[ground]\nkind = \"grid\"\nfile = \"{asc}\"\n\n[run]"), 1)
+        .replacen("x = 0.0", "x = -500.0", 1)
 }
 
 fn second_tractor(text: &str) -> String {

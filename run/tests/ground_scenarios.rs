@@ -1,0 +1,75 @@
+//! The shipped scenarios on real ground (issue #21), run in process: each loads, starts
+//! standing on its ground and completes; on the plane scenarios the train follows the
+//! plane, checked against the plane's own height.
+
+use std::path::{Path, PathBuf};
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("agritrain-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// The scenario at `name`, cut to `duration` seconds (the ground and train as shipped).
+fn shortened(name: &str, duration: f64) -> scenario::Scenario {
+    let mut s = scenario::Scenario::load(&scenario(name)).unwrap_or_else(|e| panic!("{e}"));
+    s.schedule.duration = duration;
+    s.steady_from = duration / 2.0;
+    s
+}
+
+fn rows(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no {name}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+#[test]
+fn every_ground_scenario_runs_in_process() {
+    for name in ["side-slope", "uphill", "rough-field", "field-dem"] {
+        let s = shortened(name, 2.0);
+        assert!(!s.world.ground.is_flat(), "{name}");
+        let dir = scratch(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let outcome = run::run_in_process(&s, &dir).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        assert_eq!(outcome.report.last_time, 2.0, "{name}");
+    }
+}
+
+/// Up an 8° grade the tractor's CM rises as the plane does under it: its height above
+/// the plane at its plan position stays that of the start to within the tyres' change of
+/// deflection (a few mm), while it climbs tan 8° per metre.
+#[test]
+fn the_train_climbs_the_grade_with_the_plane() {
+    let s = shortened("uphill", 6.0);
+    let dir = scratch("uphill-climb");
+    std::fs::create_dir_all(&dir).unwrap();
+    run::run_in_process(&s, &dir).unwrap();
+    let (h, r) = rows(&dir);
+    let (x, z) = (column(&h, &r, "tractor.x"), column(&h, &r, "tractor.z"));
+    let tan = 8f64.to_radians().tan();
+    let above = |k: usize| z[k] - x[k] * tan;
+    let last = x.len() - 1;
+    assert!(x[last] - x[0] > 10.0, "the tractor moved {} m", x[last] - x[0]);
+    assert!(
+        (above(last) - above(0)).abs() < 0.02,
+        "height above the plane {} m at the start, {} m at the end",
+        above(0),
+        above(last)
+    );
+}
