@@ -179,7 +179,7 @@ fn execute(
         cfg.restart_nodes == 0 || cfg.distributed.spawn,
         "--restart-nodes needs nodes started by the coordinator (not --no-spawn)"
     );
-    let (net_opts, private) = spawned_net(&cfg.distributed, scenario.units.len())?;
+    let (net_opts, private) = spawned_net(&cfg.distributed, lowlatency_fits(scenario))?;
     let session = net::open(&net_opts)?;
     if !cfg.distributed.spawn && !cfg.quiet {
         println!(
@@ -211,9 +211,17 @@ fn execute(
 
 /// The session options of a distributed run: spawned nodes link over unix sockets in a
 /// private folder (kept while the run goes) unless told otherwise.
+/// Whether zenoh's low-latency transport carries this run: a train of at most
+/// [`lockstep::LOWLATENCY_MAX_UNITS`] units, and no grid, whose samples make a `Configure`
+/// too large for its one batch (it does not fragment).
+fn lowlatency_fits(scenario: &Scenario) -> bool {
+    let grid = matches!(scenario.world.ground, dynamics::Ground::Grid { .. });
+    scenario.units.len() <= lockstep::LOWLATENCY_MAX_UNITS && !grid
+}
+
 fn spawned_net(
     opts: &lockstep::Options,
-    units: usize,
+    lowlatency: bool,
 ) -> anyhow::Result<(NetOptions, Option<launch::PrivateDir>)> {
     let mut net_opts = opts.net.clone();
     if !(opts.spawn && net_opts.listen.is_empty() && net_opts.config_file.is_none()) {
@@ -225,9 +233,7 @@ fn spawned_net(
         .lease
         .get_or_insert(std::time::Duration::from_millis(net::LOCAL_LEASE_MS));
     // The coordinator configures every node of a spawned run: they all agree. The
-    // low-latency transport only for trains it carries (lockstep::LOWLATENCY_MAX_UNITS).
-    net_opts
-        .lowlatency
-        .get_or_insert(units <= lockstep::LOWLATENCY_MAX_UNITS);
+    // low-latency transport only for the runs it carries.
+    net_opts.lowlatency.get_or_insert(lowlatency);
     Ok((net_opts, Some(dir)))
 }

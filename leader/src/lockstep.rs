@@ -205,6 +205,21 @@ fn node_ids(
         .collect()
 }
 
+/// The largest unit configuration the low-latency transport carries [bytes]: it does not
+/// fragment, and a message must fit one 64 KB batch with the rest of `Configure`.
+pub const LOWLATENCY_MAX_CONFIG: usize = 48 << 10;
+
+/// The configuration document of unit `i`, refused if the transport cannot carry it.
+fn configuration(unit: &UnitConfig, i: usize, opts: &Options) -> anyhow::Result<String> {
+    let doc = unit.to_document()?;
+    anyhow::ensure!(
+        opts.net.lowlatency != Some(true) || doc.len() <= LOWLATENCY_MAX_CONFIG,
+        "the configuration of unit {i} is {} bytes (its ground: a grid's samples travel in it), more than the {LOWLATENCY_MAX_CONFIG} zenoh's low-latency transport carries in one batch; give --lowlatency false",
+        doc.len()
+    );
+    Ok(doc)
+}
+
 /// Sends every claimed node its unit, its start (or saved) state and its deadlines.
 fn configure(
     session: &Session,
@@ -253,7 +268,7 @@ fn configure(
             index,
             units: peers.len() as u32,
             name: p.name.clone(),
-            unit: unit.to_document()?,
+            unit: configuration(&unit, i, opts)?,
             state: state.state,
             rate: state.rate,
             t0: state.t,

@@ -229,6 +229,17 @@ fn announce(scenario: &Scenario, report: &Report, wall: f64, dir: &Path) {
     );
 }
 
+/// The SHA-256 of a ground that is not flat, in hex.
+fn ground_sha256(ground: &dynamics::Ground) -> Option<String> {
+    use sha2::{Digest, Sha256};
+    (!ground.is_flat()).then(|| {
+        Sha256::digest(ground.canonical_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    })
+}
+
 /// The parts of one run between its setup and its summary.
 struct Walker<'a> {
     scenario: &'a Scenario,
@@ -257,6 +268,7 @@ impl Walker<'_> {
             resumes: self.keeper.resumes(),
             pace: self.clock.pacer.as_ref().map(pace::Pacer::summary),
             live: None,
+            ground_sha256: ground_sha256(&self.scenario.world.ground),
         }
     }
 

@@ -28,6 +28,11 @@ pub struct RunStats {
     /// A run with live keys only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub live: Option<LiveStats>,
+    /// A run on other ground than flat only: the SHA-256 of the ground's canonical bytes
+    /// (its kind and every parameter's bits, a grid's samples included), in hex, which
+    /// names the surface a result was computed on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_sha256: Option<String>,
 }
 
 /// Messages dropped, by kind: the coordinator's, and each node's by unit name.

@@ -35,12 +35,23 @@ fn rows(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
-    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no {name}"));
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no {name}"));
     rows.iter().map(|r| r[i]).collect()
 }
 
+/// Each runs to its end, and summary.json names its ground by a SHA-256 of 64 hex
+/// digits, a different one for each ground; a flat run's summary has none.
 #[test]
 fn every_ground_scenario_runs_in_process() {
+    let sha = |dir: &Path| -> Option<String> {
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["run"]["ground_sha256"].as_str().map(String::from)
+    };
+    let mut seen = Vec::new();
     for name in ["side-slope", "uphill", "rough-field", "field-dem"] {
         let s = shortened(name, 2.0);
         assert!(!s.world.ground.is_flat(), "{name}");
@@ -48,7 +59,19 @@ fn every_ground_scenario_runs_in_process() {
         std::fs::create_dir_all(&dir).unwrap();
         let outcome = run::run_in_process(&s, &dir).unwrap_or_else(|e| panic!("{name}: {e:#}"));
         assert_eq!(outcome.report.last_time, 2.0, "{name}");
+        let h = sha(&dir).unwrap_or_else(|| panic!("{name}: no ground_sha256"));
+        assert!(
+            h.len() == 64 && h.chars().all(|c| c.is_ascii_hexdigit()),
+            "{h}"
+        );
+        assert!(!seen.contains(&h), "{name} has the hash of another ground");
+        seen.push(h);
     }
+    let flat = shortened("harmonic-steer", 0.5);
+    let dir = scratch("flat");
+    std::fs::create_dir_all(&dir).unwrap();
+    run::run_in_process(&flat, &dir).unwrap();
+    assert_eq!(sha(&dir), None);
 }
 
 /// Up an 8° grade the tractor's CM rises as the plane does under it: its height above
@@ -65,7 +88,11 @@ fn the_train_climbs_the_grade_with_the_plane() {
     let tan = 8f64.to_radians().tan();
     let above = |k: usize| z[k] - x[k] * tan;
     let last = x.len() - 1;
-    assert!(x[last] - x[0] > 10.0, "the tractor moved {} m", x[last] - x[0]);
+    assert!(
+        x[last] - x[0] > 10.0,
+        "the tractor moved {} m",
+        x[last] - x[0]
+    );
     assert!(
         (above(last) - above(0)).abs() < 0.02,
         "height above the plane {} m at the start, {} m at the end",

@@ -60,12 +60,8 @@ fn problem(key: &str, reason: impl Into<String>) -> Problem {
 }
 
 fn class(key: &str, letter: &str) -> Result<IsoClass, Problem> {
-    IsoClass::from_letter(letter).ok_or_else(|| {
-        problem(
-            key,
-            format!("ISO 8608 classes are A to H, not {letter:?}"),
-        )
-    })
+    IsoClass::from_letter(letter)
+        .ok_or_else(|| problem(key, format!("ISO 8608 classes are A to H, not {letter:?}")))
 }
 
 /// Keys that belong to other kinds: given, they are an error (a typo, or the wrong kind).
@@ -97,22 +93,34 @@ pub fn world(g: &GroundSection, path: &Path) -> Result<World, Problem> {
             Ground::Flat
         }
         Kind::Plane => {
-            only(g, &["grade", "cross", "fall_direction", "fall_angle", "roughness"])?;
-            let plane = match (g.grade, g.cross, g.fall_direction, g.fall_angle) {
-                (grade, cross, None, None) => {
-                    Ground::plane(grade.unwrap_or(0.0), cross.unwrap_or(0.0))
-                        .map_err(|e| problem(if grade.is_some() { "grade" } else { "cross" }, e.to_string()))?
-                }
-                (None, None, Some(d), Some(a)) => {
-                    Ground::fall_line(d, a).map_err(|e| problem("fall_angle", e.to_string()))?
-                }
-                _ => {
-                    return Err(problem(
+            only(
+                g,
+                &[
+                    "grade",
+                    "cross",
+                    "fall_direction",
+                    "fall_angle",
+                    "roughness",
+                ],
+            )?;
+            let plane =
+                match (g.grade, g.cross, g.fall_direction, g.fall_angle) {
+                    (grade, cross, None, None) => {
+                        Ground::plane(grade.unwrap_or(0.0), cross.unwrap_or(0.0)).map_err(|e| {
+                            problem(
+                                if grade.is_some() { "grade" } else { "cross" },
+                                e.to_string(),
+                            )
+                        })?
+                    }
+                    (None, None, Some(d), Some(a)) => {
+                        Ground::fall_line(d, a).map_err(|e| problem("fall_angle", e.to_string()))?
+                    }
+                    _ => return Err(problem(
                         "kind",
                         "a plane is given by grade and cross, or by fall_direction and fall_angle",
-                    ))
-                }
-            };
+                    )),
+                };
             rough_on(plane, g)?
         }
         Kind::Grid => {

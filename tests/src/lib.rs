@@ -34,12 +34,21 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, rows)
 }
 
-/// A scenario file with a shorter duration, written into `dir`.
+/// A scenario file with a shorter duration, written into `dir` (a ground grid's file
+/// named by its absolute path, so that it is found from there).
 pub fn shortened(name: &str, duration: f64, dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(scenario(name)).unwrap();
+    let folder = scenario(name).parent().unwrap().to_path_buf();
     let mut out = String::new();
     for line in text.lines() {
-        if line.trim_start().starts_with("duration =") {
+        if let Some(file) = line
+            .trim_start()
+            .strip_prefix("file = \"")
+            .and_then(|rest| rest.split('"').next())
+        {
+            let absolute = folder.join(file);
+            out.push_str(&format!("file = {:?}\n", absolute.display().to_string()));
+        } else if line.trim_start().starts_with("duration =") {
             out.push_str(&format!("duration = {duration}\n"));
         } else if line.trim_start().starts_with("steady_from =") {
             out.push_str(&format!("steady_from = {}\n", duration / 2.0));

@@ -40,6 +40,9 @@ mod outage;
 #[path = "security/namespaces.rs"]
 mod namespaces;
 
+/// The ground over the wire.
+#[path = "ground/modes.rs"]
+mod ground_modes;
 /// The macro-step coupling over the wire.
 #[path = "coupling/macro_step.rs"]
 mod macro_step;

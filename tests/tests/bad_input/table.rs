@@ -252,8 +252,12 @@ fn diverging(text: &str) -> String {
 /// The shipped field's grid under `scenarios/straight.toml`, the start 500 m off it.
 fn off_the_grid(text: &str) -> String {
     let asc = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/field-dem.asc");
-    text.replacen("[run]", &format!("[ground]\nkind = \"grid\"\nfile = \"{asc}\"\n\n[run]"), 1)
-        .replacen("x = 0.0", "x = -500.0", 1)
+    text.replacen(
+        "[run]",
+        &format!("[ground]\nkind = \"grid\"\nfile = \"{asc}\"\n\n[run]"),
+        1,
+    )
+    .replacen("x = 0.0", "x = -500.0", 1)
 }
 
 fn second_tractor(text: &str) -> String {
