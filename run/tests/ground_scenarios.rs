@@ -100,3 +100,54 @@ fn the_train_climbs_the_grade_with_the_plane() {
         above(last)
     );
 }
+
+/// A tractor alone at rest on the 10° cross slope: its load transfer ratio (column
+/// `tractor.ltr`) against the rigid body's statics. The lateral no-slip reactions act at
+/// the wheel centres (the model's constraint is on the hub's velocity, docs/model.md §3),
+/// shared between the axles as the yaw balance says (front l_r/L, rear l_f/L of
+/// m g sin σ), each at its arm h − z_axle below the CM; the tyre loads' roll moment
+/// balances theirs: LTR = −2 tan σ [(l_r/L)(h − z_f) + (l_f/L)(h − z_r)] / t, with each
+/// axle's centre and the CM lowered by the static deflection N/(2c) of its tyres. The
+/// tyres' compliance also lets the body roll a little downhill, which this leaves out:
+/// the tolerance, 3 %, holds that. Its ground height column is the plane's height at the
+/// CM's plan point.
+#[test]
+fn a_tractor_at_rest_on_a_cross_slope_transfers_its_load_as_statics_says() {
+    let text = std::fs::read_to_string(scenario("side-slope")).unwrap();
+    let second = text.match_indices("[[unit]]").nth(1).unwrap().0;
+    let alone = text[..second]
+        .replacen("speed = 3.0 ", "speed = 0.0 ", 1)
+        .replacen("duration = 60.0 ", "duration = 0.1 ", 1)
+        .replacen("steady_from = 20.0", "steady_from = 0.05", 1);
+    let dir = scratch("slope-alone");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("alone.toml");
+    std::fs::write(&path, alone).unwrap();
+    let s = scenario::Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.units.len(), 1);
+    run::run_in_process(&s, &dir).unwrap();
+    let (h, r) = rows(&dir);
+    let ltr = column(&h, &r, "tractor.ltr")[0];
+    // The tractor as scenarios/side-slope.toml gives it.
+    let (m, g, sigma) = (13500.0, 9.81, 10f64.to_radians());
+    let (wheelbase, l_r, cm_height, track) = (3.05, 1.24, 1.25, 1.93);
+    let l_f = wheelbase - l_r;
+    let (r_f, c_f, r_r, c_r) = (0.80, 600e3, 1.00, 800e3);
+    let weight = m * g * sigma.cos();
+    let (n_f, n_r) = (weight * l_r / wheelbase, weight * l_f / wheelbase);
+    let (d_f, d_r) = (n_f / 2.0 / c_f, n_r / 2.0 / c_r);
+    let z_f = r_f - d_f;
+    let z_r = r_r - d_r;
+    let h_cm = cm_height - (d_f * l_r + d_r * l_f) / wheelbase;
+    let arm = (l_r * (h_cm - z_f) + l_f * (h_cm - z_r)) / wheelbase;
+    let statics = -2.0 * sigma.tan() * arm / track;
+    assert!(
+        ((ltr - statics) / statics).abs() < 0.03,
+        "LTR {ltr:.5}, rigid statics {statics:.5}"
+    );
+    let (y, z) = (
+        column(&h, &r, "tractor.y")[0],
+        column(&h, &r, "tractor.ground_z")[0],
+    );
+    assert!((z - y * sigma.tan()).abs() < 1e-9, "{z} at y = {y}");
+}

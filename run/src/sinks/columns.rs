@@ -165,6 +165,25 @@ impl Builder {
     }
 }
 
+/// The lateral load transfer ratio (N_left − N_right)/(N_left + N_right) of one unit's
+/// wheels, left being the body's +y side (a wheel on the centre line counts for
+/// neither): 0 for even loads, ±1 when one side has lifted off; NaN with every wheel off.
+fn load_transfer(wheels: &[WheelSample], sides: &[f64]) -> f64 {
+    let (mut left, mut right) = (0.0, 0.0);
+    for (w, &side) in wheels.iter().zip(sides) {
+        if side > 0.0 {
+            left += w.load;
+        } else if side < 0.0 {
+            right += w.load;
+        }
+    }
+    if left + right > 0.0 {
+        (left - right) / (left + right)
+    } else {
+        f64::NAN
+    }
+}
+
 impl Columns {
     /// The columns of a scenario's train (see the README for their meaning).
     pub fn new(scenario: &Scenario) -> Columns {
@@ -182,6 +201,9 @@ impl Columns {
         let input = scenario.steer_input().name();
         let psi = b.unit(input.into(), "rad", 0, |s| s.steer.unwrap_or(0.0));
         let mut units = Vec::new();
+        // On other ground than flat: each unit's ground height and load transfer ratio.
+        let ground = (!scenario.world.ground.is_flat())
+            .then(|| std::sync::Arc::new(scenario.world.ground.clone()));
         for (u, entry) in scenario.units.iter().enumerate() {
             let n = &entry.name;
             let position = b.vector(n, ["x", "y", "z"], "m", u, |s| &s.position);
@@ -208,6 +230,25 @@ impl Columns {
                     }
                 })
                 .collect();
+            if let Some(ground) = &ground {
+                let g = std::sync::Arc::clone(ground);
+                b.push(format!("{n}.ground_z"), "m", move |s, _| {
+                    let p = &s[u].position;
+                    g.height(p.x, p.y).unwrap_or(f64::NAN)
+                });
+                let sides: Vec<f64> = (entry.model.chassis().wheels.iter())
+                    .map(|w| {
+                        if w.centre.y.abs() > 1e-9 {
+                            w.centre.y.signum()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                b.push(format!("{n}.ltr"), "-", move |s, _| {
+                    load_transfer(&s[u].wheels, &sides)
+                });
+            }
             let hitch = (!entry.model.is_leader()).then(|| {
                 let at = format!("{n}.hitch");
                 b.vector(&at, ["fx", "fy", "fz"], "N", u, |s| {
