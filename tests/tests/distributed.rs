@@ -36,6 +36,9 @@ mod processes;
 #[path = "faults/outage.rs"]
 mod outage;
 
+/// A node configured by an outsider.
+#[path = "security/configure.rs"]
+mod configure;
 /// `--secure` runs across network namespaces and on one machine.
 #[path = "security/namespaces.rs"]
 mod namespaces;
