@@ -49,6 +49,28 @@ pub enum DynamicsError {
          diverged: try a smaller step)"
     )]
     Grounded { t: f64, wheel: String, height: f64 },
+    /// A wheel (or the tool line) whose contact the ground cannot give: off a grid, or
+    /// next to NODATA. `what` names it ("wheel 11").
+    #[error("{what} (at X = {x} m, Y = {y} m, Z = {z} m) at t = {t} s: {reason}")]
+    OffGround {
+        t: f64,
+        what: String,
+        x: f64,
+        y: f64,
+        z: f64,
+        reason: String,
+    },
+    /// A start pose the ground does not cover: `what` names the wheel or the point.
+    #[error("the start pose is not on the ground: {what} at X = {x} m, Y = {y} m: {reason}")]
+    StartOffGround {
+        what: String,
+        x: f64,
+        y: f64,
+        reason: String,
+    },
+    /// A ground that cannot be built.
+    #[error("{0}")]
+    Ground(#[from] crate::ground::GroundError),
     /// A tyre compressed to or past its free radius in the start pose.
     #[error(
         "in the start pose the tyre of wheel {name} is compressed by {deflection:.3} m, not \

@@ -36,10 +36,16 @@ mod processes;
 #[path = "faults/outage.rs"]
 mod outage;
 
+/// A node configured by an outsider.
+#[path = "security/configure.rs"]
+mod configure;
 /// `--secure` runs across network namespaces and on one machine.
 #[path = "security/namespaces.rs"]
 mod namespaces;
 
+/// The ground over the wire.
+#[path = "ground/modes.rs"]
+mod ground_modes;
 /// The macro-step coupling over the wire.
 #[path = "coupling/macro_step.rs"]
 mod macro_step;

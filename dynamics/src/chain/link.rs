@@ -19,6 +19,7 @@
 use crate::error::DynamicsError;
 use crate::forces::{self, Applied, Context, ForceSwitches};
 use crate::forces::{PowerChannel, Powers};
+use crate::ground::{self, Contact, World};
 use crate::krylov;
 use crate::sample::{UnitSample, WheelSample};
 use crate::scalar::{gemm, gemm_tn};
@@ -40,6 +41,7 @@ type Square = SMatrix<f64, DIRECTIONS, DIRECTIONS>;
 pub struct Link {
     unit: UnitModel,
     forces: ForceSwitches,
+    world: World,
     layout: Layout,
     ev: Evaluation,
 }
@@ -63,6 +65,8 @@ struct Evaluation {
     qdot: Vec<f64>,
     /// Applied forces Φ per channel, tyre loads, drive and powers.
     applied: Applied,
+    /// Each wheel's contact with the ground (empty on flat ground).
+    contacts: Vec<Contact>,
     /// After the backward pass: u̇ = x_f − x_c a_D (padded to DIRECTIONS) and the front load.
     x_f: Dirs,
     x_c: SMatrix<f64, DIRECTIONS, 3>,
@@ -75,7 +79,13 @@ struct Evaluation {
 }
 
 impl Link {
+    /// A unit on flat ground under vertical gravity.
     pub fn new(unit: UnitModel, forces: ForceSwitches) -> Self {
+        Self::in_world(unit, forces, World::default())
+    }
+
+    /// A unit in `world`: on its ground, under its gravity.
+    pub fn in_world(unit: UnitModel, forces: ForceSwitches, world: World) -> Self {
         let layout = Layout::of(&unit);
         let nch = layout.channels;
         let nw = unit.chassis().wheels.len();
@@ -92,6 +102,7 @@ impl Link {
             e: Jac::zeros(),
             qdot: vec![0.0; unit.coords()],
             applied: Applied::new(nch, nw),
+            contacts: Vec::with_capacity(if world.ground.is_flat() { 0 } else { nw }),
             x_f: Dirs::zeros(),
             x_c: SMatrix::zeros(),
             front_load: None,
@@ -102,9 +113,20 @@ impl Link {
         Self {
             unit,
             forces,
+            world,
             layout,
             ev,
         }
+    }
+
+    /// The ground and gravity this unit runs in.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Moves the unit into `world` (before its first evaluation).
+    pub(crate) fn set_world(&mut self, world: World) {
+        *self = Self::in_world(self.unit.clone(), self.forces, world);
     }
 
     pub fn unit(&self) -> &UnitModel {
@@ -164,19 +186,36 @@ impl Link {
                 ev.w[d_front + i] = f.velocity[i];
             }
         }
-        let motion = self.unit.motion(&MotionInput {
+        let ground = &self.world.ground;
+        let input = |ground, contacts| MotionInput {
             t,
             q,
             u,
             front: front.copied(),
-        });
-        // The rolling rate v / Z and the drive's lever need every wheel centre above ground.
+            ground,
+            contacts,
+        };
+        let first = if ground.is_flat() {
+            ground
+        } else {
+            &ground::FLAT
+        };
+        let mut motion = self.unit.motion(&input(first, None::<&[Contact]>));
+        // Off flat ground: every wheel's contact, where the ground covers it, found once
+        // at the centres (which the ground does not move: a flat evaluation gives them),
+        // then the kinematics at this state expands around them.
+        ev.contacts.clear();
+        if !ground.is_flat() {
+            find_contacts(&self.unit, ground, &motion, t, &mut ev.contacts)?;
+            motion = self.unit.motion(&input(ground, Some(&ev.contacts[..])));
+        }
+        // The rolling rate v / d and the drive's lever need every wheel centre above ground.
         let mut wheels = self.unit.chassis().wheels.iter().zip(&motion.wheels);
-        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.centre.z)) {
+        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.clearance)) {
             return Err(DynamicsError::Grounded {
                 t,
                 wheel: w.name.clone(),
-                height: wm.centre.z,
+                height: wm.clearance,
             });
         }
         ev.qdot.copy_from_slice(&motion.qdot);
@@ -210,6 +249,8 @@ impl Link {
             q: qd,
             u: ud,
             front: front_d,
+            ground,
+            contacts: (!ground.is_flat()).then_some(&ev.contacts[..]),
         });
         let eps = |x: &Dual| x.eps.0.unwrap_or_else(Dirs::zeros);
         let rows = |v: &Vector3<Dual>| {
@@ -249,6 +290,8 @@ impl Link {
             speed: y[self.layout.u().start],
             integral: self.layout.governor().map(|g| y[g]),
             switches: &self.forces,
+            world: &self.world,
+            contacts: &self.ev.contacts,
         };
         forces::apply(&cx, &mut self.ev.applied);
     }
@@ -379,12 +422,19 @@ impl Link {
         let angles = self.unit.angles(&y[l.q()]);
         let (roll, pitch) = krylov::roll_pitch(&m.rotation);
         let kinetic = 0.5 * ev.v.iter().zip(&ev.p).map(|(v, p)| v.dot(p)).sum::<f64>();
-        let potential = channels::potential(&self.unit, m, self.forces.g());
+        let potential = match &self.world.gravity {
+            None => channels::potential(&self.unit, m, self.forces.g()),
+            Some(g) => channels::potential_along(
+                &self.unit,
+                m,
+                &(g * f64::from(u8::from(self.forces.gravity))),
+            ),
+        };
         let spring: f64 = chassis
             .wheels
             .iter()
             .zip(&m.wheels)
-            .map(|(w, wm)| w.spring_energy(wm.centre.z))
+            .map(|(w, wm)| w.spring_energy(wm.clearance))
             .sum();
         UnitSample {
             t: ev.t,
@@ -416,6 +466,34 @@ impl Link {
             work: Powers::from_slice(&y[l.work()]),
         }
     }
+}
+
+/// Every wheel's contact with the ground, then the tool point's, into `out`; a point the
+/// ground does not cover stops the run, naming it.
+fn find_contacts(
+    unit: &UnitModel,
+    ground: &ground::Ground,
+    motion: &Motion<f64>,
+    t: f64,
+    out: &mut Vec<Contact>,
+) -> Result<(), DynamicsError> {
+    let at = |what: String, p: &Vector3<f64>| {
+        ground::contact(ground, p).map_err(|e| DynamicsError::OffGround {
+            t,
+            what,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            reason: e.to_string(),
+        })
+    };
+    for (w, wm) in unit.chassis().wheels.iter().zip(&motion.wheels) {
+        out.push(at(format!("wheel {}", w.name), &wm.centre)?);
+    }
+    if let Some(tool) = &motion.tool {
+        out.push(at("the tool line".into(), &tool.position)?);
+    }
+    Ok(())
 }
 
 #[cfg(test)]

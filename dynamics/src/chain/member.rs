@@ -7,6 +7,7 @@
 use super::link::Link;
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
+use crate::ground::World;
 use crate::sample::UnitSample;
 use crate::solve::{
     ErrorSum, MemberCoupling, Method, SubSteps, Tableau, Tolerance, UnitIntegrator,
@@ -100,6 +101,14 @@ impl Member {
             rate_obs: Vec::new(),
             live: None,
         })
+    }
+
+    /// This member in `world` (ground and gravity; flat and vertical by default). Given
+    /// before the first step, as the start states were computed in the same world.
+    pub fn in_world(mut self, world: World) -> Self {
+        self.link.set_world(world);
+        self.at_committed = false;
+        self
     }
 
     /// Coupled as given: in macro coupling it integrates alone over each macro step.

@@ -5,10 +5,12 @@
 mod equilibrium;
 mod integrator;
 mod layout;
+mod rest;
 mod schedule;
+mod statics;
 mod walk;
 
-pub use equilibrium::{start_states, Start, MAX_SPEED};
+pub use equilibrium::{start_states, start_states_in, Start, MAX_SPEED};
 pub(crate) use integrator::UnitIntegrator;
 pub use integrator::{Controller, Decision, Dense, ErrorSum, Method, Tableau, Tolerance};
 pub use layout::Layout;
