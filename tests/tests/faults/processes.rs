@@ -35,6 +35,18 @@ fn real_binaries_run_an_articulated_tractor() {
     assert_same(&reference, &out);
 }
 
+/// Wait until `csv` holds `lines` lines (header included), for at most 120 s.
+fn wait_for_rows(csv: &Path, lines: usize) {
+    let began = std::time::Instant::now();
+    while std::fs::read_to_string(csv).map_or(0, |t| t.lines().count()) < lines {
+        assert!(
+            began.elapsed() < Duration::from_secs(120),
+            "the run did not get going"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// Start a long distributed run, wait until some rows are on disk, then do `fault` to the
 /// hopper's node process. Returns (exit status, stderr, CSV path).
 fn fault_run(
@@ -183,18 +195,7 @@ fn a_signal_to_the_coordinator_ends_the_run_cleanly() {
             .spawn()
             .unwrap();
         let csv = out.join("timeseries.csv");
-        let began = std::time::Instant::now();
-        while std::fs::read_to_string(&csv)
-            .map(|t| t.lines().count())
-            .unwrap_or(0)
-            < 20
-        {
-            assert!(
-                began.elapsed() < Duration::from_secs(120),
-                "the run did not get going"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        wait_for_rows(&csv, 20);
         let nodes = children_of(child.id());
         assert_eq!(nodes.len(), 3, "{nodes:?}");
         std::process::Command::new("kill")
@@ -251,18 +252,7 @@ fn nodes_die_with_a_killed_coordinator() {
         .spawn()
         .unwrap();
     let csv = out.join("timeseries.csv");
-    let began = std::time::Instant::now();
-    while std::fs::read_to_string(&csv)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
-        < 20
-    {
-        assert!(
-            began.elapsed() < Duration::from_secs(120),
-            "the run did not get going"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_rows(&csv, 20);
     let nodes = children_of(child.id());
     assert_eq!(nodes.len(), 3, "{nodes:?}");
     child.kill().unwrap();

@@ -13,7 +13,10 @@ fn a_configure_with_endless_deadlines_is_refused() {
     let s = Scenario::load(&shortened("straight", 1.0, &dir)).unwrap();
     let (session, ep) = coordinator_session();
     let id = net::random_id();
-    let node = std::thread::spawn(move || {
+    // The node's outcome comes over a channel, so that a node that took the deadlines
+    // (and would wait for ever) fails the test at its own deadline instead of hanging it.
+    let (done, outcome) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
         let s = net::open(&NetOptions {
             listen: vec!["tcp/127.0.0.1:0".into()],
             connect: vec![ep],
@@ -22,7 +25,8 @@ fn a_configure_with_endless_deadlines_is_refused() {
         let none = net::RunToken::none();
         let r = node::runtime::serve(&s, Role::Tractor, id, Duration::from_secs(20), &none);
         let _ = s.close().wait();
-        r
+        let _ = done.send(r);
+        anyhow::Ok(())
     });
     // The outsider's coordinator: claim the node, then configure it with deadlines of
     // u64::MAX ms and its proof over the node's nonce (the token is none: anyone can).
@@ -92,7 +96,10 @@ fn a_configure_with_endless_deadlines_is_refused() {
     let began = std::time::Instant::now();
     let body = Body::Configure(Box::new(cfg));
     net::send(&lobby, &Envelope::new(run, Sender::Coordinator, 0, body)).unwrap();
-    let err = format!("{:#}", node.join().unwrap().unwrap_err());
+    let result = outcome
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the node took deadlines of u64::MAX ms and waits on");
+    let err = format!("{:#}", result.unwrap_err());
     assert!(
         err.contains("deadline") && err.contains("one hour"),
         "{err}"
