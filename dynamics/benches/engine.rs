@@ -12,8 +12,8 @@
 
 use dynamics::presets::{self, harmonic_train};
 use dynamics::{
-    start_states_in, Decision, ForceSwitches, GridData, Ground, IsoClass, Method, Planner,
-    Schedule, Start, Tolerance, Train, Walker, World,
+    Decision, GridData, Ground, IsoClass, Method, Planner, Schedule, Tolerance, Train, Walker,
+    World,
 };
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -159,23 +159,6 @@ fn main() {
     }
 }
 
-/// The harmonic train in `world`, started on undeformed tyres as [`harmonic_train`].
-fn harmonic_train_in(world: World) -> dynamics::Train {
-    let units = presets::paper_train(presets::HARMONIC, 3.0, 0);
-    let start = Start {
-        x: 0.0,
-        y: 0.0,
-        heading: 0.0,
-        speed: 3.0,
-        equilibrium: false,
-    };
-    let forces = ForceSwitches::default();
-    let y = start_states_in(&units, &start, &forces, &world).expect("the train starts");
-    dynamics::Train::new(units, forces, y, Method::Rk4, 0.0)
-        .expect("valid")
-        .in_world(world)
-}
-
 /// Time on CPU per right-hand side [µs] of a 20 s RK4 run at 10 ms: best of five.
 fn per_rhs(world: &World) -> f64 {
     let tol = Tolerance::default();
@@ -186,7 +169,7 @@ fn per_rhs(world: &World) -> f64 {
     let n = 2000;
     (0..5)
         .map(|_| {
-            let mut train = harmonic_train_in(world.clone());
+            let mut train = presets::harmonic_train_in(0, Method::Rk4, world.clone());
             let cpu = on_cpu();
             for i in 1..=n {
                 train.step(0.01, &tol, &ctl).unwrap();

@@ -3,7 +3,8 @@
 
 use crate::chain::Train;
 use crate::forces::ForceSwitches;
-use crate::solve::{start_states, Method, Start};
+use crate::ground::World;
+use crate::solve::{start_states, start_states_in, Method, Start};
 use crate::unit::{
     ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, Steering, TractorSpec,
     TrailerSpec, TyreSpec, UnitModel, UnitSpec,
@@ -182,14 +183,27 @@ pub const HARMONIC: Steering = Steering::Harmonic {
 /// of the benchmarks, the accuracy example and the physics tests.
 pub fn harmonic_train(extra: usize, method: Method) -> Train {
     let units = paper_train(HARMONIC, 3.0, extra);
-    let start = Start {
-        x: 0.0,
-        y: 0.0,
-        heading: 0.0,
-        speed: 3.0,
-        equilibrium: false,
-    };
     let forces = ForceSwitches::default();
-    let y = start_states(&units, &start, &forces).expect("the paper's train starts");
+    let y = start_states(&units, &HARMONIC_START, &forces).expect("the paper's train starts");
     Train::new(units, forces, y, method, 0.0).expect("the paper's train is valid")
 }
+
+/// [`harmonic_train`] in `world`, started there on undeformed tyres (the ground bench).
+pub fn harmonic_train_in(extra: usize, method: Method, world: World) -> Train {
+    let units = paper_train(HARMONIC, 3.0, extra);
+    let forces = ForceSwitches::default();
+    let y = start_states_in(&units, &HARMONIC_START, &forces, &world)
+        .expect("the paper's train starts");
+    Train::new(units, forces, y, method, 0.0)
+        .expect("the paper's train is valid")
+        .in_world(world)
+}
+
+/// Where [`harmonic_train`] starts: level at the origin, 3 m/s along X, undeformed tyres.
+const HARMONIC_START: Start = Start {
+    x: 0.0,
+    y: 0.0,
+    heading: 0.0,
+    speed: 3.0,
+    equilibrium: false,
+};
