@@ -11,6 +11,7 @@
 //! [`codec`](crate::codec). Every length is bounded by what is left of the file.
 
 use crate::codec::{config, Counter, MAX_BYTES};
+use crate::sinks::Track;
 use anyhow::Context;
 use dynamics::{MemberState, PlannerState};
 use serde::{Deserialize, Serialize};
@@ -23,7 +24,7 @@ pub const FILE: &str = "checkpoint.bin";
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 16] = b"agritrain-ckpt\n\0";
 /// The layout's version: a checkpoint of another is refused, never guessed at.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 /// The program that writes (and may resume) checkpoints.
 pub const PROGRAM: &str = concat!("agritrain ", env!("CARGO_PKG_VERSION"));
 /// The most sink parts a checkpoint may name.
@@ -46,6 +47,8 @@ pub struct Head {
     /// The total energy of the first row, E(0) [J], which the energy balance is against.
     #[serde(with = "dynamics::exact")]
     pub e0: Option<f64>,
+    /// The tractor's path that the trailers' lateral offsets are measured from.
+    pub track: Track,
     /// Times the run went back to a checkpoint after a node failed (`--restart-nodes`).
     pub restarts: Vec<Restart>,
     /// Times the run was continued by `coordinator resume`.
@@ -372,6 +375,7 @@ mod tests {
                 }],
                 rows: 13,
                 e0: Some(-1.0 / 7.0),
+                track: Track::default(),
                 restarts: vec![Restart {
                     reason: "gone".into(),
                     failed_at_step: 70,

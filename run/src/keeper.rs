@@ -6,7 +6,7 @@
 use crate::checkpoint::{self, Checkpoint, Head, Part, Restart, PROGRAM};
 use crate::engine::Engine;
 use crate::report::seconds;
-use crate::sinks::{Sink, SinkSet};
+use crate::sinks::{Sink, SinkSet, Track};
 use dynamics::{Planner, PlannerState};
 use scenario::{Scenario, CHECKPOINT_EVERY, CHECKPOINT_PACE};
 use std::path::{Path, PathBuf};
@@ -14,11 +14,12 @@ use std::time::{Duration, Instant};
 
 /// Where the walk stands between two steps: the planner, the rows written and E(0) of
 /// the first.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct Standing<'a> {
     pub planner: &'a Planner,
     pub rows: u64,
     pub e0: Option<f64>,
+    pub track: Track,
 }
 
 /// Writes a run's checkpoints into its folder.
@@ -149,6 +150,7 @@ impl Keeper {
             units,
             rows: at.rows,
             e0: at.e0,
+            track: at.track,
             restarts: self.restarts.clone(),
             resumes: self.resumes,
         };

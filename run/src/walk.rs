@@ -105,6 +105,7 @@ impl RunWalker<'_, '_> {
             planner,
             rows: self.rows,
             e0: self.make.e0(),
+            track: self.make.track().clone(),
         }
     }
 
@@ -215,7 +216,7 @@ pub fn walk(
         Start::From(ck) => (
             Planner::resume(schedule, ck.planner),
             ck.rows,
-            Rows::continuing(Arc::clone(columns), ck.e0),
+            Rows::continuing(Arc::clone(columns), ck.e0, ck.track.clone()),
         ),
     };
     let failed = |error, planner: &Planner, rows| Failed {

@@ -151,3 +151,69 @@ fn a_tractor_at_rest_on_a_cross_slope_transfers_its_load_as_statics_says() {
     );
     assert!((z - y * sigma.tan()).abs() < 1e-9, "{z} at y = {y}");
 }
+
+/// The centre and radius of the circle through points, by the algebraic least-squares
+/// fit x² + y² = 2ax + 2by + c.
+fn circle(xs: &[f64], ys: &[f64]) -> (f64, f64, f64) {
+    let mut m = nalgebra::Matrix3::zeros();
+    let mut v = nalgebra::Vector3::zeros();
+    for (&x, &y) in xs.iter().zip(ys) {
+        let row = nalgebra::Vector3::new(2.0 * x, 2.0 * y, 1.0);
+        m += row * row.transpose();
+        v += row * (x * x + y * y);
+    }
+    let p = m.lu().solve(&v).unwrap();
+    (p.x, p.y, (p.z + p.x * p.x + p.y * p.y).sqrt())
+}
+
+/// In the steady left turn of `constant-steer` (on a level plane, so that the ground's
+/// columns are written) each trailer runs inside the tractor's path: its lateral offset,
+/// positive to the left, is the difference of the radii of the two CMs' circles, fitted
+/// here to their positions over the steady part. The tolerance, 1 mm, holds the circle
+/// fit over a small remaining sway and the path's chords (s²/8R, 0.06 mm). The summary's
+/// extreme offset and load transfer ratio are those of the columns.
+#[test]
+fn in_a_steady_turn_a_trailers_lateral_offset_is_its_offtracking() {
+    let mut s = shortened("constant-steer", 40.0);
+    s.world.ground = dynamics::Ground::plane(0.0, 0.0).unwrap();
+    let dir = scratch("offtracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    run::run_in_process(&s, &dir).unwrap();
+    let (h, r) = rows(&dir);
+    let t = column(&h, &r, "time");
+    let steady: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= 25.0).collect();
+    let at = |name: &str| -> Vec<f64> {
+        let c = column(&h, &r, name);
+        steady.iter().map(|&k| c[k]).collect()
+    };
+    let (cx, cy, r0) = circle(&at("tractor.x"), &at("tractor.y"));
+    assert!(r0 > 10.0 && r0 < 100.0, "tractor radius {r0}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for (k, unit) in ["hopper", "seeder"].iter().enumerate() {
+        let (x, y) = (at(&format!("{unit}.x")), at(&format!("{unit}.y")));
+        let radius: f64 = (x.iter().zip(&y))
+            .map(|(x, y)| (x - cx).hypot(y - cy))
+            .sum::<f64>()
+            / x.len() as f64;
+        let offset = at(&format!("{unit}.lateral_offset"));
+        let mean = offset.iter().sum::<f64>() / offset.len() as f64;
+        assert!(
+            r0 - radius > 0.1,
+            "{unit} runs inside: radii {r0} and {radius}"
+        );
+        assert!(
+            (mean - (r0 - radius)).abs() < 1e-3,
+            "{unit}: lateral offset {mean} m, offtracking {} m",
+            r0 - radius
+        );
+        let whole = column(&h, &r, &format!("{unit}.lateral_offset"));
+        let largest = whole.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let extreme = &summary["units"][k + 1]["lateral_offset_extreme"];
+        assert_eq!(extreme["value"].as_f64().unwrap().abs(), largest, "{unit}");
+        let ltr = column(&h, &r, &format!("{unit}.ltr"));
+        let largest = ltr.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let extreme = &summary["units"][k + 1]["ltr_extreme"]["value"];
+        assert_eq!(extreme.as_f64().unwrap().abs(), largest, "{unit}");
+    }
+}

@@ -116,16 +116,45 @@ pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
     })
 }
 
-/// The merits' names: each unit's peak-to-peak vx and vy over the steady part, then
-/// [`Merit::names`].
+/// The merits' names: each unit's peak-to-peak vx and vy over the steady part, each
+/// trailer's largest lateral offset, [`Merit::names`], each unit's largest |load transfer
+/// ratio| and the first lift-off's time.
 fn names(columns: &Columns) -> Vec<String> {
     let mut names = Vec::new();
     for u in &columns.units {
         names.push(format!("{}.vx_peak_to_peak", u.name));
         names.push(format!("{}.vy_peak_to_peak", u.name));
     }
+    for u in columns.units.iter().skip(1) {
+        names.push(format!("{}.lateral_offset_max", u.name));
+    }
     names.extend(Merit::names(columns));
+    for u in &columns.units {
+        names.push(format!("{}.ltr_max", u.name));
+    }
+    names.push("first_lift_off_time".into());
     names
+}
+
+/// The merits of a run, as [`names`] lists them, from its summary and its [`Merit`].
+fn values(file: &run::SummaryFile, merit: &Merit) -> Vec<f64> {
+    let mut values = Vec::new();
+    for u in &file.units {
+        for axis in [&u.vx, &u.vy] {
+            values.push(axis.peak_to_peak.unwrap_or(f64::NAN));
+        }
+    }
+    let magnitude = |e: &Option<run::Extreme>| e.as_ref().map_or(f64::NAN, |e| e.value.abs());
+    for u in file.units.iter().skip(1) {
+        values.push(magnitude(&u.lateral_offset_extreme));
+    }
+    values.extend(merit.values());
+    for u in &file.units {
+        values.push(magnitude(&u.ltr_extreme));
+    }
+    let first = file.units.iter().filter_map(|u| u.first_lift_off.as_ref());
+    values.push(first.map(|l| l.time).fold(f64::NAN, f64::min));
+    values
 }
 
 /// One run in this thread; its outputs into `keep` if given. A panic is a failed run.
@@ -188,15 +217,7 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
         summary.save_file()?;
     }
     result?;
-    let file = summary.file();
-    let mut values = Vec::new();
-    for u in &file.units {
-        for axis in [&u.vx, &u.vy] {
-            values.push(axis.peak_to_peak.unwrap_or(f64::NAN));
-        }
-    }
-    values.extend(merit.values());
-    Ok(values)
+    Ok(values(&summary.file(), &merit))
 }
 
 /// `sweep.csv`: run, the varied values, status, the merits, wall time.

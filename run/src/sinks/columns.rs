@@ -54,6 +54,8 @@ pub struct UnitCols {
     pub wheels: Vec<WheelCols>,
     /// Force at the front hitch, world frame [N] (none for the tractor).
     pub hitch: Option<[Col; 3]>,
+    /// Each wheel's side: +1 left (body +y), −1 right, 0 on the centre line.
+    pub sides: Vec<f64>,
 }
 
 /// The train's energy columns [J].
@@ -168,7 +170,7 @@ impl Builder {
 /// The lateral load transfer ratio (N_left − N_right)/(N_left + N_right) of one unit's
 /// wheels, left being the body's +y side (a wheel on the centre line counts for
 /// neither): 0 for even loads, ±1 when one side has lifted off; NaN with every wheel off.
-fn load_transfer(wheels: &[WheelSample], sides: &[f64]) -> f64 {
+pub fn load_transfer(wheels: &[WheelSample], sides: &[f64]) -> f64 {
     let (mut left, mut right) = (0.0, 0.0);
     for (w, &side) in wheels.iter().zip(sides) {
         if side > 0.0 {
@@ -201,7 +203,8 @@ impl Columns {
         let input = scenario.steer_input().name();
         let psi = b.unit(input.into(), "rad", 0, |s| s.steer.unwrap_or(0.0));
         let mut units = Vec::new();
-        // On other ground than flat: each unit's ground height and load transfer ratio.
+        // On other ground than flat: each unit's ground height, load transfer ratio and
+        // (behind the tractor) lateral offset from the tractor's path.
         let ground = (!scenario.world.ground.is_flat())
             .then(|| std::sync::Arc::new(scenario.world.ground.clone()));
         for (u, entry) in scenario.units.iter().enumerate() {
@@ -230,24 +233,30 @@ impl Columns {
                     }
                 })
                 .collect();
+            let sides: Vec<f64> = (entry.model.chassis().wheels.iter())
+                .map(|w| {
+                    if w.centre.y.abs() > 1e-9 {
+                        w.centre.y.signum()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
             if let Some(ground) = &ground {
                 let g = std::sync::Arc::clone(ground);
                 b.push(format!("{n}.ground_z"), "m", move |s, _| {
                     let p = &s[u].position;
                     g.height(p.x, p.y).unwrap_or(f64::NAN)
                 });
-                let sides: Vec<f64> = (entry.model.chassis().wheels.iter())
-                    .map(|w| {
-                        if w.centre.y.abs() > 1e-9 {
-                            w.centre.y.signum()
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
+                let sides = sides.clone();
                 b.push(format!("{n}.ltr"), "-", move |s, _| {
                     load_transfer(&s[u].wheels, &sides)
                 });
+                if u > 0 {
+                    b.push(format!("{n}.lateral_offset"), "m", move |_, t| {
+                        t.lateral_offset[u - 1]
+                    });
+                }
             }
             let hitch = (!entry.model.is_leader()).then(|| {
                 let at = format!("{n}.hitch");
@@ -261,6 +270,7 @@ impl Columns {
                 velocity,
                 wheels,
                 hitch,
+                sides,
             });
         }
         let drive_force = b.unit("drive_force".into(), "N", 0, |s| s.drive_force);

@@ -13,9 +13,11 @@ pub mod row;
 pub mod steady;
 pub mod summary;
 pub mod totals;
+pub mod track;
 
 pub use columns::{Col, Columns};
 pub use row::{Row, Rows};
+pub use track::Track;
 
 use crate::checkpoint::Checkpoint;
 use csv::CsvSink;

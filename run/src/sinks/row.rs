@@ -4,6 +4,7 @@
 
 use super::columns::{Col, Columns};
 use super::totals::Totals;
+use super::track::Track;
 use dynamics::UnitSample;
 use std::sync::Arc;
 
@@ -38,10 +39,12 @@ impl std::ops::Index<Col> for Row {
     }
 }
 
-/// Makes the rows of one run, in order: it keeps E(0) from the first.
+/// Makes the rows of one run, in order: it keeps E(0) from the first, and the
+/// tractor's path that the trailers' offsets are measured from.
 pub struct Rows {
     columns: Arc<Columns>,
     e0: Option<f64>,
+    track: Track,
     /// The lateness of the next row (paced runs).
     lateness: f64,
 }
@@ -51,15 +54,18 @@ impl Rows {
         Rows {
             columns,
             e0: None,
+            track: Track::default(),
             lateness: 0.0,
         }
     }
 
-    /// Continue a run whose first row had total energy `e0` (a checkpoint's).
-    pub fn continuing(columns: Arc<Columns>, e0: Option<f64>) -> Rows {
+    /// Continue a run whose first row had total energy `e0` and whose tractor drove
+    /// `track` (a checkpoint's).
+    pub fn continuing(columns: Arc<Columns>, e0: Option<f64>, track: Track) -> Rows {
         Rows {
             columns,
             e0,
+            track,
             lateness: 0.0,
         }
     }
@@ -74,12 +80,18 @@ impl Rows {
         self.e0
     }
 
+    /// The tractor's path so far.
+    pub fn track(&self) -> &Track {
+        &self.track
+    }
+
     /// The next output instant, from every unit's sample; an error if the samples do
     /// not fit the table.
     pub fn row(&mut self, samples: Vec<UnitSample>) -> anyhow::Result<Row> {
         self.columns.check(&samples)?;
         let mut totals = Totals::new(&samples, self.e0);
         totals.lateness = self.lateness;
+        totals.lateral_offset = self.track.advance(&samples);
         let e0 = *self.e0.get_or_insert(totals.energy);
         let values = self.columns.values(&samples, &totals);
         Ok(Row {

@@ -39,6 +39,16 @@ pub struct SummaryState {
     worst_balance: f64,
     /// Per unit and wheel: rows with the wheel lifted off (zero load).
     lift_off: Vec<Vec<usize>>,
+    /// Per unit: the time a wheel first lifted off, and which (its index).
+    #[serde(with = "dynamics::exact")]
+    first_lift_off: Vec<Option<f64>>,
+    first_lift_off_wheel: Vec<Option<usize>>,
+    /// Per unit: the load transfer ratio of largest magnitude, and its time.
+    #[serde(with = "dynamics::exact")]
+    ltr: Vec<Option<(f64, f64)>>,
+    /// Per trailer: the lateral offset of largest magnitude, and its time.
+    #[serde(with = "dynamics::exact")]
+    offset: Vec<Option<(f64, f64)>>,
     /// The steady part: per unit vx, vy, vz, then each wheel's speed [rpm].
     steady: Steady,
 }
@@ -53,6 +63,10 @@ impl SummaryState {
             k0: 0.0,
             worst_balance: 0.0,
             lift_off: wheels.iter().map(|&w| vec![0; w]).collect(),
+            first_lift_off: vec![None; wheels.len()],
+            first_lift_off_wheel: vec![None; wheels.len()],
+            ltr: vec![None; wheels.len()],
+            offset: vec![None; wheels.len().saturating_sub(1)],
             steady: Steady::new(series),
         }
     }
@@ -86,6 +100,38 @@ pub struct UnitSummary {
     pub vz: Fluctuation,
     /// Each wheel's speed [rpm], by `wheel<ij>_rpm`.
     pub wheels: BTreeMap<String, Fluctuation>,
+    /// When a wheel of the unit first lifted off (zero load), if one did.
+    pub first_lift_off: Option<LiftOff>,
+    /// The lateral load transfer ratio (N_left − N_right)/(N_left + N_right) of largest
+    /// magnitude over the run, and when (`None` if every wheel was always off).
+    pub ltr_extreme: Option<Extreme>,
+    /// Behind the tractor: the lateral offset from the tractor's path of largest
+    /// magnitude [m], positive to the left, and when.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_offset_extreme: Option<Extreme>,
+}
+
+/// The first lift-off of a unit's wheel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LiftOff {
+    /// [s]
+    pub time: f64,
+    /// The wheel's label, e.g. `11`.
+    pub wheel: String,
+}
+
+/// The value of largest magnitude of a series, with its sign, and its time [s].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Extreme {
+    pub value: f64,
+    pub time: f64,
+}
+
+/// Keep `(value, t)` in `slot` if it is larger in magnitude than what is there (NaN never).
+fn extreme(slot: &mut Option<(f64, f64)>, value: f64, t: f64) {
+    if value.is_finite() && slot.is_none_or(|(v, _)| value.abs() > v.abs()) {
+        *slot = Some((value, t));
+    }
 }
 
 /// The peak-to-peak fluctuation and period of one series, beside the paper's value.
@@ -159,6 +205,19 @@ impl Summary {
             state.steady.series(),
             self.state.steady.series()
         );
+        let units = wheels.len();
+        let shapes = [
+            state.first_lift_off.len(),
+            state.first_lift_off_wheel.len(),
+            state.ltr.len(),
+            state.offset.len() + 1,
+        ];
+        anyhow::ensure!(
+            shapes.iter().all(|&n| n == units)
+                && (state.first_lift_off_wheel.iter().zip(&wheels))
+                    .all(|(w, &n)| w.is_none_or(|w| w < n)),
+            "the summary state's extremes are not of a train of {units} units"
+        );
         self.state = state;
         Ok(())
     }
@@ -207,12 +266,22 @@ impl Summary {
         let mut vy = self.fluctuation(s + 1);
         vx.paper_peak_to_peak = PAPER_VX.get(i).copied();
         vy.paper_peak_to_peak = PAPER_VY.get(i).copied();
+        let st = &self.state;
+        let as_extreme = |e: Option<(f64, f64)>| e.map(|(value, time)| Extreme { value, time });
         UnitSummary {
             name: u.name.clone(),
             vx,
             vy,
             vz: self.fluctuation(s + 2),
             wheels,
+            first_lift_off: st.first_lift_off[i].zip(st.first_lift_off_wheel[i]).map(
+                |(time, w)| LiftOff {
+                    time,
+                    wheel: u.wheels[w].name.clone(),
+                },
+            ),
+            ltr_extreme: as_extreme(st.ltr[i]),
+            lateral_offset_extreme: i.checked_sub(1).and_then(|k| as_extreme(st.offset[k])),
         }
     }
 
@@ -252,12 +321,21 @@ impl Sink for Summary {
             st.k0 = row[c.energy.kinetic];
         }
         st.worst_balance = st.worst_balance.max(row[c.energy.balance].abs());
-        for (u, lift_off) in c.units.iter().zip(&mut st.lift_off) {
-            for (w, n) in u.wheels.iter().zip(lift_off) {
+        for (i, (u, lift_off)) in c.units.iter().zip(&mut st.lift_off).enumerate() {
+            for (k, (w, n)) in u.wheels.iter().zip(lift_off).enumerate() {
                 if row[w.load] == 0.0 {
                     *n += 1;
+                    if st.first_lift_off[i].is_none() {
+                        st.first_lift_off[i] = Some(t);
+                        st.first_lift_off_wheel[i] = Some(k);
+                    }
                 }
             }
+            let ltr = super::columns::load_transfer(&row.samples[i].wheels, &u.sides);
+            extreme(&mut st.ltr[i], ltr, t);
+        }
+        for (slot, &d) in st.offset.iter_mut().zip(&row.totals.lateral_offset) {
+            extreme(slot, d, t);
         }
         if t >= self.steady_from {
             let cols = c.units.iter().flat_map(|u| {

@@ -27,6 +27,9 @@ pub struct Totals {
     pub balance: f64,
     /// Wall time minus paced time at this instant [s] (a paced run's `lateness`).
     pub lateness: f64,
+    /// Each trailer's signed lateral offset from the tractor's path [m], in train order
+    /// behind the tractor ([`Track`](super::track::Track)).
+    pub lateral_offset: Vec<f64>,
 }
 
 impl Totals {
@@ -53,6 +56,7 @@ impl Totals {
             work,
             balance: energy - e0 - total_work,
             lateness: 0.0,
+            lateral_offset: Vec::new(),
         }
     }
 }
