@@ -114,18 +114,21 @@ impl Layout {
 
     /// The 3D view whose camera follows the leading unit. The camera keeps a distance
     /// set by the view's bounds, so it holds the train, its forces and the last metres
-    /// of its tracks only (the viewer's own grid shows the ground passing).
+    /// of its tracks only (the viewer's own grid shows flat ground passing; other ground
+    /// is its mesh).
     fn following(&self, scene: &Scene) -> anyhow::Result<String> {
         let leader = format!("/{}", scene.units[0].path);
+        // The ground near the tractor is under /world/recent on other ground than flat.
+        let contents = [
+            "+ /world/train/**".to_string(),
+            "+ /world/forces/**".into(),
+            "+ /world/recent/**".into(),
+        ];
         let follow = self.view(
             "3D",
             &format!("Train (camera follows the {})", scene.units[0].name),
             "/world",
-            &[
-                "+ /world/train/**".into(),
-                "+ /world/forces/**".into(),
-                "+ /world/recent/**".into(),
-            ],
+            &contents,
         )?;
         self.bp.log(
             format!("{follow}/EyeControls3D"),
@@ -133,7 +136,7 @@ impl Layout {
                 .with_kind(bpc::Eye3DKind::Orbital)
                 .with_tracking_entity(leader.as_str()),
         )?;
-        self.soil(&follow, true)?;
+        self.soil(&follow, scene.relief.is_none())?;
         Ok(follow)
     }
 
@@ -154,12 +157,11 @@ impl Layout {
         let field = self.view("3D", "Field (from above)", "/world", &contents)?;
         let [x, y, h] = scene.start;
         let (f, l) = ([h.cos(), h.sin()], [-h.sin(), h.cos()]);
+        // Heights from the ground under the middle of the path (0 on flat ground).
         let at = |a: f64, b: f64, z: f64| {
-            [
-                (x + a * f[0] + b * l[0]) as f32,
-                (y + a * f[1] + b * l[1]) as f32,
-                z as f32,
-            ]
+            let (px, py) = (x + a * f[0] + b * l[0], y + a * f[1] + b * l[1]);
+            let (mx, my) = (x + 0.5 * scene.reach * f[0], y + 0.5 * scene.reach * f[1]);
+            [px as f32, py as f32, (scene.height(mx, my) + z) as f32]
         };
         let half = 0.5 * scene.reach + 15.0;
         let (distance, elevation) = (1.5 * half, 80f64.to_radians());

@@ -1,7 +1,8 @@
 //! The bodies of one row in the recording: each unit's pose, its wheels steered and
 //! spun, the tyre-load arrows, and the force on its front hitch.
 
-use super::scene::{UnitGeom, HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
+use super::scene::{Scene, UnitGeom, HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
+use crate::terrain::LIFT;
 use crate::trails::{f32s, seed_rows, SEED_ROWS};
 use dynamics::UnitSample;
 use nalgebra::{Matrix3, Vector3};
@@ -46,9 +47,10 @@ pub(super) fn pose(
 }
 
 /// A unit's wheels (steer and spin), their load arrows; the points its tracks and seed
-/// rows pass through now, one per wheel then one per seed row.
+/// rows pass through now, one per wheel then one per seed row, just above the ground.
 pub(super) fn wheels(
     rec: &RecordingStream,
+    scene: &Scene,
     u: &UnitGeom,
     s: &UnitSample,
     t: f64,
@@ -58,6 +60,13 @@ pub(super) fn wheels(
     let mut loads = Vec::with_capacity(u.wheels.len());
     let mut load_labels = Vec::with_capacity(u.wheels.len());
     let mut tracks = Vec::with_capacity(u.wheels.len() + SEED_ROWS);
+    // Tracks and seed rows above the ground: a little more on relief, whose mesh's
+    // triangles cut through the surface's bumps.
+    let (lift, seed_lift) = if scene.relief.is_some() {
+        (LIFT, LIFT + 0.01)
+    } else {
+        (0.02, 0.03)
+    };
     for (i, (w, ws)) in u.wheels.iter().zip(&s.wheels).enumerate() {
         let delta = u.wheel_steer(i, t);
         let centre = u.wheel_centre(i, t);
@@ -78,20 +87,21 @@ pub(super) fn wheels(
             )?;
         }
         let mut contact = s.position + r * centre;
-        contact.z = 0.0;
+        let ground = scene.height(contact.x, contact.y);
+        contact.z = ground;
         // Load arrows point down onto the top of the tyre, from above it.
         let length = ws.load * TYRE_LOAD_SCALE;
         let tip = contact + Vector3::new(0.0, 0.0, 2.0 * w.radius + 0.15);
         tips.push(f32s(&(tip + Vector3::new(0.0, 0.0, length))));
         loads.push([0.0, 0.0, -length as f32]);
         load_labels.push(format!("{:.1} kN", ws.load * 1e-3));
-        contact.z = 0.02;
+        contact.z = ground + lift;
         tracks.push(contact);
     }
     if let Some((c, width)) = u.outline.tool {
         for row_at in seed_rows(c, width) {
             let mut p = s.position + r * row_at;
-            p.z = 0.03;
+            p.z = scene.height(p.x, p.y) + seed_lift;
             tracks.push(p);
         }
     }
@@ -108,9 +118,10 @@ pub(super) fn wheels(
 }
 
 /// The force on a unit's front hitch `h` (body coordinates), drawn above the bodies it
-/// joins and their names, on a stem from the hitch point.
+/// joins and their names (and the ground under the hitch), on a stem from the hitch point.
 pub(super) fn hitch_force(
     rec: &RecordingStream,
+    scene: &Scene,
     u: &UnitGeom,
     ahead: &UnitGeom,
     s: &UnitSample,
@@ -119,7 +130,7 @@ pub(super) fn hitch_force(
 ) -> anyhow::Result<()> {
     let lift = u.roof().max(ahead.roof()) + 1.5;
     let at = s.position + s.rotation() * h;
-    let up = Vector3::new(at.x, at.y, lift);
+    let up = Vector3::new(at.x, at.y, scene.height(at.x, at.y) + lift);
     rec.log(
         format!("world/forces/{}/hitch", u.name),
         &rerun::Arrows3D::from_vectors([f32s(&(f * HITCH_FORCE_SCALE))])

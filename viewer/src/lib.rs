@@ -2,7 +2,8 @@
 //! `recording.rrd` and, on request, streamed to a live viewer (docs/viewer.md).
 //!
 //! `scene` derives what is drawn from the scenario (geometry, the plot panels and the
-//! columns they show), `painter` logs the scene and each row into one recording
+//! columns they show), `terrain` draws the ground when it is not flat, `painter` logs
+//! the scene and each row into one recording
 //! stream, `blueprint` sends the layout, and `sink` feeds the file and the viewer on
 //! threads of their own. This module says where the recording goes.
 
@@ -11,6 +12,7 @@ mod bodies;
 mod painter;
 pub mod scene;
 mod sink;
+mod terrain;
 mod trails;
 
 pub use scene::{HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};

@@ -5,6 +5,7 @@
 use super::blueprint::{send_blueprint, Feed};
 use super::bodies::{hitch_force, pose, wheels};
 use super::scene::{Scene, UnitGeom, Value, HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
+use crate::terrain::Near;
 use crate::trails::*;
 use nalgebra::Vector3;
 use rerun::RecordingStream;
@@ -27,7 +28,12 @@ pub(super) struct Painter {
     first: Option<(f64, f64)>,
     /// Per panel: the values' range so far and the y-range its range points hold.
     ranges: Vec<Range>,
+    /// The ground near the tractor, on other ground than flat.
+    near: Option<Near>,
 }
+
+/// Half-size of the ground patch drawn about the tractor in the following view [m].
+const NEAR_HALF: f64 = 15.0;
 
 /// A panel's values so far (min, max) and the y-range logged for them.
 struct Range {
@@ -95,27 +101,49 @@ impl Painter {
             laid_out: false,
             first: None,
             ranges,
+            near: None,
         }
     }
 
-    /// Geometry and series styles: logged once, static.
-    pub fn setup(&self, rec: &RecordingStream) -> anyhow::Result<()> {
-        rec.set_log_time_enabled(false);
-        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-        let ([cx, cy], half, spacing) = self.scene.ground;
+    /// Flat ground: grid lines on Z = 0, darker soil on the soil-coloured background of
+    /// the views, a point wide.
+    fn flat_ground(
+        &self,
+        rec: &RecordingStream,
+        [cx, cy]: [f64; 2],
+        half: f64,
+        spacing: f64,
+    ) -> anyhow::Result<()> {
         let (xs, ys) = (grid(cx, half, spacing), grid(cy, half, spacing));
         let (xa, xb) = (xs[0], xs[xs.len() - 1]);
         let (ya, yb) = (ys[0], ys[ys.len() - 1]);
         let mut lines: Vec<Vec<[f32; 3]>> = Vec::new();
         lines.extend(xs.iter().map(|&x| vec![[x, ya, 0.0], [x, yb, 0.0]]));
         lines.extend(ys.iter().map(|&y| vec![[xa, y, 0.0], [xb, y, 0.0]]));
-        // Darker soil on the soil-coloured background of the views, a point wide.
         rec.log_static(
             "world/ground",
             &rerun::LineStrips3D::new(lines)
                 .with_colors([[95, 72, 48]])
                 .with_radii([-0.75f32]),
         )?;
+        Ok(())
+    }
+
+    /// Geometry and series styles: logged once, static.
+    pub fn setup(&mut self, rec: &RecordingStream) -> anyhow::Result<()> {
+        rec.set_log_time_enabled(false);
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let ([cx, cy], half, spacing) = self.scene.ground;
+        if let Some(relief) = &self.scene.relief {
+            let place = crate::terrain::Placement {
+                start: self.scene.start,
+                reach: self.scene.reach,
+            };
+            let range = crate::terrain::log(rec, relief, [cx, cy], half, spacing, &place)?;
+            self.near = range.map(|r| Near::new(NEAR_HALF, r));
+        } else {
+            self.flat_ground(rec, [cx, cy], half, spacing)?;
+        }
         for (i, u) in self.scene.units.iter().enumerate() {
             self.setup_unit(rec, u, i == 0)?;
         }
@@ -285,10 +313,10 @@ impl Painter {
         let scene = Arc::clone(&self.scene);
         for (k, (u, s)) in scene.units.iter().zip(samples).enumerate() {
             pose(rec, u, s, t)?;
-            let tracks = wheels(rec, u, s, t)?;
+            let tracks = wheels(rec, &scene, u, s, t)?;
             if let (Some(f), Some(h)) = (&s.hitch_force, &u.outline.front_hitch) {
                 let ahead = &scene.units[k.saturating_sub(1)];
-                hitch_force(rec, u, ahead, s, f, h)?;
+                hitch_force(rec, &scene, u, ahead, s, f, h)?;
             }
             let trails = &mut self.trails[k];
             trails[0].push(rec, s.position)?;
@@ -296,6 +324,10 @@ impl Painter {
                 trail.push(rec, *p)?;
             }
             self.recent[k].push(rec, s.position, &tracks)?;
+        }
+        if let (Some(near), Some(relief)) = (&mut self.near, &scene.relief) {
+            let p = &samples[0].position;
+            near.push(rec, relief, p.x, p.y)?;
         }
         let first = *self.first.get_or_insert((t, wall));
         self.series(rec, &scene, row, t)?;

@@ -199,6 +199,8 @@ pub(super) struct Scene {
     pub panels: Vec<Panel>,
     /// Centre and half-size of the ground grid, and its spacing [m].
     pub ground: ([f64; 2], f64, f64),
+    /// The ground, when it is not flat (drawn as a mesh, and what the tracks lie on).
+    pub relief: Option<std::sync::Arc<dynamics::Ground>>,
     /// The tractor's start (X, Y, heading) and how far the run can take it [m].
     pub start: [f64; 3],
     pub reach: f64,
@@ -217,9 +219,21 @@ impl Scene {
             panels: panels(columns, &units),
             units,
             ground: ground(scenario),
+            relief: (!scenario.world.ground.is_flat())
+                .then(|| std::sync::Arc::new(scenario.world.ground.clone())),
             start: [s.x, s.y, s.heading],
             reach: reach(scenario),
         }
+    }
+}
+
+impl Scene {
+    /// The ground's height at (x, y) for the drawing: 0 on flat ground (exactly) and
+    /// where the ground has none.
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        self.relief
+            .as_ref()
+            .map_or(0.0, |g| crate::terrain::height(g, x, y))
     }
 }
 
