@@ -212,11 +212,10 @@ fn execute(
 /// The session options of a distributed run: spawned nodes link over unix sockets in a
 /// private folder (kept while the run goes) unless told otherwise.
 /// Whether zenoh's low-latency transport carries this run: a train of at most
-/// [`lockstep::LOWLATENCY_MAX_UNITS`] units, and no grid, whose samples make a `Configure`
-/// too large for its one batch (it does not fragment).
+/// [`lockstep::LOWLATENCY_MAX_UNITS`] units (a grid's samples travel in parts that fit
+/// its batch, docs/protocol.md).
 fn lowlatency_fits(scenario: &Scenario) -> bool {
-    let grid = matches!(scenario.world.ground, dynamics::Ground::Grid { .. });
-    scenario.units.len() <= lockstep::LOWLATENCY_MAX_UNITS && !grid
+    scenario.units.len() <= lockstep::LOWLATENCY_MAX_UNITS
 }
 
 fn spawned_net(

@@ -12,6 +12,7 @@ use net::claim::{Claim, Side};
 use net::{
     DropKind, Event, Inbox, Judged, NetOptions, RunToken, Stream, UnitConfig, Verdict, Wire,
 };
+use proto::parts::{self, Parts};
 use proto::{keys, Body, Configure, Deadlines, Envelope, Keys, Place, Role, RunId, Sender, Slot};
 use run::stats::Dropped;
 use run::{Engine, UnitLost};
@@ -205,19 +206,18 @@ fn node_ids(
         .collect()
 }
 
-/// The largest unit configuration the low-latency transport carries [bytes]: it does not
-/// fragment, and a message must fit one 64 KB batch with the rest of `Configure`.
-pub const LOWLATENCY_MAX_CONFIG: usize = 48 << 10;
+/// A document in parts: what `Configure` says of them, and the parts.
+type InParts = (Parts, Vec<Vec<u8>>);
 
-/// The configuration document of unit `i`, refused if the transport cannot carry it.
-fn configuration(unit: &UnitConfig, i: usize, opts: &Options) -> anyhow::Result<String> {
+/// The configuration document of unit `i`: inline if it fits one part, else its parts
+/// (a grid's samples travel in it) and what `Configure` says of them.
+fn configuration(unit: &UnitConfig, i: usize) -> anyhow::Result<(String, Option<InParts>)> {
     let doc = unit.to_document()?;
-    anyhow::ensure!(
-        opts.net.lowlatency != Some(true) || doc.len() <= LOWLATENCY_MAX_CONFIG,
-        "the configuration of unit {i} is {} bytes (its ground: a grid's samples travel in it), more than the {LOWLATENCY_MAX_CONFIG} zenoh's low-latency transport carries in one batch; give --lowlatency false",
-        doc.len()
-    );
-    Ok(doc)
+    if doc.len() <= parts::PART_BYTES {
+        return Ok((doc, None));
+    }
+    let split = parts::split(&doc).map_err(|e| anyhow::anyhow!("unit {i}: {e}"))?;
+    Ok((String::new(), Some(split)))
 }
 
 /// Sends every claimed node its unit, its start (or saved) state and its deadlines.
@@ -263,12 +263,28 @@ fn configure(
             },
             &[&claimed[i].nonce],
         );
+        let (doc, in_parts) = configuration(&unit, i)?;
+        let envelope = |body| Envelope::new(run, Sender::Coordinator, 0, body);
+        let mut parts = None;
+        if let Some((said, chunks)) = in_parts {
+            for (part, bytes) in chunks.into_iter().enumerate() {
+                let body = Body::ConfigurePart {
+                    node: p.node,
+                    part: part as u32,
+                    count: said.count,
+                    bytes,
+                };
+                net::send(&publisher, &envelope(body))?;
+            }
+            parts = Some(said);
+        }
         let cfg = Configure {
             node: p.node,
             index,
             units: peers.len() as u32,
             name: p.name.clone(),
-            unit: configuration(&unit, i, opts)?,
+            unit: doc,
+            parts,
             state: state.state,
             rate: state.rate,
             t0: state.t,
@@ -276,11 +292,7 @@ fn configure(
             deadlines,
             proof,
         };
-        let body = Body::Configure(Box::new(cfg));
-        net::send(
-            &publisher,
-            &Envelope::new(run, Sender::Coordinator, 0, body),
-        )?;
+        net::send(&publisher, &envelope(Body::Configure(Box::new(cfg))))?;
     }
     Ok(())
 }

@@ -5,6 +5,7 @@
 
 use net::claim::{nonce, Claim, RunToken, Side};
 use net::{DropKind, Event, Inbox};
+use proto::parts::{Assembler, PartsError};
 use proto::{keys, Body, Configure, Envelope, Keys, Role, RunId, Sender};
 use std::time::{Duration, Instant};
 use zenoh::{Session, Wait};
@@ -22,12 +23,13 @@ pub struct Lobby<'a> {
     pub unit: Option<u32>,
 }
 
-/// A claim this node answered, waiting for its configuration.
+/// A claim this node answered, waiting for its configuration (and its parts).
 struct Pending {
     run: RunId,
     index: u32,
     mine: [u8; 16],
     until: Instant,
+    parts: Assembler,
 }
 
 impl Lobby<'_> {
@@ -41,8 +43,14 @@ impl Lobby<'_> {
         keys::Seat::of(self.unit)
     }
 
-    /// Wait until `deadline` for a coordinator to claim and configure this node.
-    pub fn wait(&self, inbox: &mut Inbox, deadline: Instant) -> anyhow::Result<(RunId, Configure)> {
+    /// Wait until `deadline` for a coordinator to claim and configure this node. A
+    /// configuration that came in parts has its document rebuilt into `unit`, or the
+    /// reason it could not be (the node then fails the run with it).
+    pub fn wait(
+        &self,
+        inbox: &mut Inbox,
+        deadline: Instant,
+    ) -> anyhow::Result<(RunId, Configure, Option<PartsError>)> {
         let mut pending: Option<Pending> = None;
         loop {
             let Some(event) = inbox.next(deadline) else {
@@ -95,8 +103,30 @@ impl Lobby<'_> {
                             index,
                             mine,
                             until: Instant::now() + CLAIM_TIMEOUT,
+                            parts: Assembler::default(),
                         });
                     }
+                },
+                Body::ConfigurePart {
+                    node,
+                    part,
+                    count,
+                    bytes,
+                } if node == self.id => match &mut pending {
+                    Some(p) if p.run == env.run => match p.parts.take(part, count, bytes) {
+                        // A large configuration takes its time: each part extends the wait.
+                        Ok(()) => p.until = p.until.max(Instant::now() + CLAIM_TIMEOUT),
+                        Err(e) => inbox.drops().drop(
+                            DropKind::Unexpected,
+                            &key,
+                            &format!("configure part: {e}"),
+                        ),
+                    },
+                    _ => inbox.drops().drop(
+                        DropKind::Unexpected,
+                        &key,
+                        "configure part without a claim",
+                    ),
                 },
                 Body::Configure(cfg) if cfg.node == self.id => match &pending {
                     Some(p)
@@ -113,7 +143,18 @@ impl Lobby<'_> {
                                 &cfg.proof,
                             ) =>
                     {
-                        return Ok((env.run, *cfg));
+                        let mut cfg = *cfg;
+                        let broken = match cfg.parts.take() {
+                            None => None,
+                            Some(said) => match p.parts.finish(&said) {
+                                Ok(doc) => {
+                                    cfg.unit = doc;
+                                    None
+                                }
+                                Err(e) => Some(e),
+                            },
+                        };
+                        return Ok((env.run, cfg, broken));
                     }
                     Some(p) if p.run == env.run => {
                         eprintln!(

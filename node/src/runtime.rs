@@ -53,11 +53,15 @@ pub fn serve_as(
         .declare_token(proto::keys::lobby_token(lobby.seat(), role, id))
         .wait()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let (run, cfg) = lobby
+    let (run, cfg, broken) = lobby
         .wait(&mut inbox, net::deadline(wait))
         .map_err(|e| anyhow::anyhow!("{e} (waited {:.0} s)", wait.as_secs_f64()))?;
     let index = cfg.index;
-    let mut node = match Node::configure(session, inbox, &lobby, run, cfg) {
+    let configured = match broken {
+        Some(e) => Err(anyhow::anyhow!("its configuration: {e}")),
+        None => Node::configure(session, inbox, &lobby, run, cfg),
+    };
+    let mut node = match configured {
         Ok(n) => n,
         Err(e) => {
             let failed = Envelope::new(

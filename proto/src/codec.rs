@@ -76,6 +76,7 @@ mod tests {
             rate: Some(vec![f64::MAX, -1e-300, 0.0, 2.5, -0.0]),
             t0: 0.0,
             memory: vec![1e-3, 0.5, -0.0],
+            parts: None,
             deadlines: Deadlines {
                 neighbour_ms: 1,
                 command_ms: 2,
@@ -207,6 +208,29 @@ mod tests {
                 0,
                 Body::Configure(Box::new(configure())),
             ),
+            env(
+                Sender::Coordinator,
+                0,
+                Body::ConfigurePart {
+                    node: 7,
+                    part: 1,
+                    count: 3,
+                    bytes: b"[unit]".to_vec(),
+                },
+            ),
+            env(
+                Sender::Coordinator,
+                0,
+                Body::Configure(Box::new(Configure {
+                    unit: String::new(),
+                    parts: Some(crate::parts::Parts {
+                        count: 3,
+                        len: 70_000,
+                        sha256: [0x5a; 32],
+                    }),
+                    ..configure()
+                })),
+            ),
             env(Sender::Coordinator, 40, Body::Snapshot),
             env(
                 unit(1),
@@ -290,8 +314,8 @@ mod tests {
         assert_eq!(decode(b"hello world"), Err(DecodeError::Foreign));
         assert_eq!(decode(&[]), Err(DecodeError::Foreign));
         let mut other = good.clone();
-        other[2] = 9;
-        assert_eq!(decode(&other), Err(DecodeError::Version(9)));
+        other[2] = 99;
+        assert_eq!(decode(&other), Err(DecodeError::Version(99)));
         let mut previous = good.clone();
         previous[2..4].copy_from_slice(&1u16.to_le_bytes());
         assert_eq!(decode(&previous), Err(DecodeError::Version(1)));

@@ -9,6 +9,7 @@ pub mod codec;
 pub mod hitch;
 pub mod keys;
 pub mod message;
+pub mod parts;
 pub mod report;
 pub mod slot;
 pub mod stage;
@@ -29,7 +30,9 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 6: the live steering value in `Step` and `Observe` (`steer`).
 /// 7: the lobby keys carry the seat (`any`, or the one unit a `--secure` node serves).
 /// 8: the world (ground and gravity) in the unit's configuration.
-pub const PROTOCOL_VERSION: u16 = 8;
+/// 9: a configuration larger than one part travels in parts (`ConfigurePart`,
+///    `Configure.parts`).
+pub const PROTOCOL_VERSION: u16 = 9;
 
 /// The most units a train may have anywhere: a scenario (`--max-units` stops here), the
 /// certificates of a secure run, a node's configuration.

@@ -110,7 +110,11 @@ pub struct Configure {
     pub name: String,
     /// The unit's model, force switches, integration method and tolerance: a TOML
     /// document (`net::UnitConfig`), self-describing, checked field by field on decoding.
+    /// Empty when it travelled in parts ahead of this message.
     pub unit: String,
+    /// A document larger than one part travelled in `ConfigurePart`s: their count, and
+    /// the document's length and SHA-256 ([`crate::parts`]).
+    pub parts: Option<crate::parts::Parts>,
     /// Initial state of the unit (layout of `dynamics::Layout`) and time [s].
     pub state: Vec<f64>,
     /// The rate at that state, when the run continues from a checkpoint that had it
@@ -153,6 +157,14 @@ pub enum Body {
         node: u64,
         index: u32,
         nonce: [u8; 16],
+    },
+    /// Part `part` of `count` of the unit's configuration document, ahead of its
+    /// `Configure` ([`crate::parts`]).
+    ConfigurePart {
+        node: u64,
+        part: u32,
+        count: u32,
+        bytes: Vec<u8>,
     },
     /// The unit's configuration, once the node has answered the claim.
     Configure(Box<Configure>),
@@ -245,6 +257,7 @@ impl Body {
             Body::Claimed { .. } => "claimed",
             Body::Refused { .. } => "refused",
             Body::Bye { .. } => "bye",
+            Body::ConfigurePart { .. } => "configure_part",
             Body::Configure(_) => "configure",
             Body::Step { .. } => "step",
             Body::Observe { .. } => "observe",

@@ -12,6 +12,7 @@ use crate::stage::Stage;
 pub enum Place {
     Claim,
     Claimed,
+    ConfigurePart,
     Configure,
     Ready,
     Step,
@@ -46,6 +47,7 @@ impl Body {
         match self {
             Body::Claim { .. } => Place::Claim,
             Body::Claimed { .. } => Place::Claimed,
+            Body::ConfigurePart { .. } => Place::ConfigurePart,
             Body::Configure(_) => Place::Configure,
             Body::Ready => Place::Ready,
             Body::Step { .. } => Place::Step,

@@ -122,6 +122,48 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
     out
 }
 
+/// As [`run_distributed`], every session on zenoh's low-latency transport.
+fn run_distributed_lowlatency(path: &Path, out: PathBuf) -> PathBuf {
+    let s = Scenario::load(path).unwrap();
+    let low = |listen: Vec<String>, connect: Vec<String>| NetOptions {
+        listen,
+        connect,
+        lowlatency: Some(true),
+        ..Default::default()
+    };
+    let session = net::open(&low(vec!["tcp/127.0.0.1:0".into()], vec![])).unwrap();
+    let ep = net::locators(&session)[0].clone();
+    let nodes: Vec<_> = roles(&s)
+        .into_iter()
+        .map(|role| {
+            let options = low(vec!["tcp/127.0.0.1:0".into()], vec![ep.clone()]);
+            std::thread::spawn(move || {
+                let s = net::open(&options)?;
+                let token = net::RunToken::none();
+                let r = node::runtime::serve(
+                    &s,
+                    role,
+                    net::random_id(),
+                    Duration::from_secs(30),
+                    &token,
+                );
+                let _ = s.close().wait();
+                r
+            })
+        })
+        .collect();
+    let mut opts = options();
+    opts.net.lowlatency = Some(true);
+    let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
+    engine.stop("test done");
+    for n in nodes {
+        n.join().unwrap().unwrap();
+    }
+    out
+}
+
 fn run_in_process(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
     let mut engine = coordinator::InProcess::new(&s).unwrap();

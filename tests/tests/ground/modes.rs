@@ -28,3 +28,48 @@ fn ground_runs_are_the_same_in_both_modes_and_couplings() {
         assert_same(&a, &b);
     }
 }
+
+/// A grid far larger than one message (400 × 300 samples: a configuration document of
+/// some 2 MB, against a message's 1 MiB and the low-latency transport's 64 KiB batch)
+/// travels in parts (docs/protocol.md, "Configure in parts"): over the low-latency
+/// transport the distributed run equals the in-process one byte for byte.
+#[test]
+fn a_large_grid_travels_in_parts_over_the_low_latency_transport() {
+    let dir = scratch("ground-parts");
+    let (nc, nr, cell) = (400usize, 300usize, 1.0);
+    let mut asc = format!(
+        "ncols {nc}\nnrows {nr}\nxllcorner -50.0\nyllcorner -150.0\ncellsize {cell}\nNODATA_value -9999\n"
+    );
+    for j in 0..nr {
+        let y = -150.0 + (nr - 1 - j) as f64 * cell + 0.5 * cell;
+        let row: Vec<String> = (0..nc)
+            .map(|i| {
+                let x = -50.0 + i as f64 * cell + 0.5 * cell;
+                format!("{:.6}", 100.0 + 0.4 * (x / 23.0).sin() * (y / 17.0).cos())
+            })
+            .collect();
+        asc.push_str(&row.join(" "));
+        asc.push('\n');
+    }
+    std::fs::write(dir.join("large.asc"), asc).unwrap();
+    let path = shortened("field-dem", 0.6, &dir);
+    let text = text(&path);
+    let file = text.lines().find(|l| l.starts_with("file = ")).unwrap();
+    let large = format!("file = {:?}", dir.join("large.asc").display().to_string());
+    std::fs::write(&path, text.replacen(file, &large, 1)).unwrap();
+    let s = scenario::Scenario::load(&path).unwrap();
+    let doc = net::UnitConfig {
+        method: s.schedule.method,
+        tolerance: s.schedule.tolerance,
+        forces: s.forces,
+        unit: s.models()[0].clone(),
+        coupling: s.schedule.member_coupling(),
+        world: s.world.clone(),
+    }
+    .to_document()
+    .unwrap();
+    assert!(doc.len() > proto::codec::MAX_MESSAGE, "{} bytes", doc.len());
+    let a = run_in_process(&path, dir.join("ref"));
+    let b = super::run_distributed_lowlatency(&path, dir.join("dist"));
+    assert_same(&a, &b);
+}

@@ -87,6 +87,7 @@ fn a_configure_with_endless_deadlines_is_refused() {
         rate: state.rate,
         t0: state.t,
         memory: state.memory,
+        parts: None,
         deadlines: Deadlines {
             neighbour_ms: u64::MAX,
             command_ms: u64::MAX,
