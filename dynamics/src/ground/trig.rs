@@ -24,52 +24,88 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     reduced(x)
 }
 
-/// sin and cos of each of `x`, written for the compiler to vectorise: no branch but the
-/// quadrant's selects (the same numbers as [`sin_cos`], element by element).
+/// sin and cos of each of `x`, written for the compiler to vectorise: no branch in the
+/// loop (the same numbers as [`sin_cos`], element by element).
 #[inline]
 pub(crate) fn sin_cos_many<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
-    let (mut s, mut c) = ([0.0; N], [0.0; N]);
-    if x.iter().all(|x| x.abs() <= LIMIT) {
-        for i in 0..N {
-            (s[i], c[i]) = reduced(x[i]);
-        }
-    } else {
+    if !x.iter().all(|x| x.abs() <= LIMIT) {
+        let (mut s, mut c) = ([0.0; N], [0.0; N]);
         for i in 0..N {
             (s[i], c[i]) = sin_cos(x[i]);
         }
+        return (s, c);
     }
-    (s, c)
+    // Each step a loop over all of them, of one operation each: what vectorises.
+    let shifted: [f64; N] = std::array::from_fn(|i| x[i] * TWO_OVER_PI + SHIFT);
+    let r: [f64; N] = std::array::from_fn(|i| {
+        let n = shifted[i] - SHIFT;
+        (x[i] - n * PIO2_HI) - n * PIO2_LO
+    });
+    let s: [f64; N] = std::array::from_fn(|i| sin_poly(r[i]));
+    let c: [f64; N] = std::array::from_fn(|i| cos_poly(r[i]));
+    let mut out = ([0.0; N], [0.0; N]);
+    for i in 0..N {
+        (out.0[i], out.1[i]) = quadrant(shifted[i], s[i], c[i]);
+    }
+    out
 }
 
-/// sin and cos for |x| ≤ [`LIMIT`].
+/// 1.5 · 2⁵²: adding it rounds a number below 2⁵¹ in magnitude to the nearest integer
+/// (ties to even), which then stands in the low bits of the sum's mantissa.
+const SHIFT: f64 = 6_755_399_441_055_744.0;
+
+/// sin and cos for |x| ≤ [`LIMIT`], branch-free: the quadrant's swap and signs are bit
+/// operations, so that a loop of them vectorises (std's `round` is a call on x86-64's
+/// baseline, which has no rounding instruction).
 #[inline(always)]
 fn reduced(x: f64) -> (f64, f64) {
-    let n = (x * TWO_OVER_PI).round();
+    let shifted = x * TWO_OVER_PI + SHIFT;
+    let n = shifted - SHIFT;
     let r = (x - n * PIO2_HI) - n * PIO2_LO;
+    quadrant(shifted, sin_poly(r), cos_poly(r))
+}
+
+/// sin r for |r| ≤ π/4: Taylor to r¹⁵ (1/k! for the odd terms).
+#[inline(always)]
+fn sin_poly(r: f64) -> f64 {
     let r2 = r * r;
-    // 1/k! for the odd and even terms.
-    let s = r + r
+    r + r
         * r2
         * (-1.0 / 6.0
             + r2 * (1.0 / 120.0
                 + r2 * (-1.0 / 5040.0
                     + r2 * (1.0 / 362_880.0
                         + r2 * (-1.0 / 39_916_800.0
-                            + r2 * (1.0 / 6_227_020_800.0 - r2 / 1_307_674_368_000.0))))));
-    let c = 1.0
-        + r2 * (-0.5
+                            + r2 * (1.0 / 6_227_020_800.0 - r2 / 1_307_674_368_000.0))))))
+}
+
+/// cos r for |r| ≤ π/4: Taylor to r¹⁶.
+#[inline(always)]
+fn cos_poly(r: f64) -> f64 {
+    let r2 = r * r;
+    1.0 + r2
+        * (-0.5
             + r2 * (1.0 / 24.0
                 + r2 * (-1.0 / 720.0
                     + r2 * (1.0 / 40_320.0
                         + r2 * (-1.0 / 3_628_800.0
                             + r2 * (1.0 / 479_001_600.0
-                                + r2 * (-1.0 / 87_178_291_200.0 + r2 / 20_922_789_888_000.0)))))));
-    // Quadrant q = n mod 4: swap for odd q, sine negative for q = 2, 3, cosine for 1, 2.
-    let q = (n as i64) & 3;
-    let (a, b) = if q & 1 == 1 { (c, s) } else { (s, c) };
-    let sa = if q & 2 == 2 { -a } else { a };
-    let cb = if (q + 1) & 2 == 2 { -b } else { b };
-    (sa, cb)
+                                + r2 * (-1.0 / 87_178_291_200.0 + r2 / 20_922_789_888_000.0)))))))
+}
+
+/// (sin x, cos x) from sin r and cos r and the shifted quotient (n = x·2/π rounded,
+/// n mod 4 in its mantissa's low bits: 2⁵¹ + n there, 2⁵¹ a multiple of 4): swap for
+/// odd n, the sine negative for n = 2, 3 and the cosine for n = 1, 2 (mod 4).
+#[inline(always)]
+fn quadrant(shifted: f64, s: f64, c: f64) -> (f64, f64) {
+    let q = shifted.to_bits() & 3;
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let swap = 0u64.wrapping_sub(q & 1);
+    let a = (sb & !swap) | (cb & swap);
+    let b = (cb & !swap) | (sb & swap);
+    let sign_a = (q >> 1) << 63;
+    let sign_b = (((q + 1) >> 1) & 1) << 63;
+    (f64::from_bits(a ^ sign_a), f64::from_bits(b ^ sign_b))
 }
 
 /// (sin x, cos x) in any scalar: the values at the real part, expanded to second order in
