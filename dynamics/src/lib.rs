@@ -47,8 +47,8 @@ pub use unit::{HitchLoad, HitchMotion};
 // The ground and gravity the train runs in.
 pub use ground::{
     parse_asc, Contact, Grid, GridData, Ground, GroundError, IsoClass, Plane, PlaneSpec, Rough,
-    RoughSpec, World, BAND_LOW, BAND_RATIO, CONTACT_EVALUATIONS, HARMONICS, MAX_GRID_SAMPLES,
-    MAX_SLOPE_DEG, N0,
+    RoughSpec, Surface, World, BAND_LOW, BAND_RATIO, CONTACT_EVALUATIONS, HARMONICS,
+    MAX_GRID_SAMPLES, MAX_SLOPE_DEG, N0,
 };
 // Force laws and their powers.
 pub use forces::{ForceSwitches, GRAVITY};

@@ -12,7 +12,7 @@
 //! surface, and it is the normal at the foot to the same order (the gradient of the
 //! distance to a surface is the normal at the foot).
 
-use super::{Ground, GroundError};
+use super::{Ground, GroundError, Surface};
 use crate::scalar::Scalar;
 use nalgebra::{Matrix3, Vector3};
 use num_dual::{Derivative, DualSVec64};

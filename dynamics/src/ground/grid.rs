@@ -10,7 +10,7 @@
 //! samples around its cell: the covered region is one sample in from every edge, and a
 //! NODATA sample in the stencil is an error, never an extrapolation.
 
-use super::GroundError;
+use super::{GroundError, Surface};
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -203,10 +203,38 @@ impl Grid {
         Ok(())
     }
 
+    /// Height and gradient in cell (i, j) at local coordinates (tx, ty).
+    #[inline]
+    pub(crate) fn in_cell<T: Scalar>(&self, i: usize, j: usize, tx: T, ty: T) -> [T; 3] {
+        let inv = T::c(1.0 / self.data.cellsize);
+        let ((wx, dx), (wy, dy)) = (weights(tx), weights(ty));
+        let mut out = [T::zero(); 3];
+        for b in 0..4 {
+            let (mut h, mut hx) = (T::zero(), T::zero());
+            for a in 0..4 {
+                let p = T::c(self.at(i + a - 1, j + b - 1));
+                h += wx[a] * p;
+                hx += dx[a] * p;
+            }
+            out[0] += wy[b] * h;
+            out[1] += wy[b] * hx;
+            out[2] += dy[b] * h;
+        }
+        out[1] *= inv;
+        out[2] *= inv;
+        out
+    }
+}
+
+impl Surface for Grid {
+    fn covers(&self, x: f64, y: f64) -> Result<(), GroundError> {
+        Self::covers(self, x, y)
+    }
+
     /// Height and gradient at (x, y); the caller has checked [`Grid::covers`] (elsewhere
     /// the nearest covered cell's polynomial is used).
     #[inline]
-    pub(crate) fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
+    fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
         let d = &*self.data;
         let inv = 1.0 / d.cellsize;
         let u = (x - T::c(d.xllcorner)) * T::c(inv) - T::c(0.5);
@@ -217,7 +245,7 @@ impl Grid {
 
     /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y), f64.
     #[inline]
-    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+    fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
         let d = &*self.data;
         let (u, v) = self.index(x, y);
         let (i, j) = (Self::cell(u, d.ncols), Self::cell(v, d.nrows));
@@ -250,27 +278,5 @@ impl Grid {
             o[4] * inv2,
             o[5] * inv2,
         ]
-    }
-
-    /// Height and gradient in cell (i, j) at local coordinates (tx, ty).
-    #[inline]
-    pub(crate) fn in_cell<T: Scalar>(&self, i: usize, j: usize, tx: T, ty: T) -> [T; 3] {
-        let inv = T::c(1.0 / self.data.cellsize);
-        let ((wx, dx), (wy, dy)) = (weights(tx), weights(ty));
-        let mut out = [T::zero(); 3];
-        for b in 0..4 {
-            let (mut h, mut hx) = (T::zero(), T::zero());
-            for a in 0..4 {
-                let p = T::c(self.at(i + a - 1, j + b - 1));
-                h += wx[a] * p;
-                hx += dx[a] * p;
-            }
-            out[0] += wy[b] * h;
-            out[1] += wy[b] * hx;
-            out[2] += dy[b] * h;
-        }
-        out[1] *= inv;
-        out[2] *= inv;
-        out
     }
 }

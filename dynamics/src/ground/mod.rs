@@ -10,6 +10,7 @@
 //! - `plane.rs`: a grade and a cross slope; `grid.rs`: a bicubic height field, read from
 //!   .asc text by `asc.rs`; `rough.rs`: ISO 8608 roughness from a seed (`prng.rs`),
 //!   alone or on a plane or a grid.
+//! - `surface.rs`: the [`Surface`] trait that each kind and the ground itself implement.
 //! - `contact.rs`: the contact of a wheel centre with the surface.
 //! - `world.rs`: the ground and the direction of gravity, what a train runs in.
 //! - `bytes.rs`: the canonical bytes a caller hashes to name a ground.
@@ -22,6 +23,7 @@ mod grid;
 mod plane;
 mod prng;
 mod rough;
+mod surface;
 mod trig;
 mod world;
 
@@ -32,6 +34,7 @@ pub use error::GroundError;
 pub use grid::{Grid, GridData, MAX_GRID_SAMPLES};
 pub use plane::{Plane, PlaneSpec, MAX_SLOPE_DEG};
 pub use rough::{IsoClass, Rough, RoughSpec, BAND_LOW, BAND_RATIO, HARMONICS, N0};
+pub use surface::Surface;
 pub use world::World;
 
 use crate::scalar::Scalar;
@@ -156,43 +159,6 @@ impl Ground {
         }
     }
 
-    /// Height H and its gradient (H_X, H_Y) at (x, y), unchecked (see [`Ground::covers`]).
-    #[inline]
-    pub(crate) fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
-        let add = |a: [T; 3], r: &Option<Rough>| match r {
-            None => a,
-            Some(r) => {
-                let b = r.surface(x, y);
-                [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-            }
-        };
-        match self {
-            Ground::Flat => [T::zero(); 3],
-            Ground::Plane { plane, roughness } => add(plane.surface(x, y), roughness),
-            Ground::Grid { grid, roughness } => add(grid.surface(x, y), roughness),
-            Ground::Rough(r) => r.surface(x, y),
-        }
-    }
-
-    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y), f64,
-    /// unchecked.
-    #[inline]
-    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
-        let add = |a: [f64; 6], r: &Option<Rough>| match r {
-            None => a,
-            Some(r) => {
-                let b = r.surface2(x, y);
-                std::array::from_fn(|i| a[i] + b[i])
-            }
-        };
-        match self {
-            Ground::Flat => [0.0; 6],
-            Ground::Plane { plane, roughness } => add(plane.surface2(x, y), roughness),
-            Ground::Grid { grid, roughness } => add(grid.surface2(x, y), roughness),
-            Ground::Rough(r) => r.surface2(x, y),
-        }
-    }
-
     /// [`Ground::surface`] from one f64 evaluation with the Hessian, expanded in the
     /// dual part: exact for f64 and first-order dual numbers (not for hyper-duals, whose
     /// gradient would need third derivatives): the fast path of a run's evaluations.
@@ -239,6 +205,49 @@ impl Ground {
     /// parameter's bits), the same on every platform: what a caller hashes to name it.
     pub fn canonical_bytes(&self) -> Vec<u8> {
         bytes::encode(self)
+    }
+}
+
+impl Surface for Ground {
+    fn covers(&self, x: f64, y: f64) -> Result<(), GroundError> {
+        Self::covers(self, x, y)
+    }
+
+    /// Height H and its gradient (H_X, H_Y) at (x, y), unchecked (see [`Ground::covers`]).
+    #[inline]
+    fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
+        let add = |a: [T; 3], r: &Option<Rough>| match r {
+            None => a,
+            Some(r) => {
+                let b = r.surface(x, y);
+                [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+            }
+        };
+        match self {
+            Ground::Flat => [T::zero(); 3],
+            Ground::Plane { plane, roughness } => add(plane.surface(x, y), roughness),
+            Ground::Grid { grid, roughness } => add(grid.surface(x, y), roughness),
+            Ground::Rough(r) => r.surface(x, y),
+        }
+    }
+
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y), f64,
+    /// unchecked.
+    #[inline]
+    fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        let add = |a: [f64; 6], r: &Option<Rough>| match r {
+            None => a,
+            Some(r) => {
+                let b = r.surface2(x, y);
+                std::array::from_fn(|i| a[i] + b[i])
+            }
+        };
+        match self {
+            Ground::Flat => [0.0; 6],
+            Ground::Plane { plane, roughness } => add(plane.surface2(x, y), roughness),
+            Ground::Grid { grid, roughness } => add(grid.surface2(x, y), roughness),
+            Ground::Rough(r) => r.surface2(x, y),
+        }
     }
 }
 

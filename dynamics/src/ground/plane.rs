@@ -1,7 +1,7 @@
 //! An inclined plane through the origin: H = X tan σ_g + Y tan σ_c (docs/model.md §11),
 //! σ_g the grade along world X and σ_c the cross slope along world Y, in degrees.
 
-use super::{trig, GroundError};
+use super::{trig, GroundError, Surface};
 use crate::scalar::Scalar;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -112,24 +112,26 @@ impl Plane {
         self.normal
     }
 
-    /// Height and its gradient at (x, y): (a x + b y, a, b).
-    #[inline]
-    pub(crate) fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
-        let (a, b) = (T::c(self.a), T::c(self.b));
-        [a * x + b * y, a, b]
-    }
-
-    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y).
-    #[inline]
-    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
-        [self.a * x + self.b * y, self.a, self.b, 0.0, 0.0, 0.0]
-    }
-
     /// Signed distance of a point from the plane along its normal, n·C (the plane passes
     /// through the origin): exact, no iteration.
     #[inline]
     pub(crate) fn distance<T: Scalar>(&self, c: &Vector3<T>) -> T {
         let n = &self.normal;
         (c.z - (T::c(self.a) * c.x + T::c(self.b) * c.y)) * T::c(n.z)
+    }
+}
+
+impl Surface for Plane {
+    /// Height and its gradient at (x, y): (a x + b y, a, b).
+    #[inline]
+    fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
+        let (a, b) = (T::c(self.a), T::c(self.b));
+        [a * x + b * y, a, b]
+    }
+
+    /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y).
+    #[inline]
+    fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+        [self.a * x + self.b * y, self.a, self.b, 0.0, 0.0, 0.0]
     }
 }

@@ -17,7 +17,7 @@
 //! the bit.
 
 use super::prng::SplitMix64;
-use super::trig;
+use super::{trig, Surface};
 use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -198,11 +198,27 @@ impl Rough {
             (s + h.amplitude * k2.sqrt(), c + h.amplitude * k2)
         })
     }
+}
+
+impl Surface for Rough {
+    /// Height and gradient of the roughness at (x, y).
+    #[inline]
+    fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
+        let mut out = [T::zero(); 3];
+        for h in self.harmonics.iter() {
+            let (s, c) = trig::sin_cos_of(x * T::c(h.kx) + y * T::c(h.ky) + T::c(h.phase));
+            out[0] += c * T::c(h.amplitude);
+            let s = s * T::c(h.amplitude);
+            out[1] -= s * T::c(h.kx);
+            out[2] -= s * T::c(h.ky);
+        }
+        out
+    }
 
     /// Height, gradient and Hessian (H, H_X, H_Y, H_XX, H_XY, H_YY) at (x, y): one sine
     /// and cosine per harmonic.
     #[inline]
-    pub(crate) fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
+    fn surface2(&self, x: f64, y: f64) -> [f64; 6] {
         let mut o = [0.0; 6];
         for b in self.blocks.iter() {
             let arg: [f64; BLOCK] = std::array::from_fn(|i| x * b.kx[i] + y * b.ky[i] + b.phase[i]);
@@ -219,19 +235,5 @@ impl Rough {
             }
         }
         o
-    }
-
-    /// Height and gradient of the roughness at (x, y).
-    #[inline]
-    pub(crate) fn surface<T: Scalar>(&self, x: T, y: T) -> [T; 3] {
-        let mut out = [T::zero(); 3];
-        for h in self.harmonics.iter() {
-            let (s, c) = trig::sin_cos_of(x * T::c(h.kx) + y * T::c(h.ky) + T::c(h.phase));
-            out[0] += c * T::c(h.amplitude);
-            let s = s * T::c(h.amplitude);
-            out[1] -= s * T::c(h.kx);
-            out[2] -= s * T::c(h.ky);
-        }
-        out
     }
 }

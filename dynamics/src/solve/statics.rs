@@ -13,7 +13,7 @@
 use super::rest::{at_rest, check, potential};
 use crate::error::DynamicsError;
 use crate::forces::{ForceSwitches, GRAVITY};
-use crate::ground::{Ground, World};
+use crate::ground::{Ground, Surface, World};
 use crate::krylov;
 use crate::unit::{HitchMotion, MotionInput, Unit, UnitModel};
 use nalgebra::{DMatrix, DVector, Vector3};
