@@ -29,6 +29,9 @@ pub mod presets;
 mod sample;
 mod scalar;
 mod solve;
+/// The laws of tyres that slip (docs/model.md §12): slips, relaxation, the linear and
+/// Magic Formula tyres, traction on soil. The engine's units still roll without slip.
+pub mod tyre;
 mod unit;
 
 // The model of a unit: kinds, parameters, kinematics, drawing geometry.

@@ -1,0 +1,196 @@
+//! Traction on soil: ASABE D497 (Brixius 1987), docs/model.md §12. For a tyre of width b,
+//! diameter d and section height h, deflected by δ under load W on soil of cone index CI,
+//! the mobility number
+//!
+//!   B_n = (CI b d / W) (1 + 5 δ/h) / (1 + 3 b/d)
+//!
+//! gives, at slip s, the gross traction GT/W = 0.88 (1 − e^(−0.1 B_n)) (1 − e^(−7.5 s)) +
+//! 0.04, the motion resistance MR/W = 1/B_n + 0.04 + 0.5 s/√B_n, the net traction
+//! NT = GT − MR and the tractive efficiency TE = (NT/GT)(1 − s).
+
+use super::positive;
+use crate::error::ParamError;
+
+/// The soil: its cone index CI [Pa].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Soil {
+    pub cone_index: f64,
+}
+
+/// The cone indices the equations are meant for [Pa]: from very soft soil to a firm
+/// field (D497 was fitted on agricultural soils; a road is not soil).
+pub const CONE_INDEX_RANGE: (f64, f64) = (50e3, 5e6);
+
+impl Soil {
+    /// The cone index in [`CONE_INDEX_RANGE`], or an error naming `key`.
+    pub fn check(&self, key: &str) -> Result<(), ParamError> {
+        let (lo, hi) = CONE_INDEX_RANGE;
+        if self.cone_index.is_finite() && (lo..=hi).contains(&self.cone_index) {
+            Ok(())
+        } else {
+            Err(ParamError::new(
+                key,
+                format!(
+                    "a cone index of {} Pa is outside the {lo}–{hi} Pa that ASABE D497 is meant for",
+                    self.cone_index
+                ),
+            ))
+        }
+    }
+}
+
+/// A tyre's size for D497 [m]: section width b, overall diameter d, section height h.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TyreSize {
+    pub width: f64,
+    pub diameter: f64,
+    pub section_height: f64,
+}
+
+impl TyreSize {
+    /// Each size finite and above zero, the width and the section height below the
+    /// diameter, errors naming their keys under `at`.
+    pub fn check(&self, at: &str) -> Result<(), ParamError> {
+        positive(format!("{at}.width"), self.width)?;
+        positive(format!("{at}.diameter"), self.diameter)?;
+        positive(format!("{at}.section_height"), self.section_height)?;
+        for (name, v) in [
+            ("width", self.width),
+            ("section_height", self.section_height),
+        ] {
+            if v >= self.diameter {
+                return Err(ParamError::new(
+                    format!("{at}.{name}"),
+                    format!("{v} m is not less than the diameter, {} m", self.diameter),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A driven tyre's traction on soil at one slip [N], and its efficiency [-].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Traction {
+    pub mobility: f64,
+    pub gross: f64,
+    pub resistance: f64,
+    pub net: f64,
+    pub efficiency: f64,
+}
+
+impl Traction {
+    /// D497's traction of `tyre` deflected by `deflection` [m] under `load` [N] on
+    /// `soil`, at slip `slip` (≥ 0: driven). No load, no traction.
+    pub fn of(soil: &Soil, tyre: &TyreSize, deflection: f64, load: f64, slip: f64) -> Traction {
+        if load <= 0.0 {
+            return Traction {
+                mobility: f64::INFINITY,
+                gross: 0.0,
+                resistance: 0.0,
+                net: 0.0,
+                efficiency: 0.0,
+            };
+        }
+        let (b, d, h) = (tyre.width, tyre.diameter, tyre.section_height);
+        let bn =
+            soil.cone_index * b * d / load * (1.0 + 5.0 * deflection / h) / (1.0 + 3.0 * b / d);
+        let gross = load * (0.88 * (1.0 - (-0.1 * bn).exp()) * (1.0 - (-7.5 * slip).exp()) + 0.04);
+        let resistance = load * (1.0 / bn + 0.04 + 0.5 * slip / bn.sqrt());
+        let net = gross - resistance;
+        Traction {
+            mobility: bn,
+            gross,
+            resistance,
+            net,
+            efficiency: if gross > 0.0 {
+                net / gross * (1.0 - slip)
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An 8345R rear tyre, 710/70R42 (width 0.71 m, diameter 2.15 m, section height
+    /// 0.497 m), 4 cm deflected under 45 kN on soil of cone index 600 kPa.
+    fn case(slip: f64) -> Traction {
+        let tyre = TyreSize {
+            width: 0.71,
+            diameter: 2.15,
+            section_height: 0.497,
+        };
+        Traction::of(&Soil { cone_index: 600e3 }, &tyre, 0.04, 45e3, slip)
+    }
+
+    /// The mobility number by hand: 600e3 · 0.71 · 2.15 / 45e3 · (1 + 5 · 0.04/0.497) /
+    /// (1 + 3 · 0.71/2.15) = 20.353 · 1.40241 / 1.99070 = 14.339.
+    #[test]
+    fn the_mobility_number_of_a_tractor_tyre() {
+        let bn = case(0.1).mobility;
+        let hand =
+            600e3 * 0.71 * 2.15 / 45e3 * (1.0 + 5.0 * 0.04 / 0.497) / (1.0 + 3.0 * 0.71 / 2.15);
+        assert!((bn - hand).abs() < 1e-12 * hand);
+        assert!((bn - 14.339).abs() < 1e-3, "{bn}");
+    }
+
+    /// The limits of the equations: no slip, gross traction 0.04 W and a net pull of
+    /// −W/B_n (the motion resistance's rolling part); full slip, gross traction
+    /// 0.88 (1 − e^(−0.1 B_n)) + 0.04 of W; net traction rising then falling with slip,
+    /// the efficiency peaking in between, at a slip of a few per cent to 20 %.
+    #[test]
+    fn traction_against_slip_has_its_limits_and_its_peak_efficiency() {
+        let w = 45e3;
+        let t0 = case(0.0);
+        assert!((t0.gross - 0.04 * w).abs() < 1e-9);
+        assert!((t0.net + w / t0.mobility).abs() < 1e-9);
+        let t1 = case(50.0);
+        let full = 0.88 * (1.0 - (-0.1 * t1.mobility).exp()) + 0.04;
+        assert!((t1.gross / w - full).abs() < 1e-12);
+        let slips: Vec<f64> = (0..=100).map(|k| k as f64 * 0.005).collect();
+        let eff: Vec<f64> = slips.iter().map(|&s| case(s).efficiency).collect();
+        let (best, _) =
+            eff.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |b, (k, &e)| if e > b.1 { (k, e) } else { b },
+            );
+        assert!(
+            (0.03..=0.2).contains(&slips[best]),
+            "peak efficiency at slip {}",
+            slips[best]
+        );
+        assert!(eff[best] > 0.5 && eff[best] < 0.9, "{}", eff[best]);
+    }
+
+    #[test]
+    fn soil_and_sizes_out_of_range_are_named() {
+        assert_eq!(
+            Soil { cone_index: 1e3 }
+                .check("ground.soil.cone_index")
+                .unwrap_err()
+                .key,
+            "ground.soil.cone_index"
+        );
+        assert!(Soil {
+            cone_index: f64::NAN
+        }
+        .check("ci")
+        .is_err());
+        let t = TyreSize {
+            width: 2.5,
+            diameter: 2.15,
+            section_height: 0.5,
+        };
+        assert_eq!(t.check("tyre").unwrap_err().key, "tyre.width");
+        let t = TyreSize {
+            width: 0.7,
+            diameter: 2.15,
+            section_height: -0.5,
+        };
+        assert_eq!(t.check("tyre").unwrap_err().key, "tyre.section_height");
+    }
+}
