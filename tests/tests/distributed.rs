@@ -69,6 +69,17 @@ fn start_nodes_with(
     roles: &[Role],
     token: &net::RunToken,
 ) -> Vec<JoinHandle<anyhow::Result<()>>> {
+    start_nodes_on(endpoint, roles, token, None)
+}
+
+/// Node threads holding `token`, their sessions on zenoh's low-latency transport if
+/// `lowlatency` says so.
+fn start_nodes_on(
+    endpoint: &str,
+    roles: &[Role],
+    token: &net::RunToken,
+    lowlatency: Option<bool>,
+) -> Vec<JoinHandle<anyhow::Result<()>>> {
     roles
         .iter()
         .map(|&role| {
@@ -78,6 +89,7 @@ fn start_nodes_with(
                 let s = net::open(&NetOptions {
                     listen: vec!["tcp/127.0.0.1:0".into()],
                     connect: vec![ep],
+                    lowlatency,
                     ..Default::default()
                 })?;
                 let r = node::runtime::serve(
@@ -125,33 +137,14 @@ fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
 /// As [`run_distributed`], every session on zenoh's low-latency transport.
 fn run_distributed_lowlatency(path: &Path, out: PathBuf) -> PathBuf {
     let s = Scenario::load(path).unwrap();
-    let low = |listen: Vec<String>, connect: Vec<String>| NetOptions {
-        listen,
-        connect,
+    let session = net::open(&NetOptions {
+        listen: vec!["tcp/127.0.0.1:0".into()],
         lowlatency: Some(true),
         ..Default::default()
-    };
-    let session = net::open(&low(vec!["tcp/127.0.0.1:0".into()], vec![])).unwrap();
+    })
+    .unwrap();
     let ep = net::locators(&session)[0].clone();
-    let nodes: Vec<_> = roles(&s)
-        .into_iter()
-        .map(|role| {
-            let options = low(vec!["tcp/127.0.0.1:0".into()], vec![ep.clone()]);
-            std::thread::spawn(move || {
-                let s = net::open(&options)?;
-                let token = net::RunToken::none();
-                let r = node::runtime::serve(
-                    &s,
-                    role,
-                    net::random_id(),
-                    Duration::from_secs(30),
-                    &token,
-                );
-                let _ = s.close().wait();
-                r
-            })
-        })
-        .collect();
+    let nodes = start_nodes_on(&ep, &roles(&s), &net::RunToken::none(), Some(true));
     let mut opts = options();
     opts.net.lowlatency = Some(true);
     let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap();
