@@ -206,6 +206,19 @@ fn node_ids(
         .collect()
 }
 
+/// What a node needs of the scenario to run `model`, one of its units: the document
+/// that travels in its `Configure`.
+pub fn unit_config(scenario: &Scenario, model: dynamics::UnitModel) -> UnitConfig {
+    UnitConfig {
+        method: scenario.schedule.method,
+        tolerance: scenario.schedule.tolerance,
+        forces: scenario.forces,
+        unit: model,
+        coupling: scenario.schedule.member_coupling(),
+        world: scenario.world.clone(),
+    }
+}
+
 /// A document in parts: what `Configure` says of them, and the parts.
 type InParts = (Parts, Vec<Vec<u8>>);
 
@@ -245,14 +258,7 @@ fn configure(
             "the node for unit {i} ({}) does not listen for its configuration",
             p.name
         );
-        let unit = UnitConfig {
-            method: scenario.schedule.method,
-            tolerance: scenario.schedule.tolerance,
-            forces: scenario.forces,
-            unit: model,
-            coupling: scenario.schedule.member_coupling(),
-            world: scenario.world.clone(),
-        };
+        let unit = unit_config(scenario, model);
         let index = i as u32;
         let proof = claim.token.proof(
             Side::Coordinator,

@@ -121,32 +121,27 @@ fn options() -> Options {
 
 /// Run a scenario distributed with in-process nodes; returns the output folder.
 fn run_distributed(path: &Path, out: PathBuf) -> PathBuf {
-    let s = Scenario::load(path).unwrap();
-    let (session, ep) = coordinator_session();
-    let nodes = start_nodes(&ep, &roles(&s));
-    let mut engine = Lockstep::start(&s, &options(), Some(session)).unwrap();
-    std::fs::create_dir_all(&out).unwrap();
-    coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();
-    engine.stop("test done");
-    for n in nodes {
-        n.join().unwrap().unwrap();
-    }
-    out
+    run_distributed_on(path, out, None)
 }
 
 /// As [`run_distributed`], every session on zenoh's low-latency transport.
 fn run_distributed_lowlatency(path: &Path, out: PathBuf) -> PathBuf {
+    run_distributed_on(path, out, Some(true))
+}
+
+/// As [`run_distributed`], the sessions' transport as `lowlatency` says.
+fn run_distributed_on(path: &Path, out: PathBuf, lowlatency: Option<bool>) -> PathBuf {
     let s = Scenario::load(path).unwrap();
     let session = net::open(&NetOptions {
         listen: vec!["tcp/127.0.0.1:0".into()],
-        lowlatency: Some(true),
+        lowlatency,
         ..Default::default()
     })
     .unwrap();
     let ep = net::locators(&session)[0].clone();
-    let nodes = start_nodes_on(&ep, &roles(&s), &net::RunToken::none(), Some(true));
+    let nodes = start_nodes_on(&ep, &roles(&s), &net::RunToken::none(), lowlatency);
     let mut opts = options();
-    opts.net.lowlatency = Some(true);
+    opts.net.lowlatency = lowlatency;
     let mut engine = Lockstep::start(&s, &opts, Some(session)).unwrap();
     std::fs::create_dir_all(&out).unwrap();
     coordinator::run_with(&s, &out, &mut engine, coordinator::RunSetup::quiet()).unwrap();

@@ -58,16 +58,9 @@ fn a_large_grid_travels_in_parts_over_the_low_latency_transport() {
     let large = format!("file = {:?}", dir.join("large.asc").display().to_string());
     std::fs::write(&path, text.replacen(file, &large, 1)).unwrap();
     let s = scenario::Scenario::load(&path).unwrap();
-    let doc = net::UnitConfig {
-        method: s.schedule.method,
-        tolerance: s.schedule.tolerance,
-        forces: s.forces,
-        unit: s.models()[0].clone(),
-        coupling: s.schedule.member_coupling(),
-        world: s.world.clone(),
-    }
-    .to_document()
-    .unwrap();
+    let doc = leader::lockstep::unit_config(&s, s.models().remove(0))
+        .to_document()
+        .unwrap();
     assert!(doc.len() > proto::codec::MAX_MESSAGE, "{} bytes", doc.len());
     let a = run_in_process(&path, dir.join("ref"));
     let b = super::run_distributed_lowlatency(&path, dir.join("dist"));

@@ -59,14 +59,7 @@ fn a_configure_with_endless_deadlines_is_refused() {
             break nonce;
         }
     };
-    let unit = net::UnitConfig {
-        method: s.schedule.method,
-        tolerance: s.schedule.tolerance,
-        forces: s.forces,
-        unit: s.models()[0].clone(),
-        coupling: s.schedule.member_coupling(),
-        world: s.world.clone(),
-    };
+    let unit = leader::lockstep::unit_config(&s, s.models().remove(0));
     let state = s.start_members().unwrap().remove(0);
     let proof = net::RunToken::none().proof(
         Side::Coordinator,
