@@ -209,8 +209,6 @@ fn execute(
     outcome
 }
 
-/// The session options of a distributed run: spawned nodes link over unix sockets in a
-/// private folder (kept while the run goes) unless told otherwise.
 /// Whether zenoh's low-latency transport carries this run: a train of at most
 /// [`lockstep::LOWLATENCY_MAX_UNITS`] units (a grid's samples travel in parts that fit
 /// its batch, docs/protocol.md).
@@ -218,6 +216,8 @@ fn lowlatency_fits(scenario: &Scenario) -> bool {
     scenario.units.len() <= lockstep::LOWLATENCY_MAX_UNITS
 }
 
+/// The session options of a distributed run: spawned nodes link over unix sockets in a
+/// private folder (kept while the run goes) unless told otherwise.
 fn spawned_net(
     opts: &lockstep::Options,
     lowlatency: bool,

@@ -118,17 +118,16 @@ impl Layout {
     /// is its mesh).
     fn following(&self, scene: &Scene) -> anyhow::Result<String> {
         let leader = format!("/{}", scene.units[0].path);
-        // The ground near the tractor is under /world/recent on other ground than flat.
-        let contents = [
-            "+ /world/train/**".to_string(),
-            "+ /world/forces/**".into(),
-            "+ /world/recent/**".into(),
-        ];
+        // On other ground than flat, the ground near the tractor is under /world/recent.
         let follow = self.view(
             "3D",
             &format!("Train (camera follows the {})", scene.units[0].name),
             "/world",
-            &contents,
+            &[
+                "+ /world/train/**".into(),
+                "+ /world/forces/**".into(),
+                "+ /world/recent/**".into(),
+            ],
         )?;
         self.bp.log(
             format!("{follow}/EyeControls3D"),

@@ -225,15 +225,13 @@ impl Scene {
             reach: reach(scenario),
         }
     }
-}
 
-impl Scene {
     /// The ground's height at (x, y) for the drawing: 0 on flat ground (exactly) and
-    /// where the ground has none.
+    /// where the ground has none (off a grid).
     pub fn height(&self, x: f64, y: f64) -> f64 {
         self.relief
             .as_ref()
-            .map_or(0.0, |g| crate::terrain::height(g, x, y))
+            .map_or(0.0, |g| g.height(x, y).unwrap_or(0.0))
     }
 }
 

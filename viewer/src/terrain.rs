@@ -20,12 +20,6 @@ const PALETTE: [[f64; 3]; 5] = [
 /// triangles, which cut through the surface's bumps by the chords' sagitta.
 pub(crate) const LIFT: f64 = 0.05;
 
-/// The ground's height at (x, y), 0 where it has none (off a grid): what the drawing
-/// stands things on. On flat ground exactly 0.
-pub(crate) fn height(ground: &Ground, x: f64, y: f64) -> f64 {
-    ground.height(x, y).unwrap_or(0.0)
-}
-
 /// The colour of elevation `t` in [0, 1] along [`PALETTE`].
 pub(crate) fn colour(t: f64) -> [u8; 3] {
     let t = if t.is_finite() {

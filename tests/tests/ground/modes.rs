@@ -30,7 +30,7 @@ fn ground_runs_are_the_same_in_both_modes_and_couplings() {
 }
 
 /// A grid far larger than one message (400 × 300 samples: a configuration document of
-/// some 2 MB, against a message's 1 MiB and the low-latency transport's 64 KiB batch)
+/// 1.37 MB, against a message's 1 MiB and the low-latency transport's 64 KiB batch)
 /// travels in parts (docs/protocol.md, "Configure in parts"): over the low-latency
 /// transport the distributed run equals the in-process one byte for byte.
 #[test]
