@@ -7,13 +7,15 @@
 //! `<exe> profile N` runs N RK4 steps of h = 10 ms and nothing else (for callgrind/perf);
 //! `<exe> ground` prints the cost per right-hand side of the same train on a plane, a
 //! grid, a rough surface and a rough plane against flat ground (RK4, 10 ms, 20 s).
+//! `<exe> slip` prints the same run started in static equilibrium, rolling and with every
+//! tyre in slip contact (`presets::on_slipping_tyres`), at several integrator settings.
 //! `<exe> params` prints the units and start states as JSON, and `<exe> csv` prints the CM of every unit every 0.05 s of the tight reference run (the
 //! peer in bench/ is checked against it).
 
 use dynamics::presets::{self, harmonic_train};
 use dynamics::{
-    Decision, GridData, Ground, IsoClass, Method, Planner, Schedule, Tolerance, Train, Walker,
-    World,
+    Decision, ForceSwitches, GridData, Ground, IsoClass, Method, Planner, Schedule, Start,
+    Tolerance, Train, Walker, World,
 };
 use nalgebra::Vector3;
 use std::time::Instant;
@@ -71,9 +73,27 @@ fn run(
     step: f64,
     tol: f64,
     output_interval: f64,
+    rows: impl FnMut(f64, &[dynamics::UnitSample]),
+) -> Run {
+    run_train(
+        harmonic_train(0, method),
+        method,
+        step,
+        tol,
+        output_interval,
+        rows,
+    )
+}
+
+/// [`run`] of `train`.
+fn run_train(
+    mut train: Train,
+    method: Method,
+    step: f64,
+    tol: f64,
+    output_interval: f64,
     mut rows: impl FnMut(f64, &[dynamics::UnitSample]),
 ) -> Run {
-    let mut train = harmonic_train(0, method);
     let mut planner = Planner::new(Schedule {
         method,
         duration: 60.0,
@@ -155,6 +175,7 @@ fn main() {
             });
         }
         Some("ground") => ground_table(),
+        Some("slip") => slip_table(),
         _ => table(),
     }
 }
@@ -247,29 +268,102 @@ fn table() {
             )
         }));
     for (method, step, tol, label) in cases {
-        // Best of five by time on CPU: the machine is shared.
-        let runs: Vec<Run> = (0..5)
-            .map(|_| run(method, step, tol, 60.0, |_, _| {}))
-            .collect();
-        let best = runs
-            .into_iter()
-            .min_by(|a, b| a.cpu.total_cmp(&b.cpu))
-            .unwrap();
-        let err = best
-            .positions
-            .iter()
-            .zip(&reference.positions)
+        let best = best_of_five(|| run(method, step, tol, 60.0, |_, _| {}));
+        println!("{label} | {}", best.cells(&reference));
+    }
+}
+
+/// The best of five runs by time on CPU: the machine is shared.
+fn best_of_five(mut run: impl FnMut() -> Run) -> Run {
+    (0..5)
+        .map(|_| run())
+        .min_by(|a, b| a.cpu.total_cmp(&b.cpu))
+        .unwrap()
+}
+
+impl Run {
+    /// The table's cells from the steps on, the error against `reference`.
+    fn cells(&self, reference: &Run) -> String {
+        let err = (self.positions.iter().zip(&reference.positions))
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
-        println!(
-            "{label} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0}× | {:.0}× | {err:.2e} |",
-            best.steps,
-            best.rhs,
-            best.wall,
-            best.cpu,
-            best.cpu / best.rhs as f64 * 1e6,
-            60.0 / best.wall,
-            60.0 / best.cpu
-        );
+        format!(
+            "{} | {} | {:.3} | {:.3} | {:.2} | {:.0}× | {:.0}× | {err:.2e} |",
+            self.steps,
+            self.rhs,
+            self.wall,
+            self.cpu,
+            self.cpu / self.rhs as f64 * 1e6,
+            60.0 / self.wall,
+            60.0 / self.cpu
+        )
+    }
+}
+
+/// The harmonic train started in static equilibrium, rolling (`slip` false) or with
+/// every tyre slipping.
+fn equilibrium_train(slip: bool, method: Method) -> Train {
+    let start = Start {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+        speed: 3.0,
+        equilibrium: true,
+    };
+    let forces = ForceSwitches::default();
+    let mut units = presets::paper_train(presets::HARMONIC, 3.0, 0);
+    if slip {
+        units = presets::on_slipping_tyres(units, &start, &forces);
+    }
+    let y = dynamics::start_states(&units, &start, &forces).unwrap();
+    Train::new(units, forces, y, method, 0.0).unwrap()
+}
+
+fn slip_table() {
+    let reference = |slip| {
+        run_train(
+            equilibrium_train(slip, Method::Dopri5),
+            Method::Dopri5,
+            1e-3,
+            1e-10,
+            60.0,
+            |_, _| {},
+        )
+    };
+    let (rolling_ref, slip_ref) = (reference(false), reference(true));
+    println!(
+        "references: dopri5 rtol = atol = 1e-10, rolling {} steps, slipping {} steps",
+        rolling_ref.steps, slip_ref.steps
+    );
+    println!("| contact | method | step | steps | RHS | wall [s] | on CPU [s] | per RHS on CPU [µs] | real-time factor (wall) | (on CPU) | max CM position error at 60 s [m] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let rk4 = |slip: bool, h: f64| (slip, Method::Rk4, h, 1e-6, format!("| rk4 | {h} s"));
+    let dopri = |slip: bool, tol: f64| {
+        (
+            slip,
+            Method::Dopri5,
+            1e-3,
+            tol,
+            format!("| dopri5 rtol = atol = {tol:e} | adaptive ≤ 0.05 s"),
+        )
+    };
+    let cases = [
+        rk4(false, 0.01),
+        dopri(false, 1e-6),
+        rk4(true, 0.01),
+        rk4(true, 0.005),
+        dopri(true, 1e-6),
+        dopri(true, 1e-8),
+    ];
+    for (slip, method, step, tol, label) in cases {
+        let best = best_of_five(|| {
+            let train = equilibrium_train(slip, method);
+            run_train(train, method, step, tol, 60.0, |_, _| {})
+        });
+        let (contact, reference) = match slip {
+            true => ("slip", &slip_ref),
+            false => ("rolling", &rolling_ref),
+        };
+        println!("| {contact} {label} | {}", best.cells(reference));
     }
 }

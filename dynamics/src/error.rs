@@ -49,6 +49,19 @@ pub enum DynamicsError {
          diverged: try a smaller step)"
     )]
     Grounded { t: f64, wheel: String, height: f64 },
+    /// A wheel in slip contact whose slip ratio passed `tyre::SPIN_OUT`: it spun (or
+    /// locked) out of control, the drive too strong for the ground or the step too long.
+    #[error(
+        "wheel {wheel} spun out of control at t = {t:.4} s: its slip ratio is {kappa:.3}, beyond \
+         ±{limit} (the drive is too strong for the tyre's grip, or the step too long for the \
+         tyre's stiffness: try a smaller step)"
+    )]
+    SpinOut {
+        t: f64,
+        wheel: String,
+        kappa: f64,
+        limit: f64,
+    },
     /// A wheel (or the tool line) whose contact the ground cannot give: off a grid, or
     /// next to NODATA. `what` names it ("wheel 11").
     #[error("{what} (at X = {x} m, Y = {y} m, Z = {z} m) at t = {t} s: {reason}")]

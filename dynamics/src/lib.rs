@@ -30,7 +30,7 @@ mod sample;
 mod scalar;
 mod solve;
 /// The laws of tyres that slip (docs/model.md §12): slips, relaxation, the linear and
-/// Magic Formula tyres, traction on soil. The engine's units still roll without slip.
+/// Magic Formula tyres, traction on soil; a wheel's `tyre` puts its unit in slip contact.
 pub mod tyre;
 mod unit;
 
@@ -70,7 +70,7 @@ pub use solve::{
 pub use solve::{walk, Walker};
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
-pub use sample::{UnitSample, WheelSample};
+pub use sample::{TractionSample, TyreSample, UnitSample, WheelSample};
 // Errors and the scalar the kinematics is generic over.
 pub use error::{shown, DynamicsError, ParamError};
 pub use scalar::Scalar;

@@ -5,6 +5,7 @@ use crate::chain::Train;
 use crate::forces::ForceSwitches;
 use crate::ground::World;
 use crate::solve::{start_states, start_states_in, Method, Start};
+use crate::tyre::{LinearTyre, SlipTyre, TyreLaw};
 use crate::unit::{
     ArticulatedSpec, DraftSpec, DriveSpec, Driven, HalfFrameSpec, Steering, TractorSpec,
     TrailerSpec, TyreSpec, UnitModel, UnitSpec,
@@ -56,6 +57,7 @@ pub fn jd_8345r() -> TractorSpec {
             kp: 2e4,
             ki: 5e3,
         },
+        driven: None,
     }
 }
 
@@ -207,3 +209,37 @@ const HARMONIC_START: Start = Start {
     speed: 3.0,
     equilibrium: false,
 };
+
+/// `units` with every tyre in slip contact by the rule of the shipped slip scenarios
+/// (docs/model.md §12, all assumed (a)): linear, the cornering stiffness 6/rad and the
+/// longitudinal stiffness 10 times the tyre's static load in the start `start` rolling,
+/// μ = 0.8 and a relaxation length of 0.5 m.
+pub fn on_slipping_tyres(
+    units: Vec<UnitModel>,
+    start: &Start,
+    forces: &ForceSwitches,
+) -> Vec<UnitModel> {
+    let y = start_states(&units, start, forces).expect("the rolling train starts");
+    let mut train = Train::new(units.clone(), *forces, y, Method::Rk4, 0.0).expect("a valid train");
+    let samples = train.samples().expect("the start evaluates");
+    units
+        .into_iter()
+        .zip(samples)
+        .map(|(u, s)| {
+            let mut loads = s.wheels.iter().map(|w| w.load);
+            u.with_tyres(|_| {
+                let load = loads.next().unwrap_or(0.0);
+                Some(SlipTyre {
+                    law: TyreLaw::Linear(LinearTyre {
+                        longitudinal_stiffness: 10.0 * load,
+                        cornering_stiffness: 6.0 * load,
+                        mu_x: 0.8,
+                        mu_y: 0.8,
+                    }),
+                    relaxation_length: 0.5,
+                    size: None,
+                })
+            })
+        })
+        .collect()
+}

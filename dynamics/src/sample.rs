@@ -14,6 +14,29 @@ pub struct WheelSample {
     pub load: f64,
     /// Spin angle relative to the chassis [rad] (for display).
     pub angle: f64,
+    /// In slip contact: the tyre's slips and forces.
+    pub tyre: Option<TyreSample>,
+}
+
+/// A tyre in slip contact at an output instant (docs/model.md §12).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TyreSample {
+    /// Slip ratio κ [-] and slip angle α [rad] of the contact's motion.
+    pub kappa: f64,
+    pub alpha: f64,
+    /// Force at the contact along the wheel's heading and to its left [N].
+    pub fx: f64,
+    pub fy: f64,
+}
+
+/// A tractor in slip contact: how its driven wheels pull (docs/model.md §12).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TractionSample {
+    /// Wheel slip, D497's travel reduction 1 − v/(ω r), mean over the driven wheels [-].
+    pub slip: f64,
+    /// Tractive efficiency: the driven wheels' net pull times their speed over the drive's
+    /// power [-] (zero while the drive gives none).
+    pub efficiency: f64,
 }
 
 /// One unit at an output instant (world frame unless named otherwise).
@@ -47,6 +70,11 @@ pub struct UnitSample {
     /// Power of each non-conservative channel [W] and its work so far [J].
     pub powers: Powers,
     pub work: Powers,
+    /// In slip contact: the crab angle, heading less the CM velocity's direction [rad]
+    /// (positive moving to the right of the heading, as a slip angle).
+    pub crab: Option<f64>,
+    /// In slip contact, a unit that drives: its wheel slip and tractive efficiency.
+    pub traction: Option<TractionSample>,
 }
 
 impl UnitSample {

@@ -15,15 +15,21 @@
 //! Every channel's velocity V and momentum Π are affine in the *directions*
 //! w = (u | v_D | 1): their dual parts give ∂/∂u, ∂/∂v_D and, in the last direction,
 //! the velocity-product term. Accelerations are then Π̇ = P w with w = (u̇ | a_D | 1).
+//!
+//! In slip contact each wheel's spin Ω_i is a speed too, held in the dual evaluation:
+//! it moves the wheel's angular velocity alone, by Ω_i a_i, whose momentum is I_w Ω_i a_i.
+//! Its row, I_w Ω̇_i + b_i · ẇ + ρ_i = 0 with b_i = Pᵀ a_i and ρ_i = a_i · (Π̇_b − Φ), is
+//! eliminated first: the others lose b_i b_iᵀ / I_w and b_i ρ_i / I_w (docs/model.md §12).
 
 use crate::error::DynamicsError;
 use crate::forces::{self, Applied, Context, ForceSwitches};
 use crate::forces::{PowerChannel, Powers};
 use crate::ground::{self, Contact, World};
 use crate::krylov;
-use crate::sample::{UnitSample, WheelSample};
+use crate::sample::{TractionSample, TyreSample, UnitSample, WheelSample};
 use crate::scalar::{gemm, gemm_tn};
 use crate::solve::Layout;
+use crate::tyre::{travel_reduction, SPIN_OUT};
 use crate::unit::{
     channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, DIRECTIONS,
     MAX_COORDS,
@@ -31,50 +37,80 @@ use crate::unit::{
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Derivative, DualSVec64};
 
-type Dual = DualSVec64<DIRECTIONS>;
-type Dirs = SVector<f64, DIRECTIONS>;
-type Jac = SMatrix<f64, 3, DIRECTIONS>;
-type Square = SMatrix<f64, DIRECTIONS, DIRECTIONS>;
+type Dual<const N: usize> = DualSVec64<N>;
+type Dirs<const N: usize> = SVector<f64, N>;
+type Jac<const N: usize> = SMatrix<f64, 3, N>;
+type Square<const N: usize> = SMatrix<f64, N, N>;
+
+/// Dual directions of a rolling unit (a trailer's 2 + 3 + 1): its evaluation is as fast
+/// as before slip contact, which needs up to [`DIRECTIONS`].
+const ROLLING_DIRECTIONS: usize = 6;
 
 /// A unit with its force laws and the working storage of one evaluation.
 #[derive(Clone, Debug)]
 pub struct Link {
+    parts: Parts,
+    ev: Ev,
+}
+
+/// The unit and what it runs in: what an evaluation reads beside its own storage.
+#[derive(Clone, Debug)]
+struct Parts {
     unit: UnitModel,
     forces: ForceSwitches,
     world: World,
     layout: Layout,
-    ev: Evaluation,
 }
 
-/// Everything computed at one state, kept between the passes.
+/// The evaluation's storage, its dual numbers as wide as the unit needs: a rolling unit
+/// takes [`ROLLING_DIRECTIONS`], one in slip contact [`DIRECTIONS`].
 #[derive(Clone, Debug)]
-struct Evaluation {
+enum Ev {
+    Rolling(Box<Evaluation<ROLLING_DIRECTIONS>>),
+    Slipping(Box<Evaluation<DIRECTIONS>>),
+}
+
+/// Calls `$e` with `$ev` the evaluation, whichever its width.
+macro_rules! each {
+    ($ev:expr, $v:ident => $e:expr) => {
+        match $ev {
+            Ev::Rolling($v) => $e,
+            Ev::Slipping($v) => $e,
+        }
+    };
+}
+
+/// Everything computed at one state, kept between the passes (N dual directions).
+#[derive(Clone, Debug)]
+struct Evaluation<const N: usize> {
     t: f64,
     motion: Option<Motion<f64>>,
     /// Direction values at this state: (u | v_D | 0).
-    w: Dirs,
+    w: Dirs<N>,
     /// Per channel: velocity, momentum, u-free velocity.
     v: Vec<Vector3<f64>>,
     p: Vec<Vector3<f64>>,
     v_free: Vec<Vector3<f64>>,
     /// Per channel: ∂V/∂w and ∂Π/∂w (the last column of ∂Π/∂w is the velocity-product term).
-    jv: Vec<Jac>,
-    jp: Vec<Jac>,
+    jv: Vec<Jac<N>>,
+    jp: Vec<Jac<N>>,
     /// Rear hitch: a_E = E w with w = (u̇ | a_D | 1).
-    e: Jac,
+    e: Jac<N>,
     qdot: Vec<f64>,
     /// Applied forces Φ per channel, tyre loads, drive and powers.
     applied: Applied,
     /// Each wheel's contact with the ground (empty on flat ground).
     contacts: Vec<Contact>,
-    /// After the backward pass: u̇ = x_f − x_c a_D (padded to DIRECTIONS) and the front load.
-    x_f: Dirs,
-    x_c: SMatrix<f64, DIRECTIONS, 3>,
+    /// After the backward pass: u̇ = x_f − x_c a_D (padded to N) and the front load.
+    x_f: Dirs<N>,
+    x_c: SMatrix<f64, N, 3>,
     front_load: Option<HitchLoad>,
     /// The rear subtrain's load folded in by the backward pass.
     rear_load: Option<HitchLoad>,
+    /// In slip contact, each wheel's spin row: b_i over the directions, and ρ_i.
+    spin_rows: Vec<(Dirs<N>, f64)>,
     /// After the solve.
-    udot: Dirs,
+    udot: Dirs<N>,
     hitch_force: Option<Vector3<f64>>,
 }
 
@@ -87,69 +123,52 @@ impl Link {
     /// A unit in `world`: on its ground, under its gravity.
     pub fn in_world(unit: UnitModel, forces: ForceSwitches, world: World) -> Self {
         let layout = Layout::of(&unit);
-        let nch = layout.channels;
-        let nw = unit.chassis().wheels.len();
-        let z = Vector3::zeros();
-        let ev = Evaluation {
-            t: 0.0,
-            motion: None,
-            w: Dirs::zeros(),
-            v: vec![z; nch],
-            p: vec![z; nch],
-            v_free: vec![z; nch],
-            jv: vec![Jac::zeros(); nch],
-            jp: vec![Jac::zeros(); nch],
-            e: Jac::zeros(),
-            qdot: vec![0.0; unit.coords()],
-            applied: Applied::new(nch, nw),
-            contacts: Vec::with_capacity(if world.ground.is_flat() { 0 } else { nw }),
-            x_f: Dirs::zeros(),
-            x_c: SMatrix::zeros(),
-            front_load: None,
-            rear_load: None,
-            udot: Dirs::zeros(),
-            hitch_force: None,
+        let ev = if layout.slip {
+            Ev::Slipping(Box::new(Evaluation::new(&unit, &layout, &world)))
+        } else {
+            Ev::Rolling(Box::new(Evaluation::new(&unit, &layout, &world)))
         };
         Self {
-            unit,
-            forces,
-            world,
-            layout,
+            parts: Parts {
+                unit,
+                forces,
+                world,
+                layout,
+            },
             ev,
         }
     }
 
     /// The ground and gravity this unit runs in.
     pub fn world(&self) -> &World {
-        &self.world
+        &self.parts.world
     }
 
     /// Moves the unit into `world` (before its first evaluation).
     pub(crate) fn set_world(&mut self, world: World) {
-        *self = Self::in_world(self.unit.clone(), self.forces, world);
+        *self = Self::in_world(self.parts.unit.clone(), self.parts.forces, world);
     }
 
     pub fn unit(&self) -> &UnitModel {
-        &self.unit
+        &self.parts.unit
     }
 
     /// The unit, to set a live steering value between evaluations.
     pub(crate) fn unit_mut(&mut self) -> &mut UnitModel {
-        &mut self.unit
+        &mut self.parts.unit
     }
 
     pub fn forces(&self) -> &ForceSwitches {
-        &self.forces
+        &self.parts.forces
     }
 
     pub fn layout(&self) -> &Layout {
-        &self.layout
+        &self.parts.layout
     }
 
-    /// Index of the first front-hitch direction, and of the velocity-product direction.
-    fn directions(&self) -> (usize, usize) {
-        let nu = self.layout.speeds;
-        (nu, nu + if self.unit.is_leader() { 0 } else { 3 })
+    /// Each tyre in slip contact at the last evaluation (empty when the unit rolls).
+    pub(crate) fn tyres(&self) -> &[crate::forces::TyreContact] {
+        each!(&self.ev, ev => &ev.applied.tyres)
     }
 
     /// Pass 1 at time `t` and unit state `y`: kinematics, partial velocities, applied
@@ -160,9 +179,80 @@ impl Link {
         y: &[f64],
         front: Option<&HitchMotion>,
     ) -> Result<Option<HitchMotion>, DynamicsError> {
-        let l = &self.layout;
+        each!(&mut self.ev, ev => ev.forward(&self.parts, t, y, front))
+    }
+
+    /// Pass 2: fold the rear subtrain's load (none for the last unit) into this unit and
+    /// eliminate its accelerations. Returns the load on the front hitch (none for the
+    /// tractor): F0_D = ĥ − Ĉᵀ M̂⁻¹ f̂, K_D = D̂ − Ĉᵀ M̂⁻¹ Ĉ.
+    pub fn backward(
+        &mut self,
+        rear: Option<&HitchLoad>,
+    ) -> Result<Option<HitchLoad>, DynamicsError> {
+        each!(&mut self.ev, ev => ev.backward(&self.parts, rear))
+    }
+
+    /// Pass 3: with the front hitch acceleration (none for the tractor) solve u̇, write
+    /// the unit's state rates into `dy`, and return the rear hitch acceleration.
+    pub fn solve(&mut self, a_front: Option<&Vector3<f64>>, dy: &mut [f64]) -> Vector3<f64> {
+        each!(&mut self.ev, ev => ev.solve(&self.parts, a_front, dy))
+    }
+
+    /// Observables at the last evaluated state `y` (after [`Link::solve`]).
+    pub fn observe(&self, y: &[f64]) -> UnitSample {
+        each!(&self.ev, ev => ev.observe(&self.parts, y))
+    }
+}
+
+impl Parts {
+    /// Index of the first front-hitch direction, and of the velocity-product direction.
+    fn directions(&self) -> (usize, usize) {
+        let nu = self.layout.speeds;
+        (nu, nu + if self.unit.is_leader() { 0 } else { 3 })
+    }
+}
+
+impl<const N: usize> Evaluation<N> {
+    /// Storage for `unit`'s evaluations in `world`.
+    fn new(unit: &UnitModel, layout: &Layout, world: &World) -> Self {
+        let nch = layout.channels;
+        let nw = unit.chassis().wheels.len();
+        let z = Vector3::zeros();
+        Evaluation {
+            t: 0.0,
+            motion: None,
+            w: Dirs::<N>::zeros(),
+            v: vec![z; nch],
+            p: vec![z; nch],
+            v_free: vec![z; nch],
+            jv: vec![Jac::<N>::zeros(); nch],
+            jp: vec![Jac::<N>::zeros(); nch],
+            e: Jac::<N>::zeros(),
+            qdot: vec![0.0; unit.coords()],
+            applied: Applied::new(nch, nw, layout.slip),
+            contacts: Vec::with_capacity(if world.ground.is_flat() { 0 } else { nw }),
+            x_f: Dirs::<N>::zeros(),
+            x_c: SMatrix::zeros(),
+            front_load: None,
+            rear_load: None,
+            spin_rows: vec![(Dirs::<N>::zeros(), 0.0); if layout.slip { nw } else { 0 }],
+            udot: Dirs::<N>::zeros(),
+            hitch_force: None,
+        }
+    }
+
+    /// [`Link::forward`].
+    fn forward(
+        &mut self,
+        p: &Parts,
+        t: f64,
+        y: &[f64],
+        front: Option<&HitchMotion>,
+    ) -> Result<Option<HitchMotion>, DynamicsError> {
+        let l = &p.layout;
         let (q, u) = (&y[l.q()], &y[l.u()]);
-        if front.is_some() == self.unit.is_leader() {
+        let spins = l.slip.then(|| &y[l.rates()]);
+        if front.is_some() == p.unit.is_leader() {
             return Err(DynamicsError::Chain(
                 "a tractor takes no front hitch and a trailer needs one".into(),
             ));
@@ -170,14 +260,14 @@ impl Link {
         if !y.iter().all(|x| x.is_finite()) {
             return Err(DynamicsError::NonFinite { t });
         }
-        let angles = self.unit.angles(q);
+        let angles = p.unit.angles(q);
         if !krylov::is_regular(&angles) {
             return Err(DynamicsError::Singular { t, alpha: angles.x });
         }
-        let (d_front, d_b) = self.directions();
-        let ev = &mut self.ev;
+        let (d_front, d_b) = p.directions();
+        let ev = &mut *self;
         ev.t = t;
-        ev.w = Dirs::zeros();
+        ev.w = Dirs::<N>::zeros();
         for (k, &x) in u.iter().enumerate() {
             ev.w[k] = x;
         }
@@ -186,7 +276,7 @@ impl Link {
                 ev.w[d_front + i] = f.velocity[i];
             }
         }
-        let ground = &self.world.ground;
+        let ground = &p.world.ground;
         let input = |ground, contacts| MotionInput {
             t,
             q,
@@ -194,23 +284,24 @@ impl Link {
             front: front.copied(),
             ground,
             contacts,
+            spins,
         };
         let first = if ground.is_flat() {
             ground
         } else {
             &ground::FLAT
         };
-        let mut motion = self.unit.motion(&input(first, None::<&[Contact]>));
+        let mut motion = p.unit.motion(&input(first, None::<&[Contact]>));
         // Off flat ground: every wheel's contact, where the ground covers it, found once
         // at the centres (which the ground does not move: a flat evaluation gives them),
         // then the kinematics at this state expands around them.
         ev.contacts.clear();
         if !ground.is_flat() {
-            find_contacts(&self.unit, ground, &motion, t, &mut ev.contacts)?;
-            motion = self.unit.motion(&input(ground, Some(&ev.contacts[..])));
+            find_contacts(&p.unit, ground, &motion, t, &mut ev.contacts)?;
+            motion = p.unit.motion(&input(ground, Some(&ev.contacts[..])));
         }
         // The rolling rate v / d and the drive's lever need every wheel centre above ground.
-        let mut wheels = self.unit.chassis().wheels.iter().zip(&motion.wheels);
+        let mut wheels = p.unit.chassis().wheels.iter().zip(&motion.wheels);
         if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.clearance)) {
             return Err(DynamicsError::Grounded {
                 t,
@@ -225,17 +316,17 @@ impl Link {
         // velocity, and one along (q̇, 1, v_D) with u and v_D held fixed, whose dual part
         // is the velocity-product term.
         let seed = |re: f64, dirs: &[(usize, f64)]| {
-            let mut e = Dirs::zeros();
+            let mut e = Dirs::<N>::zeros();
             for &(k, v) in dirs {
                 e[k] = v;
             }
-            Dual::new(re, Derivative::some(e))
+            Dual::<N>::new(re, Derivative::some(e))
         };
-        let mut qd = [Dual::from_re(0.0); MAX_COORDS];
+        let mut qd = [Dual::<N>::from_re(0.0); MAX_COORDS];
         for (k, (&x, &d)) in q.iter().zip(&motion.qdot).enumerate() {
             qd[k] = seed(x, &[(d_b, d)]);
         }
-        let mut ud = [Dual::from_re(0.0); DIRECTIONS];
+        let mut ud = [Dual::<N>::from_re(0.0); N];
         for (k, &x) in u.iter().enumerate() {
             ud[k] = seed(x, &[(k, 1.0)]);
         }
@@ -244,23 +335,24 @@ impl Link {
             position: Vector3::from_fn(|i, _| seed(f.position[i], &[(d_b, f.velocity[i])])),
             velocity: Vector3::from_fn(|i, _| seed(f.velocity[i], &[(d_front + i, 1.0)])),
         });
-        let m = self.unit.motion(&MotionInput {
+        let m = p.unit.motion(&MotionInput {
             t: seed(t, &[(d_b, 1.0)]),
             q: qd,
             u: ud,
             front: front_d,
             ground,
             contacts: (!ground.is_flat()).then_some(&ev.contacts[..]),
+            spins,
         });
-        let eps = |x: &Dual| x.eps.0.unwrap_or_else(Dirs::zeros);
-        let rows = |v: &Vector3<Dual>| {
-            Jac::from_rows(&[
+        let eps = |x: &Dual<N>| x.eps.0.unwrap_or_else(Dirs::zeros);
+        let rows = |v: &Vector3<Dual<N>>| {
+            Jac::<N>::from_rows(&[
                 eps(&v[0]).transpose(),
                 eps(&v[1]).transpose(),
                 eps(&v[2]).transpose(),
             ])
         };
-        channels::for_each(&self.unit, &m, |c, v, p| {
+        channels::for_each(&p.unit, &m, |c, v, p| {
             ev.v[c] = v.map(|x| x.re);
             ev.p[c] = p.map(|x| x.re);
             ev.jv[c] = rows(v);
@@ -271,45 +363,61 @@ impl Link {
         for c in 0..ev.v.len() {
             ev.v_free[c] = ev.v[c] - gemm(&ev.jv[c], &wv);
         }
+        // A wheel's spin is a speed in slip contact: no part of the free velocity.
+        for (i, &spin) in spins.unwrap_or_default().iter().enumerate() {
+            ev.v_free[channels::wheel_spin(i)] -= motion.wheels[i].axle * spin;
+        }
         ev.e = m
             .rear_hitch
             .as_ref()
-            .map_or(Jac::zeros(), |r| rows(&r.velocity));
+            .map_or(Jac::<N>::zeros(), |r| rows(&r.velocity));
 
-        self.apply_forces(y, &motion);
+        self.apply_forces(p, y, &motion);
+        // A wheel in the air spins as the drive turns it: only one on the ground slips.
+        let (tyres, loads) = (&self.applied.tyres, &self.applied.loads);
+        if let Some((w, k)) = (tyres.iter().enumerate())
+            .find(|&(w, k)| k.slip.kappa.abs() > SPIN_OUT && loads[w].0 > 0.0)
+        {
+            return Err(DynamicsError::SpinOut {
+                t,
+                wheel: p.unit.chassis().wheels[w].name.clone(),
+                kappa: k.slip.kappa,
+                limit: SPIN_OUT,
+            });
+        }
         let rear = motion.rear_hitch;
-        self.ev.motion = Some(motion);
+        self.motion = Some(motion);
         Ok(rear)
     }
 
     /// Applied forces Φ per channel, tyre loads, drive, and the powers (docs/model.md §4).
-    fn apply_forces(&mut self, y: &[f64], m: &Motion<f64>) {
+    fn apply_forces(&mut self, p: &Parts, y: &[f64], m: &Motion<f64>) {
         let cx = Context {
-            unit: &self.unit,
+            unit: &p.unit,
             motion: m,
-            speed: y[self.layout.u().start],
-            integral: self.layout.governor().map(|g| y[g]),
-            switches: &self.forces,
-            world: &self.world,
-            contacts: &self.ev.contacts,
+            speed: y[p.layout.u().start],
+            integral: p.layout.governor().map(|g| y[g]),
+            switches: &p.forces,
+            world: &p.world,
+            contacts: &self.contacts,
+            relaxed: &y[p.layout.relaxed()],
         };
-        forces::apply(&cx, &mut self.ev.applied);
+        forces::apply(&cx, &mut self.applied);
     }
 
-    /// Pass 2: fold the rear subtrain's load (none for the last unit) into this unit and
-    /// eliminate its accelerations. Returns the load on the front hitch (none for the
-    /// tractor): F0_D = ĥ − Ĉᵀ M̂⁻¹ f̂, K_D = D̂ − Ĉᵀ M̂⁻¹ Ĉ.
-    pub fn backward(
+    /// [`Link::backward`].
+    fn backward(
         &mut self,
+        p: &Parts,
         rear: Option<&HitchLoad>,
     ) -> Result<Option<HitchLoad>, DynamicsError> {
-        let (nu, d_b) = (self.layout.speeds, self.directions().1);
-        let ev = &mut self.ev;
+        let (nu, d_b) = (p.layout.speeds, p.directions().1);
+        let ev = &mut *self;
         ev.rear_load = rear.copied();
         // Kane's rows over all directions: G ẇ + r with G = Σ ∂Vᵀ ∂Π, r = Σ ∂Vᵀ (Π̇_b − Φ);
         // the u rows read M u̇ + C a_D + g = E_uᵀ F_E, the v_D rows give the front force.
-        let mut g = Square::zeros();
-        let mut r = Dirs::zeros();
+        let mut g = Square::<N>::zeros();
+        let mut r = Dirs::<N>::zeros();
         let n = d_b; // directions in use before the velocity-product one
         for c in 0..ev.v.len() {
             let (jv, jp) = (&ev.jv[c], &ev.jp[c]);
@@ -322,6 +430,27 @@ impl Link {
                 r[a] += jv[(0, a)] * rb[0] + jv[(1, a)] * rb[1] + jv[(2, a)] * rb[2];
             }
         }
+        // Each wheel's spin row eliminated (slip contact): b = Pᵀ a over the directions.
+        if let Some(m) = ev.motion.as_ref().filter(|_| p.layout.slip) {
+            let wheels = p.unit.chassis().wheels.iter().zip(&m.wheels);
+            for (i, (wheel, wm)) in wheels.enumerate() {
+                let c = channels::wheel_spin(i);
+                let jp = &ev.jp[c];
+                let mut b = Dirs::<N>::zeros();
+                for k in 0..n {
+                    b[k] = wm.axle.dot(&jp.column(k));
+                }
+                let rho = wm.axle.dot(&(jp.column(d_b) - ev.applied.phi[c]));
+                let inertia = wheel.axial_inertia;
+                for x in 0..n {
+                    for z in 0..n {
+                        g[(x, z)] -= b[x] * b[z] / inertia;
+                    }
+                    r[x] -= b[x] * rho / inertia;
+                }
+                ev.spin_rows[i] = (b, rho);
+            }
+        }
         if let Some(load) = rear {
             // F_E = F0 − K (E_u u̇ + E_D a_D + e_b).
             g += gemm(&gemm_tn(&ev.e, &load.k), &ev.e);
@@ -329,14 +458,14 @@ impl Link {
             r -= gemm_tn(&ev.e, &(load.f0 - gemm(&load.k, &e_b)));
         }
         // Pad M̂ with the identity beyond the unit's speeds: the solution is zero there.
-        let mut m = Square::identity();
-        let mut rhs = SMatrix::<f64, DIRECTIONS, 4>::zeros();
+        let mut m = Square::<N>::identity();
+        let mut rhs = SMatrix::<f64, N, 4>::zeros();
         for i in 0..nu {
             for j in 0..nu {
                 m[(i, j)] = 0.5 * (g[(i, j)] + g[(j, i)]);
             }
             rhs[(i, 0)] = -r[i];
-            if !self.unit.is_leader() {
+            if !p.unit.is_leader() {
                 for j in 0..3 {
                     rhs[(i, 1 + j)] = g[(i, nu + j)];
                 }
@@ -346,10 +475,10 @@ impl Link {
         let x = chol.solve(&rhs);
         ev.x_f = x.column(0).into_owned();
         ev.x_c = x.fixed_columns::<3>(1).into_owned();
-        ev.front_load = if self.unit.is_leader() {
+        ev.front_load = if p.unit.is_leader() {
             None
         } else {
-            let c_hat: SMatrix<f64, DIRECTIONS, 3> = rhs.fixed_columns::<3>(1).into_owned();
+            let c_hat: SMatrix<f64, N, 3> = rhs.fixed_columns::<3>(1).into_owned();
             let d_hat: Matrix3<f64> = g.fixed_view::<3, 3>(nu, nu).into_owned();
             let h_hat: Vector3<f64> = -r.fixed_rows::<3>(nu);
             let k = d_hat - gemm_tn(&c_hat, &ev.x_c);
@@ -361,17 +490,16 @@ impl Link {
         Ok(ev.front_load)
     }
 
-    /// Pass 3: with the front hitch acceleration (none for the tractor) solve u̇, write
-    /// the unit's state rates into `dy`, and return the rear hitch acceleration.
-    pub fn solve(&mut self, a_front: Option<&Vector3<f64>>, dy: &mut [f64]) -> Vector3<f64> {
-        let (d_front, d_b) = self.directions();
-        let nu = self.layout.speeds;
-        let ev = &mut self.ev;
+    /// [`Link::solve`].
+    fn solve(&mut self, p: &Parts, a_front: Option<&Vector3<f64>>, dy: &mut [f64]) -> Vector3<f64> {
+        let (d_front, d_b) = p.directions();
+        let nu = p.layout.speeds;
+        let ev = &mut *self;
         let a_d = a_front.copied().unwrap_or_else(Vector3::zeros);
         ev.udot = ev.x_f - gemm(&ev.x_c, &a_d);
         ev.hitch_force = ev.front_load.map(|l| l.force(&a_d));
         // Accelerations along the directions: w = (u̇ | a_D | 1).
-        let mut w = Dirs::zeros();
+        let mut w = Dirs::<N>::zeros();
         for k in 0..nu {
             w[k] = ev.udot[k];
         }
@@ -382,15 +510,27 @@ impl Link {
         }
         w[d_b] = 1.0;
         let a_rear = gemm(&ev.e, &w);
+        let m = ev.motion.as_ref().expect("solve follows forward");
+        let chassis = p.unit.chassis();
+        // In slip contact, each wheel's spin acceleration from its row: b_i has no part
+        // along the velocity-product direction.
+        let spin_accel = |i: usize| {
+            let (b, rho) = &ev.spin_rows[i];
+            -(b.dot(&w) + rho) / chassis.wheels[i].axial_inertia
+        };
         // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (docs/model.md §5).
         let mut steering: f64 = (0..ev.v.len())
             .map(|c| ev.v_free[c].dot(&(gemm(&ev.jp[c], &w) - ev.applied.phi[c])))
             .sum();
+        // A spin's acceleration moves its wheel's momentum by I_w Ω̇ a as well.
+        for i in 0..ev.spin_rows.len() {
+            let p = m.wheels[i].axle * (chassis.wheels[i].axial_inertia * spin_accel(i));
+            steering += ev.v_free[channels::wheel_spin(i)].dot(&p);
+        }
         // Where the steering input moves the rear hitch itself (an articulated tractor),
         // the subtrain's force there works on that free part too: − v_E,free · F_E.
-        let m = ev.motion.as_ref().expect("solve follows forward");
         if let (true, Some(load), Some(r)) = (
-            self.unit.steers_rear_hitch(),
+            p.unit.steers_rear_hitch(),
             ev.rear_load,
             m.rear_hitch.as_ref(),
         ) {
@@ -400,7 +540,7 @@ impl Link {
         }
         ev.applied.powers[PowerChannel::Steering] = steering;
 
-        let l = &self.layout;
+        let l = &p.layout;
         dy[l.q()].copy_from_slice(&ev.qdot);
         dy[l.u()].copy_from_slice(&ev.udot.as_slice()[..nu]);
         if let Some(g) = l.governor() {
@@ -409,62 +549,18 @@ impl Link {
         for (d, w) in dy[l.spin()].iter_mut().zip(&m.wheels) {
             *d = w.spin;
         }
-        dy[l.work()].copy_from_slice(&ev.applied.powers.to_array());
-        a_rear
-    }
-
-    /// Observables at the last evaluated state `y` (after [`Link::solve`]).
-    pub fn observe(&self, y: &[f64]) -> UnitSample {
-        let ev = &self.ev;
-        let m = ev.motion.as_ref().expect("observe follows an evaluation");
-        let chassis = self.unit.chassis();
-        let l = &self.layout;
-        let angles = self.unit.angles(&y[l.q()]);
-        let (roll, pitch) = krylov::roll_pitch(&m.rotation);
-        let kinetic = 0.5 * ev.v.iter().zip(&ev.p).map(|(v, p)| v.dot(p)).sum::<f64>();
-        let potential = match &self.world.gravity {
-            None => channels::potential(&self.unit, m, self.forces.g()),
-            Some(g) => channels::potential_along(
-                &self.unit,
-                m,
-                &(g * f64::from(u8::from(self.forces.gravity))),
-            ),
-        };
-        let spring: f64 = chassis
-            .wheels
-            .iter()
-            .zip(&m.wheels)
-            .map(|(w, wm)| w.spring_energy(wm.clearance))
-            .sum();
-        UnitSample {
-            t: ev.t,
-            position: m.cm,
-            angles,
-            roll,
-            pitch,
-            velocity: m.v_cm,
-            velocity_body: m.rotation.transpose() * m.v_cm,
-            omega_body: m.omega_body,
-            wheels: m
-                .wheels
-                .iter()
-                .zip(&ev.applied.loads)
-                .zip(&y[l.spin()])
-                .map(|((w, &(load, _)), &angle)| WheelSample {
-                    speed: w.rolling,
-                    load,
-                    angle,
-                })
-                .collect(),
-            hitch_force: ev.hitch_force,
-            steer: self.unit.steer_input(ev.t),
-            drive_force: ev.applied.drive_force,
-            kinetic,
-            potential,
-            spring,
-            powers: ev.applied.powers,
-            work: Powers::from_slice(&y[l.work()]),
+        let work = l.work();
+        dy[work.clone()].copy_from_slice(&ev.applied.powers.to_array()[..work.len()]);
+        let rates = l.rates();
+        for (i, d) in dy[rates].iter_mut().enumerate() {
+            *d = spin_accel(i);
         }
+        let relaxed = l.relaxed().start;
+        for (i, k) in ev.applied.tyres.iter().enumerate() {
+            dy[relaxed + 2 * i] = k.rates[0];
+            dy[relaxed + 2 * i + 1] = k.rates[1];
+        }
+        a_rear
     }
 }
 
@@ -496,5 +592,6 @@ fn find_contacts(
     Ok(())
 }
 
+mod observe;
 #[cfg(test)]
 mod tests;

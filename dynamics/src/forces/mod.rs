@@ -10,13 +10,16 @@ mod drive;
 mod gravity;
 mod power;
 mod resistance;
+mod slip;
 mod tyre;
 
 use crate::ground::{Contact, World};
+use crate::tyre::{Soil, TyreSize};
 use crate::unit::{Motion, Unit, UnitModel, Wheel, WheelMotion};
 use nalgebra::Vector3;
 pub use power::{PowerChannel, Powers};
 use serde::{Deserialize, Serialize};
+pub use slip::TyreContact;
 
 /// Gravitational acceleration [m/s²] along −Z (docs/model.md §1).
 pub const GRAVITY: f64 = 9.81;
@@ -78,6 +81,8 @@ pub(crate) struct Context<'a> {
     /// Each wheel's contact with the ground, in wheel order, then the tool point's; empty
     /// on flat ground (whose laws keep their flat expressions).
     pub contacts: &'a [Contact],
+    /// In slip contact, each tyre's relaxed slips κ′, α′ from the state (else empty).
+    pub relaxed: &'a [f64],
 }
 
 impl Context<'_> {
@@ -86,6 +91,18 @@ impl Context<'_> {
         let wheels = self.unit.chassis().wheels.iter().zip(&self.motion.wheels);
         wheels.enumerate().map(|(w, (wheel, wm))| (w, wheel, wm))
     }
+
+    /// The soil and the tyre's size where a wheel pulls on soil by ASABE D497: a driven
+    /// wheel in slip contact whose tyre has a size, on a field with a cone index.
+    pub fn on_soil<'w>(&'w self, wheel: &'w Wheel) -> Option<(&'w Soil, &'w TyreSize)> {
+        on_soil(self.world, wheel)
+    }
+}
+
+/// [`Context::on_soil`] in `world`.
+fn on_soil<'w>(world: &'w World, wheel: &'w Wheel) -> Option<(&'w Soil, &'w TyreSize)> {
+    let size = wheel.tyre.as_ref()?.size.as_ref()?;
+    Some((world.soil.as_ref()?, size)).filter(|_| wheel.driven)
 }
 
 /// What the laws produce at one evaluation.
@@ -101,11 +118,17 @@ pub(crate) struct Applied {
     pub drive_force: f64,
     pub governor_rate: f64,
     pub powers: Powers,
+    /// Per wheel in slip contact: its slips, tyre force and relaxation rates (empty
+    /// when the unit rolls).
+    pub tyres: Vec<TyreContact>,
 }
 
 impl Applied {
-    pub fn new(channels: usize, wheels: usize) -> Self {
+    /// Storage for a unit of `channels` channels and `wheels` wheels, rolling or in slip
+    /// contact (`slip`).
+    pub fn new(channels: usize, wheels: usize, slip: bool) -> Self {
         Self {
+            tyres: vec![TyreContact::default(); if slip { wheels } else { 0 }],
             phi: vec![Vector3::zeros(); channels],
             loads: vec![(0.0, 0.0); wheels],
             torques: vec![0.0; wheels],
@@ -128,6 +151,7 @@ pub(crate) const LAWS: &[&dyn ForceLaw] = &[
     &gravity::Gravity,
     &drive::DriveTorque,
     &tyre::TyreLoad,
+    &slip::TyreSlip,
     &resistance::RollingResistance,
     &draft::ToolDraft,
 ];

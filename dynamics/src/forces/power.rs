@@ -18,16 +18,19 @@ pub enum PowerChannel {
     Draft,
     /// Power fed in through the time-varying steering constraint.
     Steering,
+    /// The tyres' tangential forces at their slipping contacts (slip contact only).
+    Slip,
 }
 
 impl PowerChannel {
     /// Every channel, in column order.
-    pub const ALL: [PowerChannel; 5] = [
+    pub const ALL: [PowerChannel; 6] = [
         PowerChannel::Drive,
         PowerChannel::Damping,
         PowerChannel::Resistance,
         PowerChannel::Draft,
         PowerChannel::Steering,
+        PowerChannel::Slip,
     ];
 
     /// The channel's name in outputs (`power.drive`, `work.drive`, ...).
@@ -42,18 +45,26 @@ pub struct Powers([f64; Powers::COUNT]);
 
 impl Powers {
     pub const COUNT: usize = PowerChannel::ALL.len();
-    pub const NAMES: [&'static str; Powers::COUNT] =
-        ["drive", "damping", "resistance", "draft", "steering"];
+    pub const NAMES: [&'static str; Powers::COUNT] = [
+        "drive",
+        "damping",
+        "resistance",
+        "draft",
+        "steering",
+        "slip",
+    ];
 
     /// The values in [`PowerChannel`] order.
     pub fn to_array(self) -> [f64; Powers::COUNT] {
         self.0
     }
 
-    /// Values in [`PowerChannel`] order (the work part of a unit's state).
+    /// Values in [`PowerChannel`] order (the work part of a unit's state), the channels
+    /// past the slice's end zero (a rolling unit has no slip work).
     pub fn from_slice(s: &[f64]) -> Self {
         let mut p = Self::default();
-        p.0.copy_from_slice(&s[..Self::COUNT]);
+        let n = s.len().min(Self::COUNT);
+        p.0[..n].copy_from_slice(&s[..n]);
         p
     }
 

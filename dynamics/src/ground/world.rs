@@ -1,6 +1,7 @@
 //! What a train runs in: the ground, and gravity's direction.
 
 use super::Ground;
+use crate::tyre::Soil;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +15,10 @@ pub struct World {
     /// flat model's own expressions. Another direction serves to check that a run on a
     /// plane is the flat run in a rotated frame (docs/model.md §11).
     pub gravity: Option<Vector3<f64>>,
+    /// The field's soil, where driven wheels in slip contact pull by ASABE D497
+    /// (docs/model.md §12); `None`: no soil model, every tyre by its law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soil: Option<Soil>,
 }
 
 impl World {
@@ -22,6 +27,7 @@ impl World {
         Self {
             ground,
             gravity: None,
+            soil: None,
         }
     }
 

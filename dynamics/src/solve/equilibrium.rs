@@ -69,6 +69,17 @@ pub fn start_states_in(
     forces: &ForceSwitches,
     world: &World,
 ) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    if units.iter().any(|u| u.chassis().slips()) {
+        let rolling: Vec<UnitModel> = units.iter().map(UnitModel::rolling).collect();
+        let states = start_states_in(&rolling, start, forces, world)?;
+        let states = super::slip_start::carried_over(units, states, world);
+        // On undeformed tyres nothing is carried yet: the train is let go onto them, as
+        // it rolls, with no slip.
+        if !start.equilibrium {
+            return Ok(states);
+        }
+        return super::slip_start::balanced(units, forces, world, states);
+    }
     if world.is_default() {
         let mut q = undeformed_coords(units, start);
         if start.equilibrium {

@@ -1,6 +1,9 @@
 //! The state vector of one unit: coordinates, independent speeds, the governor's
-//! integral, wheel spin angles (dependent, integrated for display) and the work done
-//! by each non-conservative force channel (integrated powers for the energy audit).
+//! integral, wheel spin angles (integrated for display) and the work done by each
+//! non-conservative force channel (integrated powers for the energy audit); in slip
+//! contact then the wheels' spin rates and each tyre's relaxed slips κ′, α′
+//! (docs/model.md §12), after everything a rolling unit has, so that its state is as
+//! it was.
 
 use crate::forces::Powers;
 use crate::unit::{channels, Unit, UnitModel};
@@ -15,6 +18,8 @@ pub struct Layout {
     pub wheels: usize,
     /// Number of velocity channels (see `unit/channels.rs`).
     pub channels: usize,
+    /// Whether the unit is in slip contact.
+    pub slip: bool,
 }
 
 impl Layout {
@@ -26,6 +31,7 @@ impl Layout {
             governor: unit.drive().is_some(),
             wheels,
             channels: channels::count(wheels, unit.draft().is_some(), unit.hinged().is_some()),
+            slip: unit.chassis().slips(),
         }
     }
 
@@ -50,15 +56,28 @@ impl Layout {
         s..s + self.wheels
     }
 
-    /// Work of each power channel, in [`Powers`] order.
+    /// Work of each power channel, in [`Powers`] order; a rolling unit's stops before
+    /// the last, tyre slip (`PowerChannel::Slip`), which it has not.
     pub fn work(&self) -> Range<usize> {
         let s = self.spin().end;
-        s..s + Powers::COUNT
+        s..s + Powers::COUNT - usize::from(!self.slip)
+    }
+
+    /// Each wheel's spin rate relative to the chassis [rad/s] (slip contact; else empty).
+    pub fn rates(&self) -> Range<usize> {
+        let s = self.work().end;
+        s..s + if self.slip { self.wheels } else { 0 }
+    }
+
+    /// Each tyre's relaxed slips, κ′ then α′ per wheel (slip contact; else empty).
+    pub fn relaxed(&self) -> Range<usize> {
+        let s = self.rates().end;
+        s..s + if self.slip { 2 * self.wheels } else { 0 }
     }
 
     /// Length of the state vector.
     pub fn len(&self) -> usize {
-        self.work().end
+        self.relaxed().end
     }
 
     /// Whether the state is empty (never: every unit has coordinates).

@@ -7,6 +7,7 @@ mod integrator;
 mod layout;
 mod rest;
 mod schedule;
+mod slip_start;
 mod statics;
 mod walk;
 

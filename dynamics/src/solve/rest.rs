@@ -30,6 +30,7 @@ pub(super) fn at_rest<T: Scalar>(
             }),
             ground,
             contacts: None,
+            spins: None,
         });
         each(unit, &m);
         front = m.rear_hitch;

@@ -107,6 +107,7 @@ fn direction(
             front,
             ground,
             contacts: None,
+            spins: None,
         });
         out.push(m.qdot.clone());
         front = m.rear_hitch;

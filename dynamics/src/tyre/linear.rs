@@ -4,9 +4,10 @@
 
 use super::{positive, PlaneForce, Slip};
 use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
 
 /// A tyre of linear stiffnesses and an elliptic friction limit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinearTyre {
     /// Longitudinal stiffness C_κ [N] (per unit slip ratio).
     pub longitudinal_stiffness: f64,

@@ -12,9 +12,10 @@
 
 use super::{positive, PlaneForce, Slip};
 use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
 
 /// One direction's curve: B [1/slip], C, μ (so that D = μ N), E.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MagicCurve {
     pub b: f64,
     pub c: f64,
@@ -84,7 +85,7 @@ impl MagicCurve {
 }
 
 /// A Magic Formula tyre: a curve along the heading (in κ) and one across it (in α).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MagicFormula {
     pub x: MagicCurve,
     pub y: MagicCurve,

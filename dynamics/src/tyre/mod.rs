@@ -1,6 +1,7 @@
 //! Tyres that slip (docs/model.md §12): the force a tyre passes to the ground in its
-//! tangent plane, from the contact point's slip, beside the ground model. Today's model
-//! rolls without slip (the constraints of `unit`); these laws are the slip contact's:
+//! tangent plane, from the contact point's slip, beside the ground model. A unit whose
+//! wheels carry a [`SlipTyre`] is in slip contact (`forces/slip.rs` applies these laws);
+//! without, it rolls by the constraints of `unit`. The laws:
 //!
 //! - `slip.rs`: the slip ratio κ and slip angle α from the contact's velocities;
 //! - `relaxation.rs`: first-order relaxation of the slips, well posed at low speed;
@@ -20,20 +21,22 @@ pub use linear::LinearTyre;
 pub use magic::{MagicCurve, MagicFormula};
 pub use relaxation::relaxation_rate;
 pub use slip::{Slip, SLIP_SPEED_FLOOR};
-pub use soil::{Soil, Traction, TyreSize};
+pub use soil::{travel_reduction, Soil, Traction, TyreSize, CONE_INDEX_RANGE};
 
 use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
 
 /// The tyre's force in its contact's tangent plane [N]: along its heading h (`fx`,
 /// driving positive) and along l = n × h (`fy`, to the wheel's left).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlaneForce {
     pub fx: f64,
     pub fy: f64,
 }
 
 /// A tyre law: the tangential force from the slips and the normal load.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum TyreLaw {
     Linear(LinearTyre),
     Magic(MagicFormula),
@@ -53,6 +56,42 @@ impl TyreLaw {
         match self {
             TyreLaw::Linear(t) => t.check(at),
             TyreLaw::Magic(t) => t.check(at),
+        }
+    }
+}
+
+/// The tyre of a wheel in slip contact (docs/model.md §12): its law in the tangent plane,
+/// its relaxation length, and its size where a driven wheel meets soil (ASABE D497).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlipTyre {
+    pub law: TyreLaw,
+    /// Relaxation length σ [m] of both slips; 0 is no lag (the force sees the slip).
+    pub relaxation_length: f64,
+    /// Section width, diameter and section height, for traction on soil.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<TyreSize>,
+}
+
+/// The slip ratio beyond which a wheel has spun (or locked) out of control: the run
+/// stops there, naming the wheel (|κ| = 5, a wheel turning six times its rolling speed).
+pub const SPIN_OUT: f64 = 5.0;
+
+impl SlipTyre {
+    /// The law, the relaxation length (finite, ≥ 0) and the size, errors naming their
+    /// keys under `at` (the law's beside the others: `<at>.cornering_stiffness`).
+    pub fn check(&self, at: &str) -> Result<(), ParamError> {
+        self.law.check(at)?;
+        let s = self.relaxation_length;
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(ParamError::new(
+                format!("{at}.relaxation_length"),
+                format!("must be finite and ≥ 0, not {s}"),
+            ));
+        }
+        match &self.size {
+            Some(size) => size.check(&format!("{at}.size")),
+            None => Ok(()),
         }
     }
 }

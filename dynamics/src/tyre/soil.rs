@@ -10,9 +10,10 @@
 
 use super::positive;
 use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
 
 /// The soil: its cone index CI [Pa].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Soil {
     pub cone_index: f64,
 }
@@ -40,7 +41,7 @@ impl Soil {
 }
 
 /// A tyre's size for D497 [m]: section width b, overall diameter d, section height h.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TyreSize {
     pub width: f64,
     pub diameter: f64,
@@ -66,6 +67,17 @@ impl TyreSize {
             }
         }
         Ok(())
+    }
+}
+
+/// D497's slip, the travel reduction s = 1 − v/(ω r), from the slip ratio κ = (ω r − v)/v:
+/// s = κ/(1 + κ) for κ ≥ 0; below zero s = κ (the mirrored extension's own slip, so that
+/// s stays finite as the wheel locks).
+pub fn travel_reduction(kappa: f64) -> f64 {
+    if kappa >= 0.0 {
+        kappa / (1.0 + kappa)
+    } else {
+        kappa
     }
 }
 
@@ -95,8 +107,12 @@ impl Traction {
         let (b, d, h) = (tyre.width, tyre.diameter, tyre.section_height);
         let bn =
             soil.cone_index * b * d / load * (1.0 + 5.0 * deflection / h) / (1.0 + 3.0 * b / d);
-        let gross = load * (0.88 * (1.0 - (-0.1 * bn).exp()) * (1.0 - (-7.5 * slip).exp()) + 0.04);
-        let resistance = load * (1.0 / bn + 0.04 + 0.5 * slip / bn.sqrt());
+        // Below zero slip (a driven wheel overrun or braked) the slip factor is mirrored,
+        // 1 − e^(−7.5 s) → −(1 − e^(7.5 s)), and the resistance grows with |s|: bounded and
+        // smooth through zero, (a) since D497 covers s ≥ 0 alone.
+        let factor = (1.0 - (-7.5 * slip.abs()).exp()).copysign(slip);
+        let gross = load * (0.88 * (1.0 - (-0.1 * bn).exp()) * factor + 0.04);
+        let resistance = load * (1.0 / bn + 0.04 + 0.5 * slip.abs() / bn.sqrt());
         let net = gross - resistance;
         Traction {
             mobility: bn,

@@ -6,10 +6,14 @@
 //! Coordinates and speeds are the steered tractor's, of the rear half-frame:
 //! q = (X, Y, Z, α, β, γ), u = (v_Bx, v_Bz, ω_x, ω_y). N1 makes v_By = 0; N2a (no
 //! velocity of A across the front half-frame) fixes ω_z. Front-frame points are stored
-//! in the straight pose (θ = 0), rear body coordinates; at θ they swing about H.
+//! in the straight pose (θ = 0), rear body coordinates; at θ they swing about H. In slip
+//! contact (§12) u = (v_B, ω), all six in the rear frame's axes.
 
 use super::steering::{SteerInput, Steering};
-use super::{assemble_placed, BodyMotion, Chassis, ChassisMotion, Draft, Drive, Under};
+use super::{
+    assemble_placed, free_body, free_body_speeds, horizontal_start, BodyMotion, Chassis,
+    ChassisMotion, Draft, Drive, Under, FREE_BODY_FREED,
+};
 use super::{Motion, MotionInput, Outline, Unit};
 use crate::error::{shown, ParamError};
 use crate::krylov;
@@ -129,7 +133,11 @@ impl Unit for Articulated {
         6
     }
     fn speeds(&self) -> usize {
-        4
+        if self.chassis.slips() {
+            6
+        } else {
+            4
+        }
     }
     fn chassis(&self) -> &Chassis {
         &self.chassis
@@ -150,8 +158,9 @@ impl Unit for Articulated {
         true
     }
     fn steers_rear_hitch(&self) -> bool {
-        // N2a gives ω_z a part in θ̇: the rear frame turns with the hinge.
-        true
+        // N2a gives ω_z a part in θ̇: the rear frame turns with the hinge (rolling; in
+        // slip contact ω_z is a speed of its own).
+        !self.chassis.slips()
     }
     fn drive(&self) -> Option<&Drive> {
         Some(&self.drive)
@@ -169,12 +178,18 @@ impl Unit for Articulated {
         vec![x, y, w.radius - w.centre.z, 0.0, 0.0, heading]
     }
     fn start_speeds(&self, q: &[f64], speed: f64, u: &mut [f64]) {
-        // B moves horizontally: v_B = R (v_Bx e_x + v_Bz e_z) with zero vertical part.
-        let r = krylov::rotation(&self.angles(q));
-        let slope = r[(2, 0)] / r[(2, 2)];
-        let v_bx = speed / (1.0 + slope * slope).sqrt();
-        u[0] = v_bx;
-        u[1] = -v_bx * slope;
+        let vertical = if self.chassis.slips() { 2 } else { 1 };
+        horizontal_start(&krylov::rotation(&self.angles(q)), speed, vertical, u);
+    }
+    fn freed_speeds(&self) -> &'static [usize] {
+        if self.chassis.slips() {
+            FREE_BODY_FREED
+        } else {
+            &[]
+        }
+    }
+    fn slip_speeds(&self, m: &Motion<f64>, u: &mut [f64]) {
+        free_body_speeds(m, &self.rear_axle, u);
     }
     fn steer_input(&self, t: f64) -> Option<f64> {
         Some(self.steering.angle(t))
@@ -198,17 +213,25 @@ impl Unit for Articulated {
         let rotation = krylov::rotation(&angles);
         let theta = self.steering.angle(inp.t);
         let theta_dot = self.steering.rate(inp.t);
-        let (s, c) = theta.sin_cos();
-        // N2a: v_A · R R_Z(θ) e_y = 0, v_A = v_B + ω × (A − B) + θ̇ e_z × (A − H), solved
-        // for ω_z; (A − H)·R_Z(θ) e_x is the straight pose's (A − H)_x.
-        let (a, _) = self.swing(&self.front_axle, theta, theta_dot);
-        let d = a - self.rear_axle.map(T::c);
-        let l_f = T::c(self.front_axle.x - self.hinge.x);
-        let (v_bx, v_bz, w_x, w_y) = (u[0], u[1], u[2], u[3]);
-        let w_z = (s * v_bx + d.z * (c * w_x + s * w_y) - theta_dot * l_f) / (d.x * c + d.y * s);
-        let omega_body = Vector3::new(w_x, w_y, w_z);
-        // N1: v_B has no body-y component.
-        let v_b = Vector3::new(v_bx, T::zero(), v_bz);
+        let (v_b, omega_body) = if self.chassis.slips() {
+            free_body(u)
+        } else {
+            let (s, c) = theta.sin_cos();
+            // N2a: v_A · R R_Z(θ) e_y = 0, v_A = v_B + ω × (A − B) + θ̇ e_z × (A − H),
+            // solved for ω_z; (A − H)·R_Z(θ) e_x is the straight pose's (A − H)_x.
+            let (a, _) = self.swing(&self.front_axle, theta, theta_dot);
+            let d = a - self.rear_axle.map(T::c);
+            let l_f = T::c(self.front_axle.x - self.hinge.x);
+            let (v_bx, v_bz, w_x, w_y) = (u[0], u[1], u[2], u[3]);
+            let w_z =
+                (s * v_bx + d.z * (c * w_x + s * w_y) - theta_dot * l_f) / (d.x * c + d.y * s);
+            // N1: v_B has no body-y component.
+            (
+                Vector3::new(v_bx, T::zero(), v_bz),
+                Vector3::new(w_x, w_y, w_z),
+            )
+        };
+        let (w_x, w_y, w_z) = (omega_body.x, omega_body.y, omega_body.z);
         let v_cm = scalar::mul(
             &rotation,
             &(v_b - scalar::cross(&omega_body, &self.rear_axle.map(T::c))),

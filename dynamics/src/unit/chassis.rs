@@ -38,6 +38,19 @@ impl Chassis {
         if self.wheels.is_empty() {
             return Err(ParamError::new("wheels", "a unit needs at least one wheel"));
         }
-        self.wheels.iter().try_for_each(Wheel::validate)
+        self.wheels.iter().try_for_each(Wheel::validate)?;
+        if self.slips() && self.wheels.iter().any(|w| w.tyre.is_none()) {
+            return Err(ParamError::new(
+                "tyres",
+                "a unit's wheels either all slip or all roll",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether the unit is in slip contact: its wheels carry tyre laws instead of the
+    /// rolling constraints (docs/model.md §12).
+    pub fn slips(&self) -> bool {
+        self.wheels.iter().any(|w| w.tyre.is_some())
     }
 }

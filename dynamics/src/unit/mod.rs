@@ -24,7 +24,10 @@ pub use articulated::{Articulated, HalfFrame};
 pub use chassis::Chassis;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
-pub(crate) use motion::{assemble, assemble_placed, ChassisMotion, Under};
+pub(crate) use motion::{
+    assemble, assemble_placed, free_body, free_body_speeds, horizontal_start, ChassisMotion, Under,
+    FREE_BODY_FREED,
+};
 pub use motion::{BodyMotion, Motion, MotionInput, ToolMotion, WheelMotion};
 pub use outline::{HingedOutline, Outline, WheelOutline, TYRE_WIDTH_PER_RADIUS};
 pub use spec::{
@@ -39,13 +42,16 @@ pub use wheel::{Wheel, SIGN_SMOOTHING_SPEED};
 use crate::error::ParamError;
 use crate::krylov;
 use crate::scalar::Scalar;
+use crate::tyre::SlipTyre;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Dual directions of one evaluation: the unit's speeds, three for the front hitch
-/// velocity, one for the velocity-product terms. Enough for every unit here (a
-/// trailer uses 2 + 3 + 1); [`UnitModel::validate`] rejects a unit needing more.
-pub const DIRECTIONS: usize = 6;
+/// velocity, one for the velocity-product terms. Enough for every unit here (a rolling
+/// trailer uses 2 + 3 + 1, a slipping one 3 + 3 + 1, a slipping tractor 6 + 1; the
+/// wheels' spins take none, `Link` adds their rows); [`UnitModel::validate`] rejects a
+/// unit needing more.
+pub const DIRECTIONS: usize = 7;
 
 /// Most coordinates of a unit (a tractor's six): the evaluation seeds them on the stack.
 /// [`UnitModel::validate`] rejects a unit with more.
@@ -88,6 +94,12 @@ pub trait Unit {
     /// Start speeds at coordinates q for a train starting at `speed` along its
     /// heading, written into `u` (zero on entry).
     fn start_speeds(&self, q: &[f64], speed: f64, u: &mut [f64]);
+    /// The speeds that slip contact frees, indices into u: those the rolling constraints
+    /// held (the tractor kinds' lateral and yaw speeds, a trailer's yaw); none rolling.
+    fn freed_speeds(&self) -> &'static [usize];
+    /// This unit's speeds in slip contact that move it as motion `m` does (a motion of
+    /// the same unit rolling): how a slip run starts on the rolling start (§12).
+    fn slip_speeds(&self, m: &Motion<f64>, u: &mut [f64]);
     /// The steering input ψ(t) this unit reports, if it steers [rad].
     fn steer_input(&self, t: f64) -> Option<f64>;
     /// Steer angle of wheel `wheel` at time t [rad] (zero for an unsteered wheel).
@@ -145,6 +157,25 @@ impl UnitModel {
             UnitModel::Articulated(t) => Some(t),
             UnitModel::Tractor(_) | UnitModel::Trailer(_) => None,
         }
+    }
+
+    /// The same unit rolling: its wheels' slip laws taken off.
+    pub fn rolling(&self) -> UnitModel {
+        self.clone().with_tyres(|_| None)
+    }
+
+    /// This unit with each wheel's tyre as `tyre` gives it: `Some` puts the wheel in
+    /// slip contact (docs/model.md §12), `None` rolls it.
+    pub fn with_tyres(mut self, mut tyre: impl FnMut(&Wheel) -> Option<SlipTyre>) -> UnitModel {
+        let chassis = match &mut self {
+            UnitModel::Tractor(t) => &mut t.chassis,
+            UnitModel::Articulated(t) => &mut t.chassis,
+            UnitModel::Trailer(t) => &mut t.chassis,
+        };
+        for w in &mut chassis.wheels {
+            w.tyre = tyre(w);
+        }
+        self
     }
 
     /// What is wrong with this unit's parameters, if anything.
@@ -231,6 +262,12 @@ impl Unit for UnitModel {
     }
     fn start_speeds(&self, q: &[f64], speed: f64, out: &mut [f64]) {
         dispatch!(self, u => u.start_speeds(q, speed, out))
+    }
+    fn slip_speeds(&self, m: &Motion<f64>, out: &mut [f64]) {
+        dispatch!(self, u => u.slip_speeds(m, out))
+    }
+    fn freed_speeds(&self) -> &'static [usize] {
+        dispatch!(self, u => u.freed_speeds())
     }
     fn steer_input(&self, t: f64) -> Option<f64> {
         dispatch!(self, u => u.steer_input(t))

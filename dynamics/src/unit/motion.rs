@@ -27,6 +27,10 @@ pub struct MotionInput<'a, T> {
     /// point: the kinematics in dual numbers expands around them (first order, exact),
     /// not evaluating the surface again. `None`: find the foot on the surface.
     pub contacts: Option<&'a [Contact]>,
+    /// Each wheel's spin relative to the chassis [rad/s], a unit in slip contact's speeds
+    /// of their own (held, not differentiated: they enter the wheels' angular velocities
+    /// alone, and `Link` adds their rows). `None`: at rest, or rolling.
+    pub spins: Option<&'a [f64]>,
 }
 
 /// Motion of one wheel, world frame.
@@ -43,7 +47,8 @@ pub struct WheelMotion<T> {
     /// Distance d of the centre from the ground along the normal (Z_centre on flat
     /// ground): the dynamic rolling radius [m].
     pub clearance: T,
-    /// Rolling rate (v_centre · h) / d [rad/s] (eq. 15): the reported wheel speed.
+    /// Spin rate about the axle [rad/s]: the reported wheel speed. Rolling it is
+    /// (v_centre · h) / d (eq. 15); slipping it is the spin plus the chassis's ω · a.
     pub rolling: T,
     /// Spin rate relative to the chassis about the axle [rad/s].
     pub spin: T,
@@ -97,12 +102,14 @@ pub struct BodyMotion<T> {
 /// else its arm from the CM and its velocity relative to the chassis (body axes).
 pub(crate) type Placed<T> = Option<(Vector3<T>, Vector3<T>)>;
 
-/// The ground under a unit's kinematics: the surface, and the contacts found at the
-/// state's real part if known (see [`MotionInput::contacts`]).
+/// What a unit's kinematics reads beside its own coordinates and speeds: the surface,
+/// the contacts found at the state's real part if known (see [`MotionInput::contacts`]),
+/// and the wheels' spins in slip contact.
 #[derive(Clone, Copy)]
 pub(crate) struct Under<'a> {
     pub ground: &'a Ground,
     pub contacts: Option<&'a [Contact]>,
+    pub spins: Option<&'a [f64]>,
 }
 
 impl<'a> Under<'a> {
@@ -110,9 +117,41 @@ impl<'a> Under<'a> {
         Self {
             ground: input.ground,
             contacts: input.contacts,
+            spins: input.spins,
         }
     }
 }
+
+/// A body free in space, as a unit in slip contact is: the body-axes velocity of its
+/// reference point and its angular velocity, from u = (v_x, v_y, v_z, ω_x, ω_y, ω_z).
+pub(crate) fn free_body<T: Scalar>(u: &[T]) -> (Vector3<T>, Vector3<T>) {
+    (
+        Vector3::new(u[0], u[1], u[2]),
+        Vector3::new(u[3], u[4], u[5]),
+    )
+}
+
+/// The speeds of [`free_body`] that move a body as `m` does, its reference point at
+/// `point` (body coordinates): v = v_C + ω × (point − C) and ω, body axes.
+pub(crate) fn free_body_speeds(m: &Motion<f64>, point: &Vector3<f64>, u: &mut [f64]) {
+    let v = m.rotation.transpose() * m.v_cm + m.omega_body.cross(point);
+    u[..3].copy_from_slice(v.as_slice());
+    u[3..6].copy_from_slice(m.omega_body.as_slice());
+}
+
+/// A tractor kind's start speeds at coordinates with rotation `r`: B moving horizontally at
+/// `speed` along the heading, v_B = R (v_Bx e_x + v_Bz e_z) with no vertical part; u[0] is
+/// v_Bx and u[`vertical`] v_Bz.
+pub(crate) fn horizontal_start(r: &Matrix3<f64>, speed: f64, vertical: usize, u: &mut [f64]) {
+    let slope = r[(2, 0)] / r[(2, 2)];
+    let v_bx = speed / (1.0 + slope * slope).sqrt();
+    u[0] = v_bx;
+    u[vertical] = -v_bx * slope;
+}
+
+/// The speeds of [`free_body`] that the rolling constraints N1 and N2 held: the lateral
+/// v_y and the yaw rate ω_z.
+pub(crate) const FREE_BODY_FREED: &[usize] = &[1, 5];
 
 /// The chassis part of a unit's motion, from which [`assemble`] completes the rest.
 pub(crate) struct ChassisMotion<T> {
@@ -149,6 +188,7 @@ pub(crate) fn assemble_placed<T: Scalar>(
     tool: Option<&Vector3<f64>>,
 ) -> Motion<T> {
     let (ground, contacts) = (under.ground, under.contacts);
+    let slips = chassis.slips();
     let ChassisMotion {
         rotation,
         cm,
@@ -194,8 +234,13 @@ pub(crate) fn assemble_placed<T: Scalar>(
                 (_, Some(k)) => k[i].distance_at(&centre),
                 (_, None) => ground::foot(ground, &centre).distance,
             };
-            let rolling = velocity.dot(&heading) / clearance;
-            let spin = rolling - omega.dot(&axle);
+            let (rolling, spin) = if slips {
+                let spin = T::c(under.spins.map_or(0.0, |s| s[i]));
+                (spin + omega.dot(&axle), spin)
+            } else {
+                let rolling = velocity.dot(&heading) / clearance;
+                (rolling, rolling - omega.dot(&axle))
+            };
             WheelMotion {
                 omega: omega + scalar::scale(&up, delta_dot) + scalar::scale(&axle, spin),
                 centre,

@@ -64,6 +64,10 @@ pub struct TractorSpec {
     pub front_tyre: TyreSpec,
     pub rear_tyre: TyreSpec,
     pub drive: DriveSpec,
+    /// The axles the governor drives: the rear (default), or both with mechanical
+    /// front-wheel drive engaged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driven: Option<Driven>,
 }
 
 /// One half-frame of an articulated tractor: its own body, wheels included.
@@ -79,13 +83,24 @@ pub struct HalfFrameSpec {
     pub cm_height: f64,
 }
 
-/// Which axles of an articulated tractor the governor drives.
+/// Which axles of a tractor the governor drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Driven {
     Rear,
     Front,
     Both,
+}
+
+impl Driven {
+    /// Whether the front axle and the rear axle are driven.
+    pub fn axles(self) -> (bool, bool) {
+        match self {
+            Driven::Rear => (false, true),
+            Driven::Front => (true, false),
+            Driven::Both => (true, true),
+        }
+    }
 }
 
 /// An articulated tractor: two half-frames on a vertical hinge, unsteered wheels
@@ -250,6 +265,7 @@ fn wheel(name: String, centre: Vector3<f64>, t: &TyreSpec, steer: Steer, driven:
         transverse_inertia: t.transverse_inertia.unwrap_or(0.5 * t.axial_inertia),
         steer,
         driven,
+        tyre: None,
     }
 }
 
@@ -295,23 +311,24 @@ impl TractorSpec {
             h,
         );
         let half = Vector3::new(0.0, 0.5 * self.track, 0.0);
+        let (f, r) = self.driven.unwrap_or(Driven::Rear).axles();
         let wheels = vec![
             wheel(
                 "11".into(),
                 front + half,
                 &self.front_tyre,
                 Steer::AckermannLeft,
-                false,
+                f,
             ),
             wheel(
                 "12".into(),
                 front - half,
                 &self.front_tyre,
                 Steer::AckermannRight,
-                false,
+                f,
             ),
-            wheel("21".into(), rear + half, &self.rear_tyre, Steer::None, true),
-            wheel("22".into(), rear - half, &self.rear_tyre, Steer::None, true),
+            wheel("21".into(), rear + half, &self.rear_tyre, Steer::None, r),
+            wheel("22".into(), rear - half, &self.rear_tyre, Steer::None, r),
         ];
         UnitModel::Tractor(Tractor {
             chassis: Chassis {
@@ -412,11 +429,7 @@ impl ArticulatedSpec {
         );
         let front_cm = centre_line(x_b + self.wheelbase - ff.cm_toward_hinge, ff.cm_height, h);
         let half = Vector3::new(0.0, 0.5 * self.track, 0.0);
-        let (f, r) = match self.driven {
-            Driven::Rear => (false, true),
-            Driven::Front => (true, false),
-            Driven::Both => (true, true),
-        };
+        let (f, r) = self.driven.axles();
         let wheels = vec![
             wheel("11".into(), front + half, &self.front_tyre, Steer::None, f),
             wheel("12".into(), front - half, &self.front_tyre, Steer::None, f),

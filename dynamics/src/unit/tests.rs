@@ -224,6 +224,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         front: None,
         ground: &crate::ground::Ground::Flat,
         contacts: None,
+        spins: None,
     });
     let qd: Vec<Dual64> = q
         .iter()
@@ -238,6 +239,7 @@ fn articulated_velocities_are_derivatives_of_positions() {
         front: None,
         ground: &crate::ground::Ground::Flat,
         contacts: None,
+        spins: None,
     });
     let rate = |p: &Vector3<Dual64>| p.map(|x| x.eps);
     let close = |a: Vector3<f64>, b: &Vector3<f64>, what: &str| {

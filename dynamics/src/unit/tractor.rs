@@ -2,11 +2,13 @@
 //!
 //! Coordinates q = (X, Y, Z, α, β, γ) of the CM and Krylov angles; independent speeds
 //! u = (v_Bx, v_Bz, ω_x, ω_y): body-frame velocity of the rear-axle midpoint B and the
-//! body roll and pitch rates (docs/model.md §3). N1 makes v_By = 0; N2 fixes ω_z.
+//! body roll and pitch rates (docs/model.md §3). N1 makes v_By = 0; N2 fixes ω_z. In
+//! slip contact (§12) neither holds: u = (v_B, ω), all six in body axes.
 
 use super::steering::{Steer, Steering};
 use super::{
-    assemble, Chassis, ChassisMotion, Draft, HalfFrame, Motion, MotionInput, Outline, Under, Unit,
+    assemble, free_body, free_body_speeds, horizontal_start, Chassis, ChassisMotion, Draft,
+    HalfFrame, Motion, MotionInput, Outline, Under, Unit, FREE_BODY_FREED,
 };
 use crate::error::ParamError;
 use crate::krylov;
@@ -114,7 +116,11 @@ impl Unit for Tractor {
         6
     }
     fn speeds(&self) -> usize {
-        4
+        if self.chassis.slips() {
+            6
+        } else {
+            4
+        }
     }
     fn chassis(&self) -> &Chassis {
         &self.chassis
@@ -155,12 +161,18 @@ impl Unit for Tractor {
         vec![x, y, height, 0.0, 0.0, heading]
     }
     fn start_speeds(&self, q: &[f64], speed: f64, u: &mut [f64]) {
-        // B moves horizontally: v_B = R (v_Bx e_x + v_Bz e_z) with zero vertical part.
-        let r = krylov::rotation(&self.angles(q));
-        let slope = r[(2, 0)] / r[(2, 2)];
-        let v_bx = speed / (1.0 + slope * slope).sqrt();
-        u[0] = v_bx;
-        u[1] = -v_bx * slope;
+        let vertical = if self.chassis.slips() { 2 } else { 1 };
+        horizontal_start(&krylov::rotation(&self.angles(q)), speed, vertical, u);
+    }
+    fn freed_speeds(&self) -> &'static [usize] {
+        if self.chassis.slips() {
+            FREE_BODY_FREED
+        } else {
+            &[]
+        }
+    }
+    fn slip_speeds(&self, m: &Motion<f64>, u: &mut [f64]) {
+        free_body_speeds(m, &self.rear_axle, u);
     }
     fn steer_input(&self, t: f64) -> Option<f64> {
         Some(self.steering.angle(t))
@@ -182,14 +194,20 @@ impl Unit for Tractor {
         let rotation = krylov::rotation(&angles);
         let psi = self.steering.angle(inp.t);
         let psi_dot = self.steering.rate(inp.t);
-        let (s, c) = psi.sin_cos();
-        // N2: v_A · R(−sin ψ, cos ψ, 0) = 0 with v_A = v_B + ω × (A − B), solved for ω_z.
-        let d = (self.front_axle - self.rear_axle).map(T::c);
-        let (v_bx, v_bz, w_x, w_y) = (u[0], u[1], u[2], u[3]);
-        let w_z = (s * v_bx + d.z * (c * w_x + s * w_y)) / (d.x * c + d.y * s);
-        let omega_body = Vector3::new(w_x, w_y, w_z);
-        // N1: v_B has no body-y component.
-        let v_b = Vector3::new(v_bx, T::zero(), v_bz);
+        let (v_b, omega_body) = if self.chassis.slips() {
+            free_body(u)
+        } else {
+            let (s, c) = psi.sin_cos();
+            // N2: v_A · R(−sin ψ, cos ψ, 0) = 0 with v_A = v_B + ω × (A − B), for ω_z.
+            let d = (self.front_axle - self.rear_axle).map(T::c);
+            let (v_bx, v_bz, w_x, w_y) = (u[0], u[1], u[2], u[3]);
+            let w_z = (s * v_bx + d.z * (c * w_x + s * w_y)) / (d.x * c + d.y * s);
+            // N1: v_B has no body-y component.
+            (
+                Vector3::new(v_bx, T::zero(), v_bz),
+                Vector3::new(w_x, w_y, w_z),
+            )
+        };
         let v_cm_body = v_b - scalar::cross(&omega_body, &self.rear_axle.map(T::c));
         let v_cm = scalar::mul(&rotation, &v_cm_body);
         let rates = krylov::angle_rates(&angles, &omega_body);

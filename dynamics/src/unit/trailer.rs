@@ -2,7 +2,8 @@
 //!
 //! Coordinates q = (α, β, γ); its CM follows from the hitch: C = r_D − R r_H (holonomic).
 //! Independent speeds u = (ω_x, ω_y), body roll and pitch rates about the hitch; N3
-//! (no lateral velocity of the axle midpoint) fixes ω_z.
+//! (no lateral velocity of the axle midpoint) fixes ω_z. In slip contact (§12) N3 does
+//! not hold: u = (ω_x, ω_y, ω_z).
 
 use super::{
     assemble, Chassis, ChassisMotion, Drive, HalfFrame, Motion, MotionInput, Outline, Under, Unit,
@@ -87,7 +88,11 @@ impl Unit for Trailer {
         self.rear_hitch
     }
     fn speeds(&self) -> usize {
-        2
+        if self.chassis.slips() {
+            3
+        } else {
+            2
+        }
     }
     fn angles<T: Scalar>(&self, q: &[T]) -> krylov::Angles<T> {
         Vector3::new(q[0], q[1], q[2])
@@ -107,6 +112,17 @@ impl Unit for Trailer {
     }
     fn start_speeds(&self, _q: &[f64], _speed: f64, _u: &mut [f64]) {
         // Roll and pitch rates start at zero; the hitch carries the trailer along.
+    }
+    fn freed_speeds(&self) -> &'static [usize] {
+        // ω_z (N3).
+        if self.chassis.slips() {
+            &[2]
+        } else {
+            &[]
+        }
+    }
+    fn slip_speeds(&self, m: &Motion<f64>, u: &mut [f64]) {
+        u[..3].copy_from_slice(m.omega_body.as_slice());
     }
     fn steer_input(&self, _t: f64) -> Option<f64> {
         None
@@ -134,12 +150,16 @@ impl Unit for Trailer {
         let angles = self.angles(inp.q);
         let rotation = krylov::rotation(&angles);
         let hitch = self.front_hitch.map(T::c);
-        // N3: (Rᵀ v_D + ω × e)·e_y = 0, e = axle − hitch, solved for ω_z.
-        let e = (self.axle - self.front_hitch).map(T::c);
-        let v_d_body = scalar::tr_mul(&rotation, &front.velocity);
-        let (w_x, w_y) = (inp.u[0], inp.u[1]);
-        let w_z = (w_x * e.z - v_d_body.y) / e.x;
-        let omega_body = Vector3::new(w_x, w_y, w_z);
+        let omega_body = if self.chassis.slips() {
+            Vector3::new(inp.u[0], inp.u[1], inp.u[2])
+        } else {
+            // N3: (Rᵀ v_D + ω × e)·e_y = 0, e = axle − hitch, solved for ω_z.
+            let e = (self.axle - self.front_hitch).map(T::c);
+            let v_d_body = scalar::tr_mul(&rotation, &front.velocity);
+            let (w_x, w_y) = (inp.u[0], inp.u[1]);
+            let w_z = (w_x * e.z - v_d_body.y) / e.x;
+            Vector3::new(w_x, w_y, w_z)
+        };
         // Spherical hitch: C = r_D − R r_H, so v_C = v_D − R (ω × r_H).
         let cm = front.position - scalar::mul(&rotation, &hitch);
         let v_cm = front.velocity - scalar::mul(&rotation, &scalar::cross(&omega_body, &hitch));

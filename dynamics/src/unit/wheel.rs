@@ -1,12 +1,14 @@
 //! A wheel on an elastic, dissipative tyre (docs/model.md §2–§4).
 //!
 //! The wheel's mass is part of its chassis; the wheel adds only its rotational inertia.
-//! Its spin is not a degree of freedom: the rolling constraint (eq. 15) fixes the
-//! spin rate about the axle to (v_centre · h) / Z_centre.
+//! Rolling, its spin is not a degree of freedom: the rolling constraint (eq. 15) fixes
+//! the spin rate about the axle to (v_centre · h) / Z_centre. With a tyre that slips
+//! (`tyre`, docs/model.md §12) the spin is a speed of its own.
 
 use super::steering::Steer;
 use crate::error::ParamError;
 use crate::scalar::{self, Scalar};
+use crate::tyre::SlipTyre;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +35,9 @@ pub struct Wheel {
     pub steer: Steer,
     /// Whether the drive torque acts on this wheel.
     pub driven: bool,
+    /// The tyre's slip law, if the wheel is in slip contact; `None` rolls (eq. 15).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tyre: Option<SlipTyre>,
 }
 
 /// Speed below which the sign of rolling resistance and draft is smoothed [m/s]
@@ -131,6 +136,19 @@ impl Wheel {
                 return Err(ParamError::new(
                     key,
                     format!("wheel {}: {value} is not physical", self.name),
+                ));
+            }
+        }
+        if let Some(tyre) = &self.tyre {
+            tyre.check(&format!("tyres.{}", self.name))?;
+            if self.axial_inertia <= 0.0 {
+                return Err(ParamError::new(
+                    "axial_inertia",
+                    format!(
+                        "wheel {}: a wheel in slip contact spins on its own and needs an \
+                         axial inertia above zero, not {}",
+                        self.name, self.axial_inertia
+                    ),
                 ));
             }
         }

@@ -23,10 +23,10 @@ struct Flat {
     qdot: Vec<f64>,
 }
 
-impl Evaluation {
+impl<const N: usize> Evaluation<N> {
     fn flat(&self, link: &Link) -> Flat {
-        let (d_front, d_b) = link.directions();
-        let nu = link.layout.speeds;
+        let (d_front, d_b) = link.parts.directions();
+        let nu = link.parts.layout.speeds;
         let n = 3 * self.v.len();
         let mut f = Flat {
             ju: DMatrix::zeros(n, nu),
@@ -47,7 +47,7 @@ impl Evaluation {
                     f.ju[(r, k)] = self.jv[c][(i, k)];
                     f.pu[(r, k)] = self.jp[c][(i, k)];
                 }
-                if !link.unit.is_leader() {
+                if !link.parts.unit.is_leader() {
                     for j in 0..3 {
                         f.jd[(r, j)] = self.jv[c][(i, d_front + j)];
                         f.pd[(r, j)] = self.jp[c][(i, d_front + j)];
@@ -61,7 +61,7 @@ impl Evaluation {
             for k in 0..nu {
                 f.eu[(i, k)] = self.e[(i, k)];
             }
-            if !link.unit.is_leader() {
+            if !link.parts.unit.is_leader() {
                 for j in 0..3 {
                     f.ed[(i, j)] = self.e[(i, d_front + j)];
                 }
@@ -87,6 +87,7 @@ fn channel_values(
         front,
         ground,
         contacts: None,
+        spins: None,
     });
     let n = 3 * Layout::of(unit).channels;
     let (mut v, mut p) = (DVector::zeros(n), DVector::zeros(n));
@@ -161,7 +162,7 @@ fn check_dual_partials(units: Vec<UnitModel>, ground: &Ground) {
         let world = crate::ground::World::on(ground.clone());
         let mut link = Link::in_world(unit.clone(), ForceSwitches::default(), world);
         let rear = link.forward(t, y, front.as_ref()).unwrap();
-        let ev = link.ev.flat(&link);
+        let ev = each!(&link.ev, e => e.flat(&link));
         let l = Layout::of(unit);
         let (q, u) = (&y[l.q()], &y[l.u()]);
         let eps = 1e-6;
@@ -315,18 +316,18 @@ fn chain_elimination_equals_monolithic_solve() {
     for (l, y) in links.iter_mut().zip(&y) {
         let mut dy = vec![0.0; y.len()];
         a = Some(l.solve(a.as_ref(), &mut dy));
-        chain.extend_from_slice(&dy[l.layout.u()]);
+        chain.extend_from_slice(&dy[l.layout().u()]);
     }
     // Monolithic: global partial velocities by chaining the per-unit Jacobians.
-    let n: usize = links.iter().map(|l| l.layout.speeds).sum();
+    let n: usize = links.iter().map(|l| l.layout().speeds).sum();
     let mut m = DMatrix::zeros(n, n);
     let mut f = DVector::zeros(n);
     let mut h_prev = DMatrix::zeros(3, n);
     let mut hb_prev = Vector3::zeros();
     let mut offset = 0;
     for l in &links {
-        let ev = l.ev.flat(l);
-        let nu = l.layout.speeds;
+        let ev = each!(&l.ev, e => e.flat(l));
+        let nu = l.layout().speeds;
         let rows = ev.ju.nrows();
         let mut g = DMatrix::zeros(rows, n);
         let mut q = DMatrix::zeros(rows, n);
