@@ -3,7 +3,8 @@
 //! so the two cannot drift apart; every conversion is bit-exact (floats are copied).
 
 use dynamics::{
-    ErrorSum, HitchLoad, HitchMotion, Knot, MemberState, Powers, UnitSample, WheelSample,
+    ErrorSum, HitchLoad, HitchMotion, Knot, MemberState, Powers, TractionSample, TyreSample,
+    UnitSample, WheelSample,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -121,7 +122,9 @@ wire_struct!(HitchLoad => proto::HitchLoad { f0, k });
 wire_struct!(ErrorSum => proto::ErrorSum { sum_sq, n });
 wire_struct!(MemberState => proto::Saved { state, rate, t, memory });
 wire_struct!(Knot => proto::Knot { t, position, velocity, accel });
-wire_struct!(WheelSample => proto::WheelSample { speed, load, angle });
+wire_struct!(WheelSample => proto::WheelSample { speed, load, angle, tyre });
+wire_struct!(TyreSample => proto::TyreSample { kappa, alpha, fx, fy });
+wire_struct!(TractionSample => proto::TractionSample { slip, efficiency });
 wire_struct!(UnitSample => proto::Sample {
     t,
     position,
@@ -140,6 +143,8 @@ wire_struct!(UnitSample => proto::Sample {
     spring,
     powers,
     work,
+    crab,
+    traction,
 });
 
 #[cfg(test)]

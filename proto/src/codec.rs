@@ -90,6 +90,12 @@ mod tests {
             speed: x,
             load: -x,
             angle: x / 3.0,
+            tyre: (x > 1.0).then_some(TyreSample {
+                kappa: 0.1 / x,
+                alpha: -x * 1e-3,
+                fx: 1e4 * x,
+                fy: -0.0,
+            }),
         };
         Sample {
             t: 0.07,
@@ -107,8 +113,13 @@ mod tests {
             kinetic: 1e6,
             potential: -3.0,
             spring: 0.0,
-            powers: [1.0, -2.0, -3.0, -4.0, 0.5],
-            work: [10.0, -20.0, -30.0, -40.0, 5.0],
+            powers: [1.0, -2.0, -3.0, -4.0, 0.5, -0.25],
+            work: [10.0, -20.0, -30.0, -40.0, 5.0, -2.5],
+            crab: Some(-1e-3),
+            traction: Some(TractionSample {
+                slip: 0.12,
+                efficiency: 0.7,
+            }),
         }
     }
 

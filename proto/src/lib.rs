@@ -18,7 +18,7 @@ pub use codec::{decode, encode, DecodeError};
 pub use hitch::{HitchLoad, HitchMotion, Knot};
 pub use keys::Keys;
 pub use message::*;
-pub use report::{ErrorSum, Sample, WheelSample, POWER_CHANNELS};
+pub use report::{ErrorSum, Sample, TractionSample, TyreSample, WheelSample, POWER_CHANNELS};
 pub use slot::{Place, Slot};
 pub use stage::{Evaluation, Phase, Stage};
 
@@ -32,7 +32,9 @@ pub use stage::{Evaluation, Phase, Stage};
 /// 8: the world (ground and gravity) in the unit's configuration.
 /// 9: a configuration larger than one part travels in parts (`ConfigurePart`,
 ///    `Configure.parts`).
-pub const PROTOCOL_VERSION: u16 = 9;
+/// 10: tyres that slip: a sixth power channel (slip), each wheel's tyre sample, a unit's
+///     crab angle and traction.
+pub const PROTOCOL_VERSION: u16 = 10;
 
 /// The most units a train may have anywhere: a scenario (`--max-units` stops here), the
 /// certificates of a secure run, a node's configuration.

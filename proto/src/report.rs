@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 /// Number of power channels in a sample, in the order drive, damping, resistance,
-/// draft, steering (the order of `dynamics::Powers::NAMES`).
-pub const POWER_CHANNELS: usize = 5;
+/// draft, steering, slip (the order of `dynamics::Powers::NAMES`).
+pub const POWER_CHANNELS: usize = 6;
 
 /// A unit's part of the adaptive error norm: Σ (err_i / sc_i)² over n components.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +24,25 @@ pub struct WheelSample {
     pub load: f64,
     /// Spin angle relative to the chassis [rad].
     pub angle: f64,
+    /// In slip contact: the tyre's slips and forces.
+    pub tyre: Option<TyreSample>,
+}
+
+/// A tyre in slip contact: slip ratio [-], slip angle [rad], and the force at the
+/// contact along the wheel's heading and to its left [N].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TyreSample {
+    pub kappa: f64,
+    pub alpha: f64,
+    pub fx: f64,
+    pub fy: f64,
+}
+
+/// A driving unit in slip contact: wheel slip and tractive efficiency [-].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TractionSample {
+    pub slip: f64,
+    pub efficiency: f64,
 }
 
 /// One unit at an output instant, field for field `dynamics::UnitSample` (world frame
@@ -58,4 +77,7 @@ pub struct Sample {
     /// Power of each channel [W] and its work so far [J] ([`POWER_CHANNELS`] order).
     pub powers: [f64; POWER_CHANNELS],
     pub work: [f64; POWER_CHANNELS],
+    /// In slip contact: the crab angle [rad], and a driving unit's traction.
+    pub crab: Option<f64>,
+    pub traction: Option<TractionSample>,
 }

@@ -1,7 +1,10 @@
 //! Round trips through the wire forms are bit-exact, -0.0 and subnormals included.
 
 use crate::{UnitConfig, Wire};
-use dynamics::{ErrorSum, HitchLoad, HitchMotion, MemberState, Powers, UnitSample, WheelSample};
+use dynamics::{
+    ErrorSum, HitchLoad, HitchMotion, MemberState, Powers, TractionSample, TyreSample, UnitSample,
+    WheelSample,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// Awkward floats: signed zero, subnormals, extremes, values with no short decimal form.
@@ -41,6 +44,12 @@ fn sample(hitch: bool) -> UnitSample {
                 speed: awkward(i),
                 load: awkward(i + 3),
                 angle: awkward(i + 7),
+                tyre: (!hitch).then(|| TyreSample {
+                    kappa: awkward(i + 1),
+                    alpha: awkward(i + 2),
+                    fx: awkward(i + 4),
+                    fy: awkward(i + 5),
+                }),
             })
             .collect(),
         hitch_force: hitch.then(|| vector(8)),
@@ -51,6 +60,11 @@ fn sample(hitch: bool) -> UnitSample {
         spring: awkward(6),
         powers: Powers::from_slice(&AWKWARD[..Powers::COUNT]),
         work: Powers::from_slice(&AWKWARD[AWKWARD.len() - Powers::COUNT..]),
+        crab: (!hitch).then(|| awkward(3)),
+        traction: (!hitch).then(|| TractionSample {
+            slip: awkward(4),
+            efficiency: awkward(8),
+        }),
     }
 }
 
