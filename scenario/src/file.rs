@@ -20,6 +20,8 @@ pub(super) struct File {
     pub output: OutputSection,
     #[serde(default)]
     pub ground: crate::ground::GroundSection,
+    #[serde(default)]
+    pub tyres: crate::tyres::Settings,
     pub unit: Vec<toml::Table>,
 }
 

@@ -2,6 +2,7 @@
 //! the section is absent; a plane by its grade and cross slope or its fall line; a grid
 //! from an ESRI ASCII file beside the scenario; ISO 8608 roughness alone or on either.
 
+use dynamics::tyre::Soil;
 use dynamics::{Ground, IsoClass, World};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -50,6 +51,9 @@ pub struct GroundSection {
     pub seed: Option<u64>,
     /// Plane or grid: roughness on top.
     pub roughness: Option<Roughness>,
+    /// The soil's cone index [Pa], on any kind: driven wheels in slip contact pull by
+    /// ASABE D497 (docs/model.md §12).
+    pub cone_index: Option<f64>,
 }
 
 /// What is wrong, as (key under `ground.`, reason).
@@ -145,7 +149,14 @@ pub fn world(g: &GroundSection, path: &Path) -> Result<World, Problem> {
             Ground::rough(class("class", letter)?, g.seed.unwrap_or(0))
         }
     };
-    Ok(World::on(ground))
+    let mut world = World::on(ground);
+    if let Some(ci) = g.cone_index {
+        let soil = Soil { cone_index: ci };
+        soil.check("ground.cone_index")
+            .map_err(|p| (p.key, p.reason))?;
+        world.soil = Some(soil);
+    }
+    Ok(world)
 }
 
 fn rough_on(ground: Ground, g: &GroundSection) -> Result<Ground, Problem> {

@@ -17,6 +17,7 @@ mod resolve;
 mod start;
 #[cfg(test)]
 mod tests;
+pub mod tyres;
 
 pub use error::ScenarioError;
 pub use file::OutputSection;
@@ -228,11 +229,18 @@ impl Scenario {
         }
         let start = start::section(&file.start).map_err(|(k, r)| places.error(k, r))?;
         let set_speed = file.start.set_speed.unwrap_or(file.start.speed);
-        let (units, specs): (Vec<UnitEntry>, Vec<_>) =
+        let (mut units, specs): (Vec<UnitEntry>, Vec<_>) =
             resolve::resolve_units(&file, &steering, set_speed)
                 .map_err(|u| places.unit_error(&u))?
                 .into_iter()
                 .unzip();
+        let world = ground::world(&file.ground, path).map_err(|(k, r)| places.error(&k, r))?;
+        let soil = world.soil.is_some();
+        let mut named: Vec<(&str, &mut UnitModel)> = units
+            .iter_mut()
+            .map(|u| (u.name.as_str(), &mut u.model))
+            .collect();
+        tyres::apply(&file.tyres, &mut named, soil).map_err(|(k, r)| places.error(&k, r))?;
         let steady_from = file.output.steady_from.unwrap_or(0.5 * run.duration);
         if !(steady_from.is_finite() && (0.0..run.duration).contains(&steady_from)) {
             return Err(places.error(
@@ -244,7 +252,6 @@ impl Scenario {
             ));
         }
         let models: Vec<UnitModel> = units.iter().map(|u| u.model.clone()).collect();
-        let world = ground::world(&file.ground, path).map_err(|(k, r)| places.error(&k, r))?;
         if let Err(e) = world.ground.covers(start.x, start.y) {
             return Err(places.error("start.x", format!("the start is off the ground: {e}")));
         }
