@@ -35,7 +35,7 @@ pub use folder::run_dir;
 pub use inprocess::InProcess;
 pub use report::{seconds, Failed, Report};
 pub use scenario::{Scenario, ScenarioError};
-pub use sinks::summary::{Extreme, LiftOff, Summary, SummaryFile};
+pub use sinks::summary::{Extreme, LiftOff, SlipSummary, Summary, SummaryFile, TractionSummary};
 pub use sinks::{Col, Columns, Resumed, Row, Rows, Sink, SinkContext, SinkEntry, Sinks};
 pub use stats::RunStats;
 pub use steering::HeldSource;

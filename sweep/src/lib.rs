@@ -118,7 +118,9 @@ pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
 
 /// The merits' names: each unit's peak-to-peak vx and vy over the steady part, each
 /// trailer's largest lateral offset, [`Merit::names`], each unit's largest |load transfer
-/// ratio| and the first lift-off's time.
+/// ratio| and the first lift-off's time; then, for each unit in slip contact, its largest
+/// |crab angle| and |slip angle|, and a driving one's wheel slip and tractive efficiency
+/// over the steady part (docs/model.md §12).
 fn names(columns: &Columns) -> Vec<String> {
     let mut names = Vec::new();
     for u in &columns.units {
@@ -133,6 +135,15 @@ fn names(columns: &Columns) -> Vec<String> {
         names.push(format!("{}.ltr_max", u.name));
     }
     names.push("first_lift_off_time".into());
+    for u in &columns.units {
+        let Some(slip) = &u.slip else { continue };
+        names.push(format!("{}.crab_max", u.name));
+        names.push(format!("{}.slip_angle_max", u.name));
+        if slip.traction.is_some() {
+            names.push(format!("{}.wheel_slip", u.name));
+            names.push(format!("{}.tractive_efficiency", u.name));
+        }
+    }
     names
 }
 
@@ -154,6 +165,14 @@ fn values(file: &run::SummaryFile, merit: &Merit) -> Vec<f64> {
     }
     let first = file.units.iter().filter_map(|u| u.first_lift_off.as_ref());
     values.push(first.map(|l| l.time).fold(f64::NAN, f64::min));
+    for slip in file.units.iter().filter_map(|u| u.slip.as_ref()) {
+        values.push(magnitude(&slip.crab_extreme));
+        values.push(magnitude(&slip.slip_angle_extreme));
+        if let Some(t) = &slip.traction {
+            values.push(t.wheel_slip_steady_mean.unwrap_or(f64::NAN));
+            values.push(t.tractive_efficiency_steady_mean.unwrap_or(f64::NAN));
+        }
+    }
     values
 }
 

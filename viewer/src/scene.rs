@@ -388,8 +388,89 @@ fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
             None,
         ));
     }
+    // Off flat ground or in slip contact: each trailer's drift from the tractor's path.
+    let drift: Entries = (columns.units.iter())
+        .filter_map(|u| {
+            Some((
+                u.name.clone(),
+                u.name.clone(),
+                Value::Column(u.lateral_offset?),
+            ))
+        })
+        .collect();
+    if !drift.is_empty() {
+        let colours = (columns.units.iter().zip(&unit_colours))
+            .filter(|(u, _)| u.lateral_offset.is_some())
+            .map(|(_, c)| *c)
+            .collect();
+        out.push(panel(
+            Style::new("Drift [m]", 0.01, None),
+            "lateral_offset",
+            drift,
+            Some(colours),
+        ));
+    }
+    // In slip contact: each unit's slip angles, and the tractor's slip and efficiency.
+    for (i, u) in columns.units.iter().enumerate() {
+        let Some(slip) = &u.slip else { continue };
+        let mut angles: Entries = vec![("crab".into(), "crab".into(), Value::Column(slip.crab))];
+        angles.extend(
+            u.wheels
+                .iter()
+                .zip(&slip.alpha)
+                .enumerate()
+                .map(|(w, (c, &a))| {
+                    let n = &c.name;
+                    (
+                        format!("alpha{n}"),
+                        format!("α{n} {}", wheel_place(&units[i], w)),
+                        Value::Column(a),
+                    )
+                }),
+        );
+        out.push(panel(
+            Style::new(&format!("α {} [rad]", u.name), 0.001, Some(RightTop)),
+            &format!("slip_angles/{}", u.name),
+            angles,
+            None,
+        ));
+        if let Some([wheel_slip, efficiency]) = slip.traction {
+            let mut series: Entries = vec![
+                (
+                    "wheel_slip".into(),
+                    "wheel slip s".into(),
+                    Value::Column(wheel_slip),
+                ),
+                (
+                    "efficiency".into(),
+                    "tractive efficiency".into(),
+                    Value::Column(efficiency),
+                ),
+            ];
+            series.extend(
+                u.wheels
+                    .iter()
+                    .zip(&slip.kappa)
+                    .enumerate()
+                    .map(|(w, (c, &k))| {
+                        let n = &c.name;
+                        (
+                            format!("kappa{n}"),
+                            format!("κ{n} {}", wheel_place(&units[i], w)),
+                            Value::Column(k),
+                        )
+                    }),
+            );
+            out.push(panel(
+                Style::new(&format!("Slip {} [-]", u.name), 0.001, Some(RightTop)),
+                &format!("traction/{}", u.name),
+                series,
+                None,
+            ));
+        }
+    }
     let total = columns.energy.total;
-    debug_assert_eq!(columns.work.len(), Powers::NAMES.len());
+    debug_assert!(columns.work.len() <= Powers::NAMES.len());
     out.push(panel(
         Style::new("Energy [kJ]", 1.0, Some(LeftTop)).kilo(),
         "energy",

@@ -4,7 +4,7 @@
 //! The units are the README's column table.
 
 use super::totals::{rpm, Totals};
-use dynamics::{Powers, Unit, UnitSample, WheelSample};
+use dynamics::{Powers, TyreSample, Unit, UnitSample, WheelSample};
 use nalgebra::Vector3;
 use scenario::Scenario;
 
@@ -56,6 +56,23 @@ pub struct UnitCols {
     pub hitch: Option<[Col; 3]>,
     /// Each wheel's side: +1 left (body +y), −1 right, 0 on the centre line.
     pub sides: Vec<f64>,
+    /// Behind the tractor, off flat ground or in slip contact: the lateral offset from
+    /// the tractor's path [m].
+    pub lateral_offset: Option<Col>,
+    /// In slip contact: its crab angle, its wheels' slips and a driving unit's traction.
+    pub slip: Option<SlipCols>,
+}
+
+/// A unit in slip contact's columns (docs/model.md §12).
+#[derive(Debug, Clone)]
+pub struct SlipCols {
+    /// Crab angle [rad].
+    pub crab: Col,
+    /// Each wheel's slip angle α [rad] and slip ratio κ [-], in wheel order.
+    pub alpha: Vec<Col>,
+    pub kappa: Vec<Col>,
+    /// A driving unit's wheel slip [-] and tractive efficiency [-].
+    pub traction: Option<[Col; 2]>,
 }
 
 /// The train's energy columns [J].
@@ -146,14 +163,29 @@ impl Builder {
         self.push(name, unit, move |s, _| f(&s[u].wheels[w]))
     }
 
-    /// A train-wide value per power channel, named `<quantity>.<channel>`.
+    /// A value of the tyre of wheel `w` of unit `u` (in slip contact).
+    fn tyre(
+        &mut self,
+        name: String,
+        unit: &'static str,
+        (u, w): (usize, usize),
+        f: fn(&TyreSample) -> f64,
+    ) -> Col {
+        self.push(name, unit, move |s, _| {
+            s[u].wheels[w].tyre.as_ref().map_or(f64::NAN, f)
+        })
+    }
+
+    /// A train-wide value per power channel of the first `count`, named
+    /// `<quantity>.<channel>`.
     fn channels(
         &mut self,
         quantity: &str,
         unit: &'static str,
+        count: usize,
         f: fn(&Totals, usize) -> f64,
     ) -> Vec<Col> {
-        (0..Powers::NAMES.len())
+        (0..count)
             .map(|k| {
                 let name = format!("{quantity}.{}", Powers::NAMES[k]);
                 self.push(name, unit, move |_, t| f(t, k))
@@ -207,6 +239,10 @@ impl Columns {
         // (behind the tractor) lateral offset from the tractor's path.
         let ground = (!scenario.world.ground.is_flat())
             .then(|| std::sync::Arc::new(scenario.world.ground.clone()));
+        // In slip contact: each tyre's slips and forces, each unit's crab angle, the
+        // tractor's wheel slip and tractive efficiency, the trailers' lateral offsets and
+        // the slip power (absent from a rolling run, whose files stay as they were).
+        let slipping = scenario.units.iter().any(|u| u.model.chassis().slips());
         for (u, entry) in scenario.units.iter().enumerate() {
             let n = &entry.name;
             let position = b.vector(n, ["x", "y", "z"], "m", u, |s| &s.position);
@@ -217,22 +253,29 @@ impl Columns {
             let body = ["vx_body", "vy_body", "vz_body"];
             b.vector(n, body, "m/s", u, |s| &s.velocity_body);
             b.vector(n, ["wx", "wy", "wz"], "rad/s", u, |s| &s.omega_body);
-            let wheels = entry
-                .model
-                .chassis()
-                .wheels
+            let wheels: Vec<(WheelCols, Option<(Col, Col)>)> = (entry.model.chassis().wheels)
                 .iter()
                 .enumerate()
                 .map(|(w, wheel)| {
                     let at = format!("{n}.wheel{}", wheel.name);
-                    WheelCols {
+                    let cols = WheelCols {
                         name: wheel.name.clone(),
                         omega: b.wheel(format!("{at}.omega"), "rad/s", u, w, |w| w.speed),
                         rpm: b.wheel(format!("{at}.rpm"), "rpm", u, w, |w| rpm(w.speed)),
                         load: b.wheel(format!("{at}.load"), "N", u, w, |w| w.load),
-                    }
+                    };
+                    let slips = wheel.tyre.is_some().then(|| {
+                        let kappa = b.tyre(format!("{at}.kappa"), "-", (u, w), |t| t.kappa);
+                        let alpha = b.tyre(format!("{at}.alpha"), "rad", (u, w), |t| t.alpha);
+                        b.tyre(format!("{at}.fx"), "N", (u, w), |t| t.fx);
+                        b.tyre(format!("{at}.fy"), "N", (u, w), |t| t.fy);
+                        (alpha, kappa)
+                    });
+                    (cols, slips)
                 })
                 .collect();
+            let slips: Option<Vec<(Col, Col)>> = wheels.iter().map(|(_, s)| *s).collect();
+            let wheels: Vec<WheelCols> = wheels.into_iter().map(|(c, _)| c).collect();
             let sides: Vec<f64> = (entry.model.chassis().wheels.iter())
                 .map(|w| {
                     if w.centre.y.abs() > 1e-9 {
@@ -252,12 +295,29 @@ impl Columns {
                 b.push(format!("{n}.ltr"), "-", move |s, _| {
                     load_transfer(&s[u].wheels, &sides)
                 });
-                if u > 0 {
-                    b.push(format!("{n}.lateral_offset"), "m", move |_, t| {
-                        t.lateral_offset[u - 1]
-                    });
-                }
             }
+            let lateral_offset = (u > 0 && (ground.is_some() || slipping)).then(|| {
+                b.push(format!("{n}.lateral_offset"), "m", move |_, t| {
+                    t.lateral_offset[u - 1]
+                })
+            });
+            let slip = slips.map(|slips| SlipCols {
+                crab: b.unit(format!("{n}.crab"), "rad", u, |s| {
+                    s.crab.unwrap_or(f64::NAN)
+                }),
+                alpha: slips.iter().map(|s| s.0).collect(),
+                kappa: slips.iter().map(|s| s.1).collect(),
+                traction: entry.model.drive().is_some().then(|| {
+                    [
+                        b.unit(format!("{n}.wheel_slip"), "-", u, |s| {
+                            s.traction.map_or(f64::NAN, |t| t.slip)
+                        }),
+                        b.unit(format!("{n}.tractive_efficiency"), "-", u, |s| {
+                            s.traction.map_or(f64::NAN, |t| t.efficiency)
+                        }),
+                    ]
+                }),
+            });
             let hitch = (!entry.model.is_leader()).then(|| {
                 let at = format!("{n}.hitch");
                 b.vector(&at, ["fx", "fy", "fz"], "N", u, |s| {
@@ -271,6 +331,8 @@ impl Columns {
                 wheels,
                 hitch,
                 sides,
+                lateral_offset,
+                slip,
             });
         }
         let drive_force = b.unit("drive_force".into(), "N", 0, |s| s.drive_force);
@@ -278,8 +340,9 @@ impl Columns {
         let kinetic = b.total("energy.kinetic", "J", |t| t.kinetic);
         let potential = b.total("energy.potential", "J", |t| t.potential);
         let spring = b.total("energy.spring", "J", |t| t.spring);
-        let power = b.channels("power", "W", |t, k| t.power[k]);
-        let work = b.channels("work", "J", |t, k| t.work[k]);
+        let channels = Powers::COUNT - usize::from(!slipping);
+        let power = b.channels("power", "W", channels, |t, k| t.power[k]);
+        let work = b.channels("work", "J", channels, |t, k| t.work[k]);
         let energy = EnergyCols {
             total,
             kinetic,

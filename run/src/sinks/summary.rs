@@ -49,6 +49,10 @@ pub struct SummaryState {
     /// Per trailer: the lateral offset of largest magnitude, and its time.
     #[serde(with = "dynamics::exact")]
     offset: Vec<Option<(f64, f64)>>,
+    /// Per unit in slip contact: the crab angle and the slip angle of largest magnitude
+    /// with their times, the latter's wheel, and the steady part's sums of the crab
+    /// angle, the wheel slip and the tractive efficiency (with their count of rows).
+    slip: Vec<Option<SlipState>>,
     /// The steady part: per unit vx, vy, vz, then each wheel's speed [rpm].
     steady: Steady,
 }
@@ -67,7 +71,33 @@ impl SummaryState {
             first_lift_off_wheel: vec![None; wheels.len()],
             ltr: vec![None; wheels.len()],
             offset: vec![None; wheels.len().saturating_sub(1)],
+            slip: vec![None; wheels.len()],
             steady: Steady::new(series),
+        }
+    }
+}
+
+/// What the summary gathers of a unit in slip contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SlipState {
+    #[serde(with = "dynamics::exact")]
+    crab: Option<(f64, f64)>,
+    #[serde(with = "dynamics::exact")]
+    slip_angle: Option<(f64, f64)>,
+    slip_angle_wheel: Option<usize>,
+    #[serde(with = "dynamics::exact")]
+    steady_sums: Vec<f64>,
+    steady_rows: usize,
+}
+
+impl SlipState {
+    fn empty() -> Self {
+        SlipState {
+            crab: None,
+            slip_angle: None,
+            slip_angle_wheel: None,
+            steady_sums: vec![0.0; 3],
+            steady_rows: 0,
         }
     }
 }
@@ -109,6 +139,33 @@ pub struct UnitSummary {
     /// magnitude [m], positive to the left, and when.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lateral_offset_extreme: Option<Extreme>,
+    /// In slip contact: its crab and slip angles, and a driving unit's traction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip: Option<SlipSummary>,
+}
+
+/// A unit in slip contact (docs/model.md §12).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SlipSummary {
+    /// The crab angle (heading less the CM velocity's direction) of largest magnitude
+    /// [rad], and when; and its mean over the steady part.
+    pub crab_extreme: Option<Extreme>,
+    pub crab_steady_mean: Option<f64>,
+    /// The slip angle of largest magnitude over the unit's wheels [rad], when, and the
+    /// wheel's label.
+    pub slip_angle_extreme: Option<Extreme>,
+    pub slip_angle_wheel: Option<String>,
+    /// A driving unit: how its driven wheels pull.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traction: Option<TractionSummary>,
+}
+
+/// A driving unit's wheel slip (D497's travel reduction, mean over the driven wheels) and
+/// tractive efficiency, means over the steady part [-] (`None` without steady rows).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TractionSummary {
+    pub wheel_slip_steady_mean: Option<f64>,
+    pub tractive_efficiency_steady_mean: Option<f64>,
 }
 
 /// The first lift-off of a unit's wheel.
@@ -211,11 +268,17 @@ impl Summary {
             state.first_lift_off_wheel.len(),
             state.ltr.len(),
             state.offset.len() + 1,
+            state.slip.len(),
         ];
         anyhow::ensure!(
             shapes.iter().all(|&n| n == units)
                 && (state.first_lift_off_wheel.iter().zip(&wheels))
-                    .all(|(w, &n)| w.is_none_or(|w| w < n)),
+                    .all(|(w, &n)| w.is_none_or(|w| w < n))
+                && (state.slip.iter().zip(&wheels)).all(|(s, &n)| {
+                    s.as_ref().is_none_or(|s| {
+                        s.steady_sums.len() == 3 && s.slip_angle_wheel.is_none_or(|w| w < n)
+                    })
+                }),
             "the summary state's extremes are not of a train of {units} units"
         );
         self.state = state;
@@ -282,6 +345,22 @@ impl Summary {
             ),
             ltr_extreme: as_extreme(st.ltr[i]),
             lateral_offset_extreme: i.checked_sub(1).and_then(|k| as_extreme(st.offset[k])),
+            slip: st.slip[i].as_ref().map(|sl| {
+                let mean = |k: usize| {
+                    (sl.steady_rows > 0).then(|| sl.steady_sums[k] / sl.steady_rows as f64)
+                };
+                let drives = u.slip.as_ref().is_some_and(|c| c.traction.is_some());
+                SlipSummary {
+                    crab_extreme: as_extreme(sl.crab),
+                    crab_steady_mean: mean(0),
+                    slip_angle_extreme: as_extreme(sl.slip_angle),
+                    slip_angle_wheel: sl.slip_angle_wheel.map(|w| u.wheels[w].name.clone()),
+                    traction: drives.then(|| TractionSummary {
+                        wheel_slip_steady_mean: mean(1),
+                        tractive_efficiency_steady_mean: mean(2),
+                    }),
+                }
+            }),
         }
     }
 
@@ -336,6 +415,29 @@ impl Sink for Summary {
         }
         for (slot, &d) in st.offset.iter_mut().zip(&row.totals.lateral_offset) {
             extreme(slot, d, t);
+        }
+        for (u, slot) in c.units.iter().zip(&mut st.slip) {
+            let Some(cols) = &u.slip else { continue };
+            let sl = slot.get_or_insert_with(SlipState::empty);
+            extreme(&mut sl.crab, row[cols.crab], t);
+            for (w, &a) in cols.alpha.iter().enumerate() {
+                let before = sl.slip_angle;
+                extreme(&mut sl.slip_angle, row[a], t);
+                if sl.slip_angle != before {
+                    sl.slip_angle_wheel = Some(w);
+                }
+            }
+            if t >= self.steady_from {
+                let [slip, efficiency] = cols.traction.map_or([0.0; 2], |[s, e]| [row[s], row[e]]);
+                for (sum, v) in sl
+                    .steady_sums
+                    .iter_mut()
+                    .zip([row[cols.crab], slip, efficiency])
+                {
+                    *sum += v;
+                }
+                sl.steady_rows += 1;
+            }
         }
         if t >= self.steady_from {
             let cols = c.units.iter().flat_map(|u| {

@@ -140,6 +140,8 @@ mod tests {
             spring: 0.0,
             powers: Default::default(),
             work: Default::default(),
+            crab: None,
+            traction: None,
         }
     }
 
