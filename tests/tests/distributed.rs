@@ -46,9 +46,13 @@ mod namespaces;
 /// The ground over the wire.
 #[path = "ground/modes.rs"]
 mod ground_modes;
+
 /// The macro-step coupling over the wire.
 #[path = "coupling/macro_step.rs"]
 mod macro_step;
+/// Tyres that slip over the wire.
+#[path = "ground/slip.rs"]
+mod slip_modes;
 
 /// Both couplings across network namespaces joined by a delayed link.
 #[path = "coupling/delayed.rs"]

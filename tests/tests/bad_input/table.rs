@@ -187,6 +187,19 @@ fn cases() -> Vec<Case> {
         edit("an unknown ground kind", "[run]", "[ground]\nkind = \"moon\"\n\n[run]", "ground.kind", "kind = \"moon\"", "unknown variant"),
         edit("a grid file that is not there", "[run]", "[ground]\nkind = \"grid\"\nfile = \"nowhere.asc\"\n\n[run]", "ground.file", "file = \"nowhere.asc\"", "nowhere.asc"),
         edit("an ISO class beyond H", "[run]", "[ground]\nkind = \"rough\"\nclass = \"Z\"\n\n[run]", "ground.class", "class = \"Z\"", "A to H"),
+        // Tyres that slip (issue #22): a law's parameter out of its range, a key of another
+        // law, a unit the train lacks, soil out of D497's range or under rolling tyres.
+        edit("a friction coefficient of zero", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.0\n\n[run]", "tyres.mu", "mu = 0.0", "> 0"),
+        edit("a negative cornering stiffness", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = -1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\n\n[run]", "tyres.cornering_stiffness", "cornering_stiffness = -1e5", "> 0"),
+        edit("a negative relaxation length", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = -0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\n\n[run]", "tyres.relaxation_length", "relaxation_length = -0.5", "≥ 0"),
+        edit("a Magic Formula C beyond 2", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"magic\"\nrelaxation_length = 0.5\nx = { b = 10.0, c = 2.5, mu = 0.8 }\ny = { b = 8.0, c = 1.3, mu = 0.7 }\n\n[run]", "tyres.x.c", "x = { b = 10.0, c = 2.5", "between 1 and 2"),
+        edit("a linear key under the Magic Formula", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"magic\"\nrelaxation_length = 0.5\nmu = 0.8\n\n[run]", "tyres.mu", "mu = 0.8", "not a key of law = \"magic\""),
+        edit("a tyre law without its stiffness", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nmu = 0.8\n\n[run]", "tyres.longitudinal_stiffness", "[tyres]", "missing"),
+        edit("tyres for a unit the train lacks", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\n[tyres.unit.trolley]\nmu = 0.5\n\n[run]", "tyres.unit.trolley", "[tyres.unit.trolley]", "no unit of the train"),
+        edit("an unknown tyres key", "[run]", "[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\ncolour = 1\n\n[run]", "tyres.colour", "colour = 1", "unknown field"),
+        edit("a cone index beyond D497", "[run]", "[ground]\ncone_index = 9e9\n\n[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\n\n[run]", "ground.cone_index", "cone_index = 9e9", "ASABE D497"),
+        edit("soil under rolling tyres", "[run]", "[ground]\ncone_index = 600e3\n\n[run]", "ground.cone_index", "cone_index = 600e3", "contact = \"slip\""),
+        edit("a driven tyre on soil without its size", "[run]", "[ground]\ncone_index = 600e3\n\n[tyres]\ncontact = \"slip\"\nlaw = \"linear\"\nrelaxation_length = 0.5\ncornering_stiffness = 1e5\nlongitudinal_stiffness = 2e5\nmu = 0.8\n\n[run]", "tyres.size", "[tyres]", "needs its tyre's size"),
         Case { key: Some("start.x"), at: Some("x = -500.0"), ..whole("a start off the grid", Input::Text(off_the_grid), 2, "off the ground") },
         // Names are identifiers (issue #26 item 9): a run folder or a node log outside its folder, a CSV header split.
         edit("a name that climbs out of runs/", "name = \"straight\"", "name = \"../../x\"", "name", "name = \"../../x\"", "only letters, digits"),

@@ -97,8 +97,8 @@ enum Fault {
 #[test]
 fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
     let dir = scratch("checkpoints");
-    // RK4 (every output evaluation's rate is carried over) and the adaptive method
-    // (FSAL rate, controller's next step, output position).
+    // RK4 (every output evaluation's rate is carried over), the adaptive method (FSAL
+    // rate, controller's next step, output position), and a run on tyres that slip.
     let cases = [
         (
             shortened("harmonic-steer", 12.0, &dir),
@@ -109,6 +109,13 @@ fn a_run_stopped_by_a_fault_resumes_to_the_same_files() {
             root().join("tests/golden/harmonic-dopri5.toml"),
             7,
             Fault::MaxSteps(41),
+        ),
+        // Tyres that slip (spins, relaxed slips, the slip work, the summary's slip part),
+        // stopped in the middle of the U-turn.
+        (
+            shortened("headland-turn", 8.0, &dir),
+            150,
+            Fault::EngineAt(1111),
         ),
     ];
     for (i, (original, every, fault)) in cases.into_iter().enumerate() {
