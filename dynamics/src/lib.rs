@@ -13,6 +13,7 @@
 //!   of the passes between neighbours ([`Exchange`]) and the whole train ([`Train`]).
 //! - `ground/`: the ground surface (flat, plane, grid, rough) and the wheel contact.
 //! - `solve/`: RK4 and Dormand–Prince 5(4), the schedule, the initial state.
+//! - `linear/`: the train linearised about a state, its Jacobian exact by dual numbers.
 //! - [`presets`]: the default machines and the reference trains built from them.
 //! - [`exact`]: serde forms that restore `f64` state bit for bit (checkpoints).
 //!
@@ -25,6 +26,7 @@ pub mod exact;
 mod forces;
 mod ground;
 mod krylov;
+mod linear;
 pub mod presets;
 mod sample;
 mod scalar;
@@ -68,6 +70,8 @@ pub use solve::{
     Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 pub use solve::{walk, Walker};
+// The train linearised: exact Jacobians, modes.
+pub use linear::Tangent;
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{TractionSample, TyreSample, UnitSample, WheelSample};

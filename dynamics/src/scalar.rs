@@ -8,7 +8,8 @@
 //! the same bits, without the generic path's products by one (`1 · m_ij · v_j + 1 · y_i`,
 //! exact but not free: on dual numbers they were the largest cost of an evaluation).
 
-use nalgebra::{Matrix3, RealField, SMatrix, Vector3};
+use nalgebra::{Matrix3, RealField, SMatrix, SVector, Vector3};
+use num_dual::{Derivative, Dual64, DualSVec64, HyperDualSVec64};
 
 /// A real field usable by value: `f64` or a dual number.
 pub trait Scalar: RealField + Copy {
@@ -27,6 +28,94 @@ pub trait Scalar: RealField + Copy {
 }
 
 impl<T: RealField + Copy> Scalar for T {}
+
+/// The scalar a unit's evaluation runs in, with the dual number of its partial velocities:
+/// `f64` for values (partial velocities in [`DualSVec64`]), [`Dual64`] for one directional
+/// derivative of the whole evaluation (the partial velocities then in a hyper-dual number,
+/// whose second dual part is their derivative along that direction: docs/model.md §13).
+pub trait Outer: Scalar {
+    /// A dual number of N partial-velocity directions over this scalar.
+    type Dirs<const N: usize>: Scalar;
+
+    /// `re` with the directions `dirs` (index, slope) seeded, the others zero.
+    fn seed<const N: usize>(re: Self, dirs: &[(usize, Self)]) -> Self::Dirs<N>;
+
+    /// `re` along no direction (a value the partial velocities do not vary).
+    fn held<const N: usize>(re: Self) -> Self::Dirs<N>;
+
+    /// The value part of `x`.
+    fn value<const N: usize>(x: &Self::Dirs<N>) -> Self;
+
+    /// The partial derivatives of `x` along the N directions.
+    fn slopes<const N: usize>(x: &Self::Dirs<N>) -> SVector<Self, N>;
+}
+
+impl Outer for f64 {
+    type Dirs<const N: usize> = DualSVec64<N>;
+
+    #[inline]
+    fn seed<const N: usize>(re: f64, dirs: &[(usize, f64)]) -> DualSVec64<N> {
+        let mut e = SVector::<f64, N>::zeros();
+        for &(k, v) in dirs {
+            e[k] = v;
+        }
+        DualSVec64::new(re, Derivative::some(e))
+    }
+
+    #[inline]
+    fn held<const N: usize>(re: f64) -> DualSVec64<N> {
+        <DualSVec64<N> as Scalar>::c(re)
+    }
+
+    #[inline]
+    fn value<const N: usize>(x: &DualSVec64<N>) -> f64 {
+        x.re
+    }
+
+    #[inline]
+    fn slopes<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
+        x.eps.0.unwrap_or_else(SVector::zeros)
+    }
+}
+
+impl Outer for Dual64 {
+    type Dirs<const N: usize> = HyperDualSVec64<N, 1>;
+
+    fn seed<const N: usize>(re: Dual64, dirs: &[(usize, Dual64)]) -> HyperDualSVec64<N, 1> {
+        let mut e1 = SVector::<f64, N>::zeros();
+        let mut e12 = SMatrix::<f64, N, 1>::zeros();
+        for &(k, v) in dirs {
+            e1[k] = v.re;
+            e12[k] = v.eps;
+        }
+        HyperDualSVec64::new(
+            re.re,
+            Derivative::some(e1),
+            Derivative::some(SMatrix::<f64, 1, 1>::new(re.eps)),
+            Derivative::some(e12),
+        )
+    }
+
+    fn held<const N: usize>(re: Dual64) -> HyperDualSVec64<N, 1> {
+        HyperDualSVec64::new(
+            re.re,
+            Derivative::none(),
+            Derivative::some(SMatrix::<f64, 1, 1>::new(re.eps)),
+            Derivative::none(),
+        )
+    }
+
+    fn value<const N: usize>(x: &HyperDualSVec64<N, 1>) -> Dual64 {
+        let eps2: SMatrix<f64, 1, 1> = x.eps2.0.unwrap_or_else(SMatrix::zeros);
+        Dual64::new(x.re, eps2[0])
+    }
+
+    fn slopes<const N: usize>(x: &HyperDualSVec64<N, 1>) -> SVector<Dual64, N> {
+        let e1: SVector<f64, N> = x.eps1.0.unwrap_or_else(SVector::zeros);
+        let e12: SMatrix<f64, N, 1> = x.eps1eps2.0.unwrap_or_else(SMatrix::zeros);
+        SVector::from_fn(|k, _| Dual64::new(e1[k], e12[k]))
+    }
+}
 
 /// m v, always inlined (see [`cross`]). nalgebra sums column by column: y_i = m_i0 v_0, then y_i = m_ij v_j + y_i.
 #[inline(always)]
@@ -74,15 +163,15 @@ pub fn scale<T: Scalar>(v: &Vector3<T>, s: T) -> Vector3<T> {
     Vector3::new(v.x * s, v.y * s, v.z * s)
 }
 
-/// a b for f64 matrices of any fixed size, as nalgebra's `a * b` (column j of the result
+/// a b for matrices of any fixed size, as nalgebra's `a * b` (column j of the result
 /// is y = a₀ b_0j, then y = a_k b_kj + y, k in order): the same bits, unrolled by the
 /// compiler for the sizes of a unit's evaluation.
 #[inline]
-pub fn gemm<const R: usize, const K: usize, const C: usize>(
-    a: &SMatrix<f64, R, K>,
-    b: &SMatrix<f64, K, C>,
-) -> SMatrix<f64, R, C> {
-    let mut y = SMatrix::<f64, R, C>::zeros();
+pub fn gemm<T: Scalar, const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<T, R, K>,
+    b: &SMatrix<T, K, C>,
+) -> SMatrix<T, R, C> {
+    let mut y = SMatrix::<T, R, C>::zeros();
     for j in 0..C {
         for i in 0..R {
             let mut s = a[(i, 0)] * b[(0, j)];
@@ -97,11 +186,11 @@ pub fn gemm<const R: usize, const K: usize, const C: usize>(
 
 /// aᵀ b, as nalgebra's `a.transpose() * b` (the transposed copy, then [`gemm`]).
 #[inline]
-pub fn gemm_tn<const R: usize, const K: usize, const C: usize>(
-    a: &SMatrix<f64, K, R>,
-    b: &SMatrix<f64, K, C>,
-) -> SMatrix<f64, R, C> {
-    let mut y = SMatrix::<f64, R, C>::zeros();
+pub fn gemm_tn<T: Scalar, const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<T, K, R>,
+    b: &SMatrix<T, K, C>,
+) -> SMatrix<T, R, C> {
+    let mut y = SMatrix::<T, R, C>::zeros();
     for j in 0..C {
         for i in 0..R {
             let mut s = a[(0, i)] * b[(0, j)];

@@ -20,6 +20,10 @@
 //! it moves the wheel's angular velocity alone, by Ω_i a_i, whose momentum is I_w Ω_i a_i.
 //! Its row, I_w Ω̇_i + b_i · ẇ + ρ_i = 0 with b_i = Pᵀ a_i and ρ_i = a_i · (Π̇_b − Φ), is
 //! eliminated first: the others lose b_i b_iᵀ / I_w and b_i ρ_i / I_w (docs/model.md §12).
+//!
+//! The passes are generic over the [`Outer`] scalar: `Link<f64>` runs, `Link<Dual64>`
+//! carries one directional derivative of the whole evaluation, the train's Jacobian
+//! column by column, exactly (docs/model.md §13).
 
 use crate::error::DynamicsError;
 use crate::forces::{self, Applied, Context, ForceSwitches};
@@ -27,7 +31,7 @@ use crate::forces::{PowerChannel, Powers};
 use crate::ground::{self, Contact, World};
 use crate::krylov;
 use crate::sample::{TractionSample, TyreSample, UnitSample, WheelSample};
-use crate::scalar::{gemm, gemm_tn};
+use crate::scalar::{gemm, gemm_tn, Outer, Scalar};
 use crate::solve::Layout;
 use crate::tyre::{travel_reduction, SPIN_OUT};
 use crate::unit::{
@@ -35,22 +39,21 @@ use crate::unit::{
     MAX_COORDS,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use num_dual::{Derivative, DualSVec64};
 
-type Dual<const N: usize> = DualSVec64<N>;
-type Dirs<const N: usize> = SVector<f64, N>;
-type Jac<const N: usize> = SMatrix<f64, 3, N>;
-type Square<const N: usize> = SMatrix<f64, N, N>;
+type Dirs<T, const N: usize> = SVector<T, N>;
+type Jac<T, const N: usize> = SMatrix<T, 3, N>;
+type Square<T, const N: usize> = SMatrix<T, N, N>;
 
 /// Dual directions of a rolling unit (a trailer's 2 + 3 + 1): its evaluation is as fast
 /// as before slip contact, which needs up to [`DIRECTIONS`].
 const ROLLING_DIRECTIONS: usize = 6;
 
-/// A unit with its force laws and the working storage of one evaluation.
+/// A unit with its force laws and the working storage of one evaluation, in the scalar
+/// `T` (`f64` to run, a dual number to differentiate).
 #[derive(Clone, Debug)]
-pub struct Link {
+pub struct Link<T: Outer = f64> {
     parts: Parts,
-    ev: Ev,
+    ev: Ev<T>,
 }
 
 /// The unit and what it runs in: what an evaluation reads beside its own storage.
@@ -65,9 +68,9 @@ struct Parts {
 /// The evaluation's storage, its dual numbers as wide as the unit needs: a rolling unit
 /// takes [`ROLLING_DIRECTIONS`], one in slip contact [`DIRECTIONS`].
 #[derive(Clone, Debug)]
-enum Ev {
-    Rolling(Box<Evaluation<ROLLING_DIRECTIONS>>),
-    Slipping(Box<Evaluation<DIRECTIONS>>),
+enum Ev<T: Outer> {
+    Rolling(Box<Evaluation<T, ROLLING_DIRECTIONS>>),
+    Slipping(Box<Evaluation<T, DIRECTIONS>>),
 }
 
 /// Calls `$e` with `$ev` the evaluation, whichever its width.
@@ -82,36 +85,36 @@ macro_rules! each {
 
 /// Everything computed at one state, kept between the passes (N dual directions).
 #[derive(Clone, Debug)]
-struct Evaluation<const N: usize> {
-    t: f64,
-    motion: Option<Motion<f64>>,
+struct Evaluation<T: Outer, const N: usize> {
+    t: T,
+    motion: Option<Motion<T>>,
     /// Direction values at this state: (u | v_D | 0).
-    w: Dirs<N>,
+    w: Dirs<T, N>,
     /// Per channel: velocity, momentum, u-free velocity.
-    v: Vec<Vector3<f64>>,
-    p: Vec<Vector3<f64>>,
-    v_free: Vec<Vector3<f64>>,
+    v: Vec<Vector3<T>>,
+    p: Vec<Vector3<T>>,
+    v_free: Vec<Vector3<T>>,
     /// Per channel: ∂V/∂w and ∂Π/∂w (the last column of ∂Π/∂w is the velocity-product term).
-    jv: Vec<Jac<N>>,
-    jp: Vec<Jac<N>>,
+    jv: Vec<Jac<T, N>>,
+    jp: Vec<Jac<T, N>>,
     /// Rear hitch: a_E = E w with w = (u̇ | a_D | 1).
-    e: Jac<N>,
-    qdot: Vec<f64>,
+    e: Jac<T, N>,
+    qdot: Vec<T>,
     /// Applied forces Φ per channel, tyre loads, drive and powers.
-    applied: Applied,
+    applied: Applied<T>,
     /// Each wheel's contact with the ground (empty on flat ground).
     contacts: Vec<Contact>,
     /// After the backward pass: u̇ = x_f − x_c a_D (padded to N) and the front load.
-    x_f: Dirs<N>,
-    x_c: SMatrix<f64, N, 3>,
-    front_load: Option<HitchLoad>,
+    x_f: Dirs<T, N>,
+    x_c: SMatrix<T, N, 3>,
+    front_load: Option<HitchLoad<T>>,
     /// The rear subtrain's load folded in by the backward pass.
-    rear_load: Option<HitchLoad>,
+    rear_load: Option<HitchLoad<T>>,
     /// In slip contact, each wheel's spin row: b_i over the directions, and ρ_i.
-    spin_rows: Vec<(Dirs<N>, f64)>,
+    spin_rows: Vec<(Dirs<T, N>, T)>,
     /// After the solve.
-    udot: Dirs<N>,
-    hitch_force: Option<Vector3<f64>>,
+    udot: Dirs<T, N>,
+    hitch_force: Option<Vector3<T>>,
 }
 
 impl Link {
@@ -122,6 +125,23 @@ impl Link {
 
     /// A unit in `world`: on its ground, under its gravity.
     pub fn in_world(unit: UnitModel, forces: ForceSwitches, world: World) -> Self {
+        Self::of(unit, forces, world)
+    }
+
+    /// Each tyre in slip contact at the last evaluation (empty when the unit rolls).
+    pub(crate) fn tyres(&self) -> &[crate::forces::TyreContact] {
+        each!(&self.ev, ev => &ev.applied.tyres)
+    }
+
+    /// Observables at the last evaluated state `y` (after [`Link::solve`]).
+    pub fn observe(&self, y: &[f64]) -> UnitSample {
+        each!(&self.ev, ev => ev.observe(&self.parts, y))
+    }
+}
+
+impl<T: Outer> Link<T> {
+    /// A unit in `world`, evaluated in the scalar `T`.
+    pub(crate) fn of(unit: UnitModel, forces: ForceSwitches, world: World) -> Self {
         let layout = Layout::of(&unit);
         let ev = if layout.slip {
             Ev::Slipping(Box::new(Evaluation::new(&unit, &layout, &world)))
@@ -146,7 +166,7 @@ impl Link {
 
     /// Moves the unit into `world` (before its first evaluation).
     pub(crate) fn set_world(&mut self, world: World) {
-        *self = Self::in_world(self.parts.unit.clone(), self.parts.forces, world);
+        *self = Self::of(self.parts.unit.clone(), self.parts.forces, world);
     }
 
     pub fn unit(&self) -> &UnitModel {
@@ -166,19 +186,14 @@ impl Link {
         &self.parts.layout
     }
 
-    /// Each tyre in slip contact at the last evaluation (empty when the unit rolls).
-    pub(crate) fn tyres(&self) -> &[crate::forces::TyreContact] {
-        each!(&self.ev, ev => &ev.applied.tyres)
-    }
-
     /// Pass 1 at time `t` and unit state `y`: kinematics, partial velocities, applied
     /// forces. Returns the motion of the rear hitch for the unit behind.
     pub fn forward(
         &mut self,
         t: f64,
-        y: &[f64],
-        front: Option<&HitchMotion>,
-    ) -> Result<Option<HitchMotion>, DynamicsError> {
+        y: &[T],
+        front: Option<&HitchMotion<T>>,
+    ) -> Result<Option<HitchMotion<T>>, DynamicsError> {
         each!(&mut self.ev, ev => ev.forward(&self.parts, t, y, front))
     }
 
@@ -187,20 +202,15 @@ impl Link {
     /// tractor): F0_D = ĥ − Ĉᵀ M̂⁻¹ f̂, K_D = D̂ − Ĉᵀ M̂⁻¹ Ĉ.
     pub fn backward(
         &mut self,
-        rear: Option<&HitchLoad>,
-    ) -> Result<Option<HitchLoad>, DynamicsError> {
+        rear: Option<&HitchLoad<T>>,
+    ) -> Result<Option<HitchLoad<T>>, DynamicsError> {
         each!(&mut self.ev, ev => ev.backward(&self.parts, rear))
     }
 
     /// Pass 3: with the front hitch acceleration (none for the tractor) solve u̇, write
     /// the unit's state rates into `dy`, and return the rear hitch acceleration.
-    pub fn solve(&mut self, a_front: Option<&Vector3<f64>>, dy: &mut [f64]) -> Vector3<f64> {
+    pub fn solve(&mut self, a_front: Option<&Vector3<T>>, dy: &mut [T]) -> Vector3<T> {
         each!(&mut self.ev, ev => ev.solve(&self.parts, a_front, dy))
-    }
-
-    /// Observables at the last evaluated state `y` (after [`Link::solve`]).
-    pub fn observe(&self, y: &[f64]) -> UnitSample {
-        each!(&self.ev, ev => ev.observe(&self.parts, y))
     }
 }
 
@@ -212,31 +222,31 @@ impl Parts {
     }
 }
 
-impl<const N: usize> Evaluation<N> {
+impl<T: Outer, const N: usize> Evaluation<T, N> {
     /// Storage for `unit`'s evaluations in `world`.
     fn new(unit: &UnitModel, layout: &Layout, world: &World) -> Self {
         let nch = layout.channels;
         let nw = unit.chassis().wheels.len();
         let z = Vector3::zeros();
         Evaluation {
-            t: 0.0,
+            t: T::zero(),
             motion: None,
-            w: Dirs::<N>::zeros(),
+            w: Dirs::zeros(),
             v: vec![z; nch],
             p: vec![z; nch],
             v_free: vec![z; nch],
-            jv: vec![Jac::<N>::zeros(); nch],
-            jp: vec![Jac::<N>::zeros(); nch],
-            e: Jac::<N>::zeros(),
-            qdot: vec![0.0; unit.coords()],
+            jv: vec![Jac::zeros(); nch],
+            jp: vec![Jac::zeros(); nch],
+            e: Jac::zeros(),
+            qdot: vec![T::zero(); unit.coords()],
             applied: Applied::new(nch, nw, layout.slip),
             contacts: Vec::with_capacity(if world.ground.is_flat() { 0 } else { nw }),
-            x_f: Dirs::<N>::zeros(),
+            x_f: Dirs::zeros(),
             x_c: SMatrix::zeros(),
             front_load: None,
             rear_load: None,
-            spin_rows: vec![(Dirs::<N>::zeros(), 0.0); if layout.slip { nw } else { 0 }],
-            udot: Dirs::<N>::zeros(),
+            spin_rows: vec![(Dirs::zeros(), T::zero()); if layout.slip { nw } else { 0 }],
+            udot: Dirs::zeros(),
             hitch_force: None,
         }
     }
@@ -246,9 +256,9 @@ impl<const N: usize> Evaluation<N> {
         &mut self,
         p: &Parts,
         t: f64,
-        y: &[f64],
-        front: Option<&HitchMotion>,
-    ) -> Result<Option<HitchMotion>, DynamicsError> {
+        y: &[T],
+        front: Option<&HitchMotion<T>>,
+    ) -> Result<Option<HitchMotion<T>>, DynamicsError> {
         let l = &p.layout;
         let (q, u) = (&y[l.q()], &y[l.u()]);
         let spins = l.slip.then(|| &y[l.rates()]);
@@ -257,17 +267,17 @@ impl<const N: usize> Evaluation<N> {
                 "a tractor takes no front hitch and a trailer needs one".into(),
             ));
         }
-        if !y.iter().all(|x| x.is_finite()) {
+        if !y.iter().all(|x| x.re().is_finite()) {
             return Err(DynamicsError::NonFinite { t });
         }
-        let angles = p.unit.angles(q);
+        let angles = p.unit.angles(q).map(|x| x.re());
         if !krylov::is_regular(&angles) {
             return Err(DynamicsError::Singular { t, alpha: angles.x });
         }
         let (d_front, d_b) = p.directions();
         let ev = &mut *self;
-        ev.t = t;
-        ev.w = Dirs::<N>::zeros();
+        ev.t = T::c(t);
+        ev.w = Dirs::zeros();
         for (k, &x) in u.iter().enumerate() {
             ev.w[k] = x;
         }
@@ -278,7 +288,7 @@ impl<const N: usize> Evaluation<N> {
         }
         let ground = &p.world.ground;
         let input = |ground, contacts| MotionInput {
-            t,
+            t: T::c(t),
             q,
             u,
             front: front.copied(),
@@ -302,11 +312,12 @@ impl<const N: usize> Evaluation<N> {
         }
         // The rolling rate v / d and the drive's lever need every wheel centre above ground.
         let mut wheels = p.unit.chassis().wheels.iter().zip(&motion.wheels);
-        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.clearance)) {
+        if let Some((w, wm)) = wheels.find(|(_, wm)| !Wheel::centre_above_ground(wm.clearance.re()))
+        {
             return Err(DynamicsError::Grounded {
                 t,
                 wheel: w.name.clone(),
-                height: wm.clearance,
+                height: wm.clearance.re(),
             });
         }
         ev.qdot.copy_from_slice(&motion.qdot);
@@ -315,51 +326,48 @@ impl<const N: usize> Evaluation<N> {
         // direction per independent speed, one per component of the front hitch
         // velocity, and one along (q̇, 1, v_D) with u and v_D held fixed, whose dual part
         // is the velocity-product term.
-        let seed = |re: f64, dirs: &[(usize, f64)]| {
-            let mut e = Dirs::<N>::zeros();
-            for &(k, v) in dirs {
-                e[k] = v;
-            }
-            Dual::<N>::new(re, Derivative::some(e))
-        };
-        let mut qd = [Dual::<N>::from_re(0.0); MAX_COORDS];
+        let seed = T::seed::<N>;
+        let one = T::one();
+        let mut qd = [seed(T::zero(), &[]); MAX_COORDS];
         for (k, (&x, &d)) in q.iter().zip(&motion.qdot).enumerate() {
             qd[k] = seed(x, &[(d_b, d)]);
         }
-        let mut ud = [Dual::<N>::from_re(0.0); N];
+        let mut ud = [seed(T::zero(), &[]); N];
         for (k, &x) in u.iter().enumerate() {
-            ud[k] = seed(x, &[(k, 1.0)]);
+            ud[k] = seed(x, &[(k, one)]);
         }
         let (qd, ud) = (&qd[..q.len()], &ud[..u.len()]);
+        // The spins: speeds without a direction of their own (see the module's comment).
+        let spins_d: Option<Vec<T::Dirs<N>>> =
+            spins.map(|s| s.iter().map(|&x| T::held(x)).collect());
         let front_d = front.map(|f| HitchMotion {
             position: Vector3::from_fn(|i, _| seed(f.position[i], &[(d_b, f.velocity[i])])),
-            velocity: Vector3::from_fn(|i, _| seed(f.velocity[i], &[(d_front + i, 1.0)])),
+            velocity: Vector3::from_fn(|i, _| seed(f.velocity[i], &[(d_front + i, one)])),
         });
         let m = p.unit.motion(&MotionInput {
-            t: seed(t, &[(d_b, 1.0)]),
+            t: seed(T::c(t), &[(d_b, one)]),
             q: qd,
             u: ud,
             front: front_d,
             ground,
             contacts: (!ground.is_flat()).then_some(&ev.contacts[..]),
-            spins,
+            spins: spins_d.as_deref(),
         });
-        let eps = |x: &Dual<N>| x.eps.0.unwrap_or_else(Dirs::zeros);
-        let rows = |v: &Vector3<Dual<N>>| {
-            Jac::<N>::from_rows(&[
-                eps(&v[0]).transpose(),
-                eps(&v[1]).transpose(),
-                eps(&v[2]).transpose(),
+        let rows = |v: &Vector3<T::Dirs<N>>| {
+            Jac::<T, N>::from_rows(&[
+                T::slopes(&v[0]).transpose(),
+                T::slopes(&v[1]).transpose(),
+                T::slopes(&v[2]).transpose(),
             ])
         };
         channels::for_each(&p.unit, &m, |c, v, p| {
-            ev.v[c] = v.map(|x| x.re);
-            ev.p[c] = p.map(|x| x.re);
+            ev.v[c] = v.map(|x| T::value(&x));
+            ev.p[c] = p.map(|x| T::value(&x));
             ev.jv[c] = rows(v);
             ev.jp[c] = rows(p);
         });
         let mut wv = ev.w;
-        wv[d_b] = 0.0;
+        wv[d_b] = T::zero();
         for c in 0..ev.v.len() {
             ev.v_free[c] = ev.v[c] - gemm(&ev.jv[c], &wv);
         }
@@ -370,18 +378,18 @@ impl<const N: usize> Evaluation<N> {
         ev.e = m
             .rear_hitch
             .as_ref()
-            .map_or(Jac::<N>::zeros(), |r| rows(&r.velocity));
+            .map_or(Jac::zeros(), |r| rows(&r.velocity));
 
         self.apply_forces(p, y, &motion);
         // A wheel in the air spins as the drive turns it: only one on the ground slips.
         let (tyres, loads) = (&self.applied.tyres, &self.applied.loads);
         if let Some((w, k)) = (tyres.iter().enumerate())
-            .find(|&(w, k)| k.slip.kappa.abs() > SPIN_OUT && loads[w].0 > 0.0)
+            .find(|&(w, k)| k.slip.kappa.re().abs() > SPIN_OUT && loads[w].0.re() > 0.0)
         {
             return Err(DynamicsError::SpinOut {
                 t,
                 wheel: p.unit.chassis().wheels[w].name.clone(),
-                kappa: k.slip.kappa,
+                kappa: k.slip.kappa.re(),
                 limit: SPIN_OUT,
             });
         }
@@ -391,7 +399,7 @@ impl<const N: usize> Evaluation<N> {
     }
 
     /// Applied forces Φ per channel, tyre loads, drive, and the powers (docs/model.md §4).
-    fn apply_forces(&mut self, p: &Parts, y: &[f64], m: &Motion<f64>) {
+    fn apply_forces(&mut self, p: &Parts, y: &[T], m: &Motion<T>) {
         let cx = Context {
             unit: &p.unit,
             motion: m,
@@ -409,15 +417,15 @@ impl<const N: usize> Evaluation<N> {
     fn backward(
         &mut self,
         p: &Parts,
-        rear: Option<&HitchLoad>,
-    ) -> Result<Option<HitchLoad>, DynamicsError> {
+        rear: Option<&HitchLoad<T>>,
+    ) -> Result<Option<HitchLoad<T>>, DynamicsError> {
         let (nu, d_b) = (p.layout.speeds, p.directions().1);
         let ev = &mut *self;
         ev.rear_load = rear.copied();
         // Kane's rows over all directions: G ẇ + r with G = Σ ∂Vᵀ ∂Π, r = Σ ∂Vᵀ (Π̇_b − Φ);
         // the u rows read M u̇ + C a_D + g = E_uᵀ F_E, the v_D rows give the front force.
-        let mut g = Square::<N>::zeros();
-        let mut r = Dirs::<N>::zeros();
+        let mut g = Square::<T, N>::zeros();
+        let mut r = Dirs::<T, N>::zeros();
         let n = d_b; // directions in use before the velocity-product one
         for c in 0..ev.v.len() {
             let (jv, jp) = (&ev.jv[c], &ev.jp[c]);
@@ -436,12 +444,12 @@ impl<const N: usize> Evaluation<N> {
             for (i, (wheel, wm)) in wheels.enumerate() {
                 let c = channels::wheel_spin(i);
                 let jp = &ev.jp[c];
-                let mut b = Dirs::<N>::zeros();
+                let mut b = Dirs::<T, N>::zeros();
                 for k in 0..n {
                     b[k] = wm.axle.dot(&jp.column(k));
                 }
                 let rho = wm.axle.dot(&(jp.column(d_b) - ev.applied.phi[c]));
-                let inertia = wheel.axial_inertia;
+                let inertia = T::c(wheel.axial_inertia);
                 for x in 0..n {
                     for z in 0..n {
                         g[(x, z)] -= b[x] * b[z] / inertia;
@@ -454,15 +462,15 @@ impl<const N: usize> Evaluation<N> {
         if let Some(load) = rear {
             // F_E = F0 − K (E_u u̇ + E_D a_D + e_b).
             g += gemm(&gemm_tn(&ev.e, &load.k), &ev.e);
-            let e_b: Vector3<f64> = ev.e.column(d_b).into_owned();
+            let e_b: Vector3<T> = ev.e.column(d_b).into_owned();
             r -= gemm_tn(&ev.e, &(load.f0 - gemm(&load.k, &e_b)));
         }
         // Pad M̂ with the identity beyond the unit's speeds: the solution is zero there.
-        let mut m = Square::<N>::identity();
-        let mut rhs = SMatrix::<f64, N, 4>::zeros();
+        let mut m = Square::<T, N>::identity();
+        let mut rhs = SMatrix::<T, N, 4>::zeros();
         for i in 0..nu {
             for j in 0..nu {
-                m[(i, j)] = 0.5 * (g[(i, j)] + g[(j, i)]);
+                m[(i, j)] = T::c(0.5) * (g[(i, j)] + g[(j, i)]);
             }
             rhs[(i, 0)] = -r[i];
             if !p.unit.is_leader() {
@@ -471,27 +479,29 @@ impl<const N: usize> Evaluation<N> {
                 }
             }
         }
-        let chol = m.cholesky().ok_or(DynamicsError::MassMatrix { t: ev.t })?;
+        let chol = m
+            .cholesky()
+            .ok_or(DynamicsError::MassMatrix { t: ev.t.re() })?;
         let x = chol.solve(&rhs);
         ev.x_f = x.column(0).into_owned();
         ev.x_c = x.fixed_columns::<3>(1).into_owned();
         ev.front_load = if p.unit.is_leader() {
             None
         } else {
-            let c_hat: SMatrix<f64, N, 3> = rhs.fixed_columns::<3>(1).into_owned();
-            let d_hat: Matrix3<f64> = g.fixed_view::<3, 3>(nu, nu).into_owned();
-            let h_hat: Vector3<f64> = -r.fixed_rows::<3>(nu);
+            let c_hat: SMatrix<T, N, 3> = rhs.fixed_columns::<3>(1).into_owned();
+            let d_hat: Matrix3<T> = g.fixed_view::<3, 3>(nu, nu).into_owned();
+            let h_hat: Vector3<T> = -r.fixed_rows::<3>(nu);
             let k = d_hat - gemm_tn(&c_hat, &ev.x_c);
             Some(HitchLoad {
                 f0: h_hat - gemm_tn(&c_hat, &ev.x_f),
-                k: 0.5 * (k + k.transpose()),
+                k: (k + k.transpose()) * T::c(0.5),
             })
         };
         Ok(ev.front_load)
     }
 
     /// [`Link::solve`].
-    fn solve(&mut self, p: &Parts, a_front: Option<&Vector3<f64>>, dy: &mut [f64]) -> Vector3<f64> {
+    fn solve(&mut self, p: &Parts, a_front: Option<&Vector3<T>>, dy: &mut [T]) -> Vector3<T> {
         let (d_front, d_b) = p.directions();
         let nu = p.layout.speeds;
         let ev = &mut *self;
@@ -499,7 +509,7 @@ impl<const N: usize> Evaluation<N> {
         ev.udot = ev.x_f - gemm(&ev.x_c, &a_d);
         ev.hitch_force = ev.front_load.map(|l| l.force(&a_d));
         // Accelerations along the directions: w = (u̇ | a_D | 1).
-        let mut w = Dirs::<N>::zeros();
+        let mut w = Dirs::<T, N>::zeros();
         for k in 0..nu {
             w[k] = ev.udot[k];
         }
@@ -508,7 +518,7 @@ impl<const N: usize> Evaluation<N> {
                 w[d_front + i] = a_d[i];
             }
         }
-        w[d_b] = 1.0;
+        w[d_b] = T::one();
         let a_rear = gemm(&ev.e, &w);
         let m = ev.motion.as_ref().expect("solve follows forward");
         let chassis = p.unit.chassis();
@@ -516,15 +526,16 @@ impl<const N: usize> Evaluation<N> {
         // along the velocity-product direction.
         let spin_accel = |i: usize| {
             let (b, rho) = &ev.spin_rows[i];
-            -(b.dot(&w) + rho) / chassis.wheels[i].axial_inertia
+            -(b.dot(&w) + *rho) / T::c(chassis.wheels[i].axial_inertia)
         };
         // Power through the steering constraint: Σ V_free · (Π̇ − Φ) (docs/model.md §5).
-        let mut steering: f64 = (0..ev.v.len())
+        // Summed as f64's `sum` does, from −0.
+        let mut steering = (0..ev.v.len())
             .map(|c| ev.v_free[c].dot(&(gemm(&ev.jp[c], &w) - ev.applied.phi[c])))
-            .sum();
+            .fold(T::c(-0.0), |s, x| s + x);
         // A spin's acceleration moves its wheel's momentum by I_w Ω̇ a as well.
         for i in 0..ev.spin_rows.len() {
-            let p = m.wheels[i].axle * (chassis.wheels[i].axial_inertia * spin_accel(i));
+            let p = m.wheels[i].axle * (T::c(chassis.wheels[i].axial_inertia) * spin_accel(i));
             steering += ev.v_free[channels::wheel_spin(i)].dot(&p);
         }
         // Where the steering input moves the rear hitch itself (an articulated tractor),
@@ -535,7 +546,7 @@ impl<const N: usize> Evaluation<N> {
             m.rear_hitch.as_ref(),
         ) {
             let mut wv = ev.w;
-            wv[d_b] = 0.0;
+            wv[d_b] = T::zero();
             steering -= (r.velocity - gemm(&ev.e, &wv)).dot(&load.force(&a_rear));
         }
         ev.applied.powers[PowerChannel::Steering] = steering;
@@ -566,10 +577,10 @@ impl<const N: usize> Evaluation<N> {
 
 /// Every wheel's contact with the ground, then the tool point's, into `out`; a point the
 /// ground does not cover stops the run, naming it.
-fn find_contacts(
+fn find_contacts<T: Scalar>(
     unit: &UnitModel,
     ground: &ground::Ground,
-    motion: &Motion<f64>,
+    motion: &Motion<T>,
     t: f64,
     out: &mut Vec<Contact>,
 ) -> Result<(), DynamicsError> {
@@ -584,10 +595,10 @@ fn find_contacts(
         })
     };
     for (w, wm) in unit.chassis().wheels.iter().zip(&motion.wheels) {
-        out.push(at(format!("wheel {}", w.name), &wm.centre)?);
+        out.push(at(format!("wheel {}", w.name), &wm.centre.map(|x| x.re()))?);
     }
     if let Some(tool) = &motion.tool {
-        out.push(at("the tool line".into(), &tool.position)?);
+        out.push(at("the tool line".into(), &tool.position.map(|x| x.re()))?);
     }
     Ok(())
 }

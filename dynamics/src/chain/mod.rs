@@ -13,4 +13,5 @@ pub use coupling::{Exchange, Pass, PassStage, Side};
 pub use link::Link;
 pub use member::{Member, MemberState, MAX_SUB_STEPS};
 pub use track::{Knot, Track};
+pub(crate) use train::check_chain;
 pub use train::{StepReport, Train};

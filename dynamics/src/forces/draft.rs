@@ -3,13 +3,16 @@
 
 use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
+use crate::scalar::Scalar;
 use crate::unit::{Draft, Unit, SIGN_SMOOTHING_SPEED};
 
 impl Draft {
     /// Draft force at speed v along the heading [N], sign smoothed near standstill.
-    pub fn force(&self, v: f64) -> f64 {
-        let s = v * 3.6;
-        self.width * (self.a + self.b * s * s) * (v / SIGN_SMOOTHING_SPEED).tanh()
+    pub fn force<T: Scalar>(&self, v: T) -> T {
+        let s = v * T::c(3.6);
+        T::c(self.width)
+            * (T::c(self.a) + T::c(self.b) * s * s)
+            * (v / T::c(SIGN_SMOOTHING_SPEED)).tanh()
     }
 }
 
@@ -17,7 +20,7 @@ impl Draft {
 pub(crate) struct ToolDraft;
 
 impl ForceLaw for ToolDraft {
-    fn apply(&self, cx: &Context, out: &mut Applied) {
+    fn apply<T: Scalar>(&self, cx: &Context<T>, out: &mut Applied<T>) {
         let (Some(draft), Some(tool)) = (cx.unit.draft(), &cx.motion.tool) else {
             return;
         };

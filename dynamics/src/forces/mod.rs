@@ -1,9 +1,11 @@
 //! The applied force laws (docs/model.md §4), one file per law behind [`ForceLaw`].
 //!
-//! Each law reads the unit's f64 motion and state and adds its forces and torques Φ to
+//! Each law reads the unit's motion and state and adds its forces and torques Φ to
 //! the velocity channels (see `unit/channels.rs`), its power to its [`PowerChannel`].
-//! A new law is one file here plus one line in [`LAWS`]. Each law can be switched off
-//! in a scenario; a coasting train (drive off) is a valid case.
+//! The laws are generic over the scalar: `f64` for a run, a dual number for the exact
+//! Jacobian of the train's equations (docs/model.md §13). A new law is one file here
+//! plus one line in [`apply`]. Each law can be switched off in a scenario; a coasting
+//! train (drive off) is a valid case.
 
 mod draft;
 mod drive;
@@ -14,6 +16,7 @@ mod slip;
 mod tyre;
 
 use crate::ground::{Contact, World};
+use crate::scalar::Scalar;
 use crate::tyre::{Soil, TyreSize};
 use crate::unit::{Motion, Unit, UnitModel, Wheel, WheelMotion};
 use nalgebra::Vector3;
@@ -67,14 +70,14 @@ impl ForceSwitches {
     }
 }
 
-/// What a law reads: the unit, its motion (f64) and state at this evaluation.
-pub(crate) struct Context<'a> {
+/// What a law reads: the unit, its motion and state at this evaluation.
+pub(crate) struct Context<'a, T> {
     pub unit: &'a UnitModel,
-    pub motion: &'a Motion<f64>,
+    pub motion: &'a Motion<T>,
     /// The governed forward speed (the unit's first independent speed) [m/s] and the
     /// governor's integral ξ, if the unit drives.
-    pub speed: f64,
-    pub integral: Option<f64>,
+    pub speed: T,
+    pub integral: Option<T>,
     pub switches: &'a ForceSwitches,
     /// The ground and gravity.
     pub world: &'a World,
@@ -82,12 +85,12 @@ pub(crate) struct Context<'a> {
     /// on flat ground (whose laws keep their flat expressions).
     pub contacts: &'a [Contact],
     /// In slip contact, each tyre's relaxed slips κ′, α′ from the state (else empty).
-    pub relaxed: &'a [f64],
+    pub relaxed: &'a [T],
 }
 
-impl Context<'_> {
+impl<T: Scalar> Context<'_, T> {
     /// Each wheel with its index and motion, in wheel order.
-    pub fn wheels(&self) -> impl Iterator<Item = (usize, &Wheel, &WheelMotion<f64>)> {
+    pub fn wheels(&self) -> impl Iterator<Item = (usize, &Wheel, &WheelMotion<T>)> {
         let wheels = self.unit.chassis().wheels.iter().zip(&self.motion.wheels);
         wheels.enumerate().map(|(w, (wheel, wm))| (w, wheel, wm))
     }
@@ -107,60 +110,60 @@ fn on_soil<'w>(world: &'w World, wheel: &'w Wheel) -> Option<(&'w Soil, &'w Tyre
 
 /// What the laws produce at one evaluation.
 #[derive(Clone, Debug)]
-pub(crate) struct Applied {
+pub(crate) struct Applied<T = f64> {
     /// Force or torque Φ per velocity channel.
-    pub phi: Vec<Vector3<f64>>,
+    pub phi: Vec<Vector3<T>>,
     /// Per wheel: tyre load N and its elastic part N_el [N].
-    pub loads: Vec<(f64, f64)>,
+    pub loads: Vec<(T, T)>,
     /// Per wheel: drive torque about the axle [N·m].
-    pub torques: Vec<f64>,
+    pub torques: Vec<T>,
     /// Traction force commanded by the governor [N] and the rate of its integral ξ.
-    pub drive_force: f64,
-    pub governor_rate: f64,
-    pub powers: Powers,
+    pub drive_force: T,
+    pub governor_rate: T,
+    pub powers: Powers<T>,
     /// Per wheel in slip contact: its slips, tyre force and relaxation rates (empty
     /// when the unit rolls).
-    pub tyres: Vec<TyreContact>,
+    pub tyres: Vec<TyreContact<T>>,
 }
 
-impl Applied {
+impl<T: Scalar> Applied<T> {
     /// Storage for a unit of `channels` channels and `wheels` wheels, rolling or in slip
     /// contact (`slip`).
     pub fn new(channels: usize, wheels: usize, slip: bool) -> Self {
         Self {
-            tyres: vec![TyreContact::default(); if slip { wheels } else { 0 }],
+            tyres: vec![TyreContact::zero(); if slip { wheels } else { 0 }],
             phi: vec![Vector3::zeros(); channels],
-            loads: vec![(0.0, 0.0); wheels],
-            torques: vec![0.0; wheels],
-            drive_force: 0.0,
-            governor_rate: 0.0,
-            powers: Powers::default(),
+            loads: vec![(T::zero(), T::zero()); wheels],
+            torques: vec![T::zero(); wheels],
+            drive_force: T::zero(),
+            governor_rate: T::zero(),
+            powers: Powers::zero(),
         }
     }
 }
 
 /// One applied force law.
-pub(crate) trait ForceLaw: Sync {
+pub(crate) trait ForceLaw {
     /// Add this law's forces, torques and power to `out`.
-    fn apply(&self, cx: &Context, out: &mut Applied);
+    fn apply<T: Scalar>(&self, cx: &Context<T>, out: &mut Applied<T>);
 }
 
-/// The laws in the order they are applied. Each accumulator of [`Applied`] sees its
-/// additions in this order and, within a law, in wheel order.
-pub(crate) const LAWS: &[&dyn ForceLaw] = &[
-    &gravity::Gravity,
-    &drive::DriveTorque,
-    &tyre::TyreLoad,
-    &slip::TyreSlip,
-    &resistance::RollingResistance,
-    &draft::ToolDraft,
-];
-
-/// Every law at one evaluation, from zero forces and powers.
-pub(crate) fn apply(cx: &Context, out: &mut Applied) {
+/// Every law at one evaluation, from zero forces and powers, in the order listed: each
+/// accumulator of [`Applied`] sees its additions in this order and, within a law, in
+/// wheel order.
+pub(crate) fn apply<T: Scalar>(cx: &Context<T>, out: &mut Applied<T>) {
     out.phi.fill(Vector3::zeros());
-    out.powers = Powers::default();
-    for law in LAWS {
-        law.apply(cx, out);
-    }
+    out.powers = Powers::zero();
+    gravity::Gravity.apply(cx, out);
+    drive::DriveTorque.apply(cx, out);
+    tyre::TyreLoad.apply(cx, out);
+    slip::TyreSlip.apply(cx, out);
+    resistance::RollingResistance.apply(cx, out);
+    draft::ToolDraft.apply(cx, out);
+}
+
+/// `value` with the slope of `of`: a quantity read off the ground's contact at the real
+/// state (the same bits as before), differentiated as the kinematics' own (`of`).
+pub(crate) fn with_slope<T: Scalar>(value: f64, of: T) -> T {
+    T::c(value) + (of - T::c(of.re()))
 }

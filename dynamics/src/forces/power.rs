@@ -40,8 +40,26 @@ impl PowerChannel {
 }
 
 /// Power [W] (or work [J]) of each channel, indexed by [`PowerChannel`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Powers([f64; Powers::COUNT]);
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Powers<T = f64>([T; Powers::COUNT]);
+
+impl Default for Powers {
+    fn default() -> Self {
+        Powers([0.0; Powers::COUNT])
+    }
+}
+
+impl<T: crate::scalar::Scalar> Powers<T> {
+    /// No power in any channel.
+    pub(crate) fn zero() -> Self {
+        Powers([T::zero(); Powers::COUNT])
+    }
+
+    /// The values in [`PowerChannel`] order.
+    pub fn to_array(self) -> [T; Powers::COUNT] {
+        self.0
+    }
+}
 
 impl Powers {
     pub const COUNT: usize = PowerChannel::ALL.len();
@@ -53,11 +71,6 @@ impl Powers {
         "steering",
         "slip",
     ];
-
-    /// The values in [`PowerChannel`] order.
-    pub fn to_array(self) -> [f64; Powers::COUNT] {
-        self.0
-    }
 
     /// Values in [`PowerChannel`] order (the work part of a unit's state), the channels
     /// past the slice's end zero (a rolling unit has no slip work).
@@ -74,15 +87,15 @@ impl Powers {
     }
 }
 
-impl Index<PowerChannel> for Powers {
-    type Output = f64;
-    fn index(&self, c: PowerChannel) -> &f64 {
+impl<T> Index<PowerChannel> for Powers<T> {
+    type Output = T;
+    fn index(&self, c: PowerChannel) -> &T {
         &self.0[c as usize]
     }
 }
 
-impl IndexMut<PowerChannel> for Powers {
-    fn index_mut(&mut self, c: PowerChannel) -> &mut f64 {
+impl<T> IndexMut<PowerChannel> for Powers<T> {
+    fn index_mut(&mut self, c: PowerChannel) -> &mut T {
         &mut self.0[c as usize]
     }
 }

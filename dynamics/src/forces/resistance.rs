@@ -6,13 +6,14 @@
 
 use super::PowerChannel;
 use super::{Applied, Context, ForceLaw};
+use crate::scalar::Scalar;
 use crate::unit::{channels, SIGN_SMOOTHING_SPEED};
 
 /// Rolling resistance on every wheel, from the tyre load of this evaluation.
 pub(crate) struct RollingResistance;
 
 impl ForceLaw for RollingResistance {
-    fn apply(&self, cx: &Context, out: &mut Applied) {
+    fn apply<T: Scalar>(&self, cx: &Context<T>, out: &mut Applied<T>) {
         if !cx.switches.rolling_resistance {
             return;
         }
@@ -21,10 +22,10 @@ impl ForceLaw for RollingResistance {
                 if cx.on_soil(wheel).is_none() {
                     let roll = wm.rolling * wm.clearance;
                     let m = wm.axle
-                        * (-wheel.rolling_resistance
+                        * (T::c(-wheel.rolling_resistance)
                             * out.loads[w].0
                             * wm.clearance
-                            * (roll / SIGN_SMOOTHING_SPEED).tanh());
+                            * (roll / T::c(SIGN_SMOOTHING_SPEED)).tanh());
                     out.powers[PowerChannel::Resistance] += m.dot(&wm.omega);
                     out.phi[channels::wheel_spin(w)] += m;
                 }

@@ -7,6 +7,7 @@
 //! at zero slip return for a moment.
 
 use super::{Applied, Context, ForceLaw, PowerChannel};
+use crate::scalar::Scalar;
 use crate::tyre::{
     relaxation_rate, travel_reduction, PlaneForce, Slip, SlipTyre, Soil, Traction, TyreSize,
 };
@@ -14,30 +15,50 @@ use crate::unit::{channels, SIGN_SMOOTHING_SPEED};
 use nalgebra::Vector3;
 
 /// One tyre in slip contact at one evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TyreContact {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TyreContact<T = f64> {
     /// The slips of the contact's motion.
-    pub slip: Slip,
+    pub slip: Slip<T>,
     /// The force at P along the tangent plane's heading and to its left [N].
-    pub force: PlaneForce,
+    pub force: PlaneForce<T>,
     /// On soil (a driven wheel): D497's traction at the relaxed slip.
-    pub soil: Option<Traction>,
+    pub soil: Option<Traction<T>>,
     /// The rates of the relaxed slips κ′ and α′.
-    pub rates: [f64; 2],
+    pub rates: [T; 2],
     /// The centre's speed along the tangent plane's heading, v_C · h [m/s].
-    pub forward: f64,
+    pub forward: T,
+}
+
+impl<T: Scalar> TyreContact<T> {
+    /// No slip, no force.
+    pub fn zero() -> Self {
+        let z = T::zero();
+        TyreContact {
+            slip: Slip { kappa: z, alpha: z },
+            force: PlaneForce { fx: z, fy: z },
+            soil: None,
+            rates: [z; 2],
+            forward: z,
+        }
+    }
+}
+
+impl Default for TyreContact {
+    fn default() -> Self {
+        Self::zero()
+    }
 }
 
 /// The force at the contact of `tyre` at relaxed slips `relaxed` under load `load`,
 /// deflected by `deflection` [m]: its law's, or on soil (`soil`, a driven wheel) D497's
 /// gross traction along the heading, with the traction itself.
-fn tangential(
+fn tangential<T: Scalar>(
     tyre: &SlipTyre,
     soil: Option<(&Soil, &TyreSize)>,
-    relaxed: Slip,
-    load: f64,
-    deflection: f64,
-) -> (PlaneForce, Option<Traction>) {
+    relaxed: Slip<T>,
+    load: T,
+    deflection: T,
+) -> (PlaneForce<T>, Option<Traction<T>>) {
     let mut force = tyre.law.force(relaxed, load);
     let traction = soil.map(|(soil, size)| {
         let t = Traction::of(
@@ -57,14 +78,18 @@ fn tangential(
 pub(crate) struct TyreSlip;
 
 impl ForceLaw for TyreSlip {
-    fn apply(&self, cx: &Context, out: &mut Applied) {
+    fn apply<T: Scalar>(&self, cx: &Context<T>, out: &mut Applied<T>) {
         if out.tyres.is_empty() {
             return;
         }
         for (w, wheel, wm) in cx.wheels() {
             let Some(tyre) = &wheel.tyre else { continue };
             // The contact's frame: n, the heading in the tangent plane h, and l = n × h.
-            let n = cx.contacts.get(w).map_or_else(Vector3::z, |k| k.normal);
+            let n = cx
+                .contacts
+                .get(w)
+                .map_or_else(Vector3::z, |k| k.normal)
+                .map(T::c);
             let h = (wm.heading - n * n.dot(&wm.heading)).normalize();
             let l = n.cross(&h);
             let arm = -n * wm.clearance;
@@ -83,10 +108,10 @@ impl ForceLaw for TyreSlip {
                 ];
                 (d, rates)
             } else {
-                (slip, [0.0; 2])
+                (slip, [T::zero(); 2])
             };
             let load = out.loads[w].0;
-            let deflection = (wheel.radius - wm.clearance).max(0.0);
+            let deflection = (T::c(wheel.radius) - wm.clearance).max(T::zero());
             let (force, soil) = tangential(tyre, cx.on_soil(wheel), relaxed, load, deflection);
             let f = h * force.fx + l * force.fy;
             out.phi[channels::wheel_centre(w)] += f;
@@ -94,7 +119,7 @@ impl ForceLaw for TyreSlip {
             out.powers[PowerChannel::Slip] += f.dot(&v_p);
             // D497's motion resistance against the motion, at the centre.
             if let Some(t) = &soil {
-                let r = h * (-t.resistance * (forward / SIGN_SMOOTHING_SPEED).tanh());
+                let r = h * (-t.resistance * (forward / T::c(SIGN_SMOOTHING_SPEED)).tanh());
                 out.phi[channels::wheel_centre(w)] += r;
                 out.powers[PowerChannel::Resistance] += r.dot(&wm.velocity);
             }

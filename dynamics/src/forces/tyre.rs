@@ -3,7 +3,8 @@
 //! vertical on flat ground (d = Z), along ∇d elsewhere; the damping power (N − N_el) ḋ.
 
 use super::PowerChannel;
-use super::{Applied, Context, ForceLaw};
+use super::{with_slope, Applied, Context, ForceLaw};
+use crate::scalar::Scalar;
 use crate::unit::channels;
 use nalgebra::Vector3;
 
@@ -11,15 +12,17 @@ use nalgebra::Vector3;
 pub(crate) struct TyreLoad;
 
 impl ForceLaw for TyreLoad {
-    fn apply(&self, cx: &Context, out: &mut Applied) {
+    fn apply<T: Scalar>(&self, cx: &Context<T>, out: &mut Applied<T>) {
         let damped = cx.switches.tyre_damping;
         if !cx.contacts.is_empty() {
             for ((w, wheel, wm), k) in cx.wheels().zip(cx.contacts) {
                 // ḋ = ∇d · v; the force −∂(½ c δ²)/∂C = c δ ∇d and its damping along ∇d.
-                let climb = k.direction.dot(&wm.velocity);
-                let (load, elastic) = wheel.tyre_force(k.distance, climb, damped);
+                let direction = k.direction.map(T::c);
+                let climb = direction.dot(&wm.velocity);
+                let distance = with_slope(k.distance, wm.clearance);
+                let (load, elastic) = wheel.tyre_force(distance, climb, damped);
                 out.loads[w] = (load, elastic);
-                out.phi[channels::wheel_centre(w)] = k.direction * load;
+                out.phi[channels::wheel_centre(w)] = direction * load;
                 out.powers[PowerChannel::Damping] += (load - elastic) * climb;
             }
             return;
@@ -28,7 +31,7 @@ impl ForceLaw for TyreLoad {
             let climb = wm.velocity.z;
             let (load, elastic) = wheel.tyre_force(wm.centre.z, climb, damped);
             out.loads[w] = (load, elastic);
-            out.phi[channels::wheel_centre(w)] = Vector3::new(0.0, 0.0, load);
+            out.phi[channels::wheel_centre(w)] = Vector3::new(T::zero(), T::zero(), load);
             out.powers[PowerChannel::Damping] += (load - elastic) * climb;
         }
     }

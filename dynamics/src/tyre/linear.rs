@@ -4,6 +4,7 @@
 
 use super::{positive, PlaneForce, Slip};
 use crate::error::ParamError;
+use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// A tyre of linear stiffnesses and an elliptic friction limit.
@@ -20,15 +21,22 @@ pub struct LinearTyre {
 
 impl LinearTyre {
     /// The force at slips `s` under load `load` [N]: none off the ground.
-    pub fn force(&self, s: Slip, load: f64) -> PlaneForce {
-        if load <= 0.0 {
-            return PlaneForce { fx: 0.0, fy: 0.0 };
+    pub fn force<T: Scalar>(&self, s: Slip<T>, load: T) -> PlaneForce<T> {
+        if load <= T::zero() {
+            return PlaneForce {
+                fx: T::zero(),
+                fy: T::zero(),
+            };
         }
-        let fx = self.longitudinal_stiffness * s.kappa;
-        let fy = self.cornering_stiffness * s.alpha;
-        let (ux, uy) = (fx / (self.mu_x * load), fy / (self.mu_y * load));
+        let fx = T::c(self.longitudinal_stiffness) * s.kappa;
+        let fy = T::c(self.cornering_stiffness) * s.alpha;
+        let (ux, uy) = (fx / (T::c(self.mu_x) * load), fy / (T::c(self.mu_y) * load));
         let e = ux * ux + uy * uy;
-        let scale = if e > 1.0 { 1.0 / e.sqrt() } else { 1.0 };
+        let scale = if e > T::one() {
+            T::one() / e.sqrt()
+        } else {
+            T::one()
+        };
         PlaneForce {
             fx: fx * scale,
             fy: fy * scale,

@@ -12,6 +12,7 @@
 
 use super::{positive, PlaneForce, Slip};
 use crate::error::ParamError;
+use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// One direction's curve: B [1/slip], C, μ (so that D = μ N), E.
@@ -25,9 +26,14 @@ pub struct MagicCurve {
 
 impl MagicCurve {
     /// F/N at slip x.
-    pub fn ratio(&self, x: f64) -> f64 {
-        let bx = self.b * x;
-        self.mu * (self.c * (bx - self.e * (bx - bx.atan())).atan()).sin()
+    pub fn ratio<T: Scalar>(&self, x: T) -> T {
+        let bx = T::c(self.b) * x;
+        T::c(self.mu) * (T::c(self.c) * (bx - T::c(self.e) * (bx - bx.atan())).atan()).sin()
+    }
+
+    /// The slope of F/N at zero slip, B C μ.
+    pub fn stiffness(&self) -> f64 {
+        self.b * self.c * self.mu
     }
 
     /// The slip of the peak: φ(x) = B x − E (B x − atan B x) = tan(π/2C), φ increasing
@@ -93,11 +99,23 @@ pub struct MagicFormula {
 
 impl MagicFormula {
     /// The force at slips `s` under load `load` [N]: none off the ground.
-    pub fn force(&self, s: Slip, load: f64) -> PlaneForce {
-        if load <= 0.0 || (s.kappa == 0.0 && s.alpha == 0.0) {
-            return PlaneForce { fx: 0.0, fy: 0.0 };
+    pub fn force<T: Scalar>(&self, s: Slip<T>, load: T) -> PlaneForce<T> {
+        if load <= T::zero() {
+            return PlaneForce {
+                fx: T::zero(),
+                fy: T::zero(),
+            };
         }
-        let (kp, ap) = (self.x.peak(), self.y.peak());
+        // At zero slip the combined form is 0/0; its limit is the stiffness times the slip,
+        // zero in value but not in slope (a dual number's derivative is the stiffness).
+        if s.kappa == T::zero() && s.alpha == T::zero() {
+            let at = |k: f64, x: T| T::zero() + x * T::c(k) * load;
+            return PlaneForce {
+                fx: at(self.x.stiffness(), s.kappa),
+                fy: at(self.y.stiffness(), s.alpha),
+            };
+        }
+        let (kp, ap) = (T::c(self.x.peak()), T::c(self.y.peak()));
         let (kn, an) = (s.kappa / kp, s.alpha / ap);
         let rho = kn.hypot(an);
         PlaneForce {
@@ -157,7 +175,7 @@ mod tests {
     #[test]
     fn combined_slip_reduces_to_pure_slip_and_shares_the_peak() {
         let t = tyre();
-        let n = 15e3;
+        let n: f64 = 15e3;
         for k in [-0.4, -0.05, 0.02, 0.1, 0.9] {
             let f = t.force(
                 Slip {
@@ -168,7 +186,7 @@ mod tests {
             );
             assert!((f.fx - t.x.ratio(k) * n).abs() < 1e-9 && f.fy == 0.0);
         }
-        for a in [-0.3, 0.01, 0.2] {
+        for a in [-0.3f64, 0.01, 0.2] {
             let f = t.force(
                 Slip {
                     kappa: 0.0,

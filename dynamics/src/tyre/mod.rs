@@ -24,14 +24,15 @@ pub use slip::{Slip, SLIP_SPEED_FLOOR};
 pub use soil::{travel_reduction, Soil, Traction, TyreSize, CONE_INDEX_RANGE};
 
 use crate::error::ParamError;
+use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// The tyre's force in its contact's tangent plane [N]: along its heading h (`fx`,
 /// driving positive) and along l = n × h (`fy`, to the wheel's left).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PlaneForce {
-    pub fx: f64,
-    pub fy: f64,
+pub struct PlaneForce<T = f64> {
+    pub fx: T,
+    pub fy: T,
 }
 
 /// A tyre law: the tangential force from the slips and the normal load.
@@ -44,7 +45,7 @@ pub enum TyreLaw {
 
 impl TyreLaw {
     /// The force at slips `slip` under load `load` [N] (zero off the ground).
-    pub fn force(&self, slip: Slip, load: f64) -> PlaneForce {
+    pub fn force<T: Scalar>(&self, slip: Slip<T>, load: T) -> PlaneForce<T> {
         match self {
             TyreLaw::Linear(t) => t.force(slip, load),
             TyreLaw::Magic(t) => t.force(slip, load),

@@ -7,11 +7,13 @@
 //! speed. In distance rolled x it is dd/dx = (s − d)/σ: the force lags the slip by σ
 //! whatever the speed, and at a standstill d holds, so that low speeds stay well posed.
 
+use crate::scalar::Scalar;
+
 /// ḋ of a relaxed slip `relaxed` towards the kinematic slip `slip`, rolling at forward
 /// speed `forward` [m/s] with relaxation length `length` [m] (0: no lag, d = s, which
 /// a caller takes instead of integrating).
-pub fn relaxation_rate(relaxed: f64, slip: f64, forward: f64, length: f64) -> f64 {
-    forward.abs() * (slip - relaxed) / length
+pub fn relaxation_rate<T: Scalar>(relaxed: T, slip: T, forward: T, length: f64) -> T {
+    forward.abs() * (slip - relaxed) / T::c(length)
 }
 
 #[cfg(test)]

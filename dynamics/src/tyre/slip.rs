@@ -9,6 +9,7 @@
 //! a wheel whose centre moves to its right has α > 0, so that the force it gets, C_α α
 //! along l, pushes it back to its left.
 
+use crate::scalar::Scalar;
 use nalgebra::Vector3;
 
 /// The least forward speed that the slips are divided by [m/s]: below it they are
@@ -17,21 +18,21 @@ pub const SLIP_SPEED_FLOOR: f64 = 0.1;
 
 /// The slip ratio κ [-] and slip angle α [rad] of one tyre.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Slip {
-    pub kappa: f64,
-    pub alpha: f64,
+pub struct Slip<T = f64> {
+    pub kappa: T,
+    pub alpha: T,
 }
 
-impl Slip {
+impl<T: Scalar> Slip<T> {
     /// The slips of a contact: `contact` the contact point's velocity v_P, `centre` the
     /// wheel centre's v_C, `heading` h and `lateral` l, unit vectors of the tangent plane.
     pub fn of(
-        contact: &Vector3<f64>,
-        centre: &Vector3<f64>,
-        heading: &Vector3<f64>,
-        lateral: &Vector3<f64>,
-    ) -> Slip {
-        let forward = centre.dot(heading).abs().max(SLIP_SPEED_FLOOR);
+        contact: &Vector3<T>,
+        centre: &Vector3<T>,
+        heading: &Vector3<T>,
+        lateral: &Vector3<T>,
+    ) -> Slip<T> {
+        let forward = centre.dot(heading).abs().max(T::c(SLIP_SPEED_FLOOR));
         Slip {
             kappa: -contact.dot(heading) / forward,
             alpha: -contact.dot(lateral).atan2(forward),
@@ -43,13 +44,13 @@ impl Slip {
     /// its centre at height `radius` above its contact along the normal `normal`, with
     /// the chassis's angular velocity `omega`: v_P = v_C + (Ω + ω a) × (−r n).
     pub fn contact_velocity(
-        centre: &Vector3<f64>,
-        omega: &Vector3<f64>,
-        spin: f64,
-        axle: &Vector3<f64>,
-        normal: &Vector3<f64>,
-        radius: f64,
-    ) -> Vector3<f64> {
+        centre: &Vector3<T>,
+        omega: &Vector3<T>,
+        spin: T,
+        axle: &Vector3<T>,
+        normal: &Vector3<T>,
+        radius: T,
+    ) -> Vector3<T> {
         centre + (omega + axle * spin).cross(&(-normal * radius))
     }
 }

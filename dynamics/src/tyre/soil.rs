@@ -10,6 +10,7 @@
 
 use super::positive;
 use crate::error::ParamError;
+use crate::scalar::Scalar;
 use serde::{Deserialize, Serialize};
 
 /// The soil: its cone index CI [Pa].
@@ -73,9 +74,9 @@ impl TyreSize {
 /// D497's slip, the travel reduction s = 1 − v/(ω r), from the slip ratio κ = (ω r − v)/v:
 /// s = κ/(1 + κ) for κ ≥ 0; below zero s = κ (the mirrored extension's own slip, so that
 /// s stays finite as the wheel locks).
-pub fn travel_reduction(kappa: f64) -> f64 {
-    if kappa >= 0.0 {
-        kappa / (1.0 + kappa)
+pub fn travel_reduction<T: Scalar>(kappa: T) -> T {
+    if kappa >= T::zero() {
+        kappa / (T::one() + kappa)
     } else {
         kappa
     }
@@ -83,46 +84,47 @@ pub fn travel_reduction(kappa: f64) -> f64 {
 
 /// A driven tyre's traction on soil at one slip [N], and its efficiency [-].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Traction {
-    pub mobility: f64,
-    pub gross: f64,
-    pub resistance: f64,
-    pub net: f64,
-    pub efficiency: f64,
+pub struct Traction<T = f64> {
+    pub mobility: T,
+    pub gross: T,
+    pub resistance: T,
+    pub net: T,
+    pub efficiency: T,
 }
 
-impl Traction {
+impl<T: Scalar> Traction<T> {
     /// D497's traction of `tyre` deflected by `deflection` [m] under `load` [N] on
     /// `soil`, at slip `slip` (≥ 0: driven). No load, no traction.
-    pub fn of(soil: &Soil, tyre: &TyreSize, deflection: f64, load: f64, slip: f64) -> Traction {
-        if load <= 0.0 {
+    pub fn of(soil: &Soil, tyre: &TyreSize, deflection: T, load: T, slip: T) -> Traction<T> {
+        let c = T::c;
+        if load <= T::zero() {
             return Traction {
-                mobility: f64::INFINITY,
-                gross: 0.0,
-                resistance: 0.0,
-                net: 0.0,
-                efficiency: 0.0,
+                mobility: c(f64::INFINITY),
+                gross: T::zero(),
+                resistance: T::zero(),
+                net: T::zero(),
+                efficiency: T::zero(),
             };
         }
         let (b, d, h) = (tyre.width, tyre.diameter, tyre.section_height);
-        let bn =
-            soil.cone_index * b * d / load * (1.0 + 5.0 * deflection / h) / (1.0 + 3.0 * b / d);
+        let bn = c(soil.cone_index * b * d) / load * (c(1.0) + c(5.0) * deflection / c(h))
+            / c(1.0 + 3.0 * b / d);
         // Below zero slip (a driven wheel overrun or braked) the slip factor is mirrored,
         // 1 − e^(−7.5 s) → −(1 − e^(7.5 s)), and the resistance grows with |s|: bounded and
         // smooth through zero, (a) since D497 covers s ≥ 0 alone.
-        let factor = (1.0 - (-7.5 * slip.abs()).exp()).copysign(slip);
-        let gross = load * (0.88 * (1.0 - (-0.1 * bn).exp()) * factor + 0.04);
-        let resistance = load * (1.0 / bn + 0.04 + 0.5 * slip.abs() / bn.sqrt());
+        let factor = (c(1.0) - (c(-7.5) * slip.abs()).exp()).copysign(slip);
+        let gross = load * (c(0.88) * (c(1.0) - (c(-0.1) * bn).exp()) * factor + c(0.04));
+        let resistance = load * (c(1.0) / bn + c(0.04) + c(0.5) * slip.abs() / bn.sqrt());
         let net = gross - resistance;
         Traction {
             mobility: bn,
             gross,
             resistance,
             net,
-            efficiency: if gross > 0.0 {
-                net / gross * (1.0 - slip)
+            efficiency: if gross > T::zero() {
+                net / gross * (c(1.0) - slip)
             } else {
-                0.0
+                T::zero()
             },
         }
     }

@@ -20,16 +20,20 @@ pub struct HitchMotion<T = f64> {
 
 /// The rear subtrain's load on the unit ahead: F_D = F0 − K a_D [N, kg].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HitchLoad {
+#[serde(bound(
+    serialize = "T: nalgebra::Scalar + Serialize",
+    deserialize = "T: nalgebra::Scalar + Deserialize<'de>"
+))]
+pub struct HitchLoad<T = f64> {
     /// Force at zero hitch acceleration [N].
-    pub f0: Vector3<f64>,
+    pub f0: Vector3<T>,
     /// Apparent mass, symmetric positive semi-definite [kg].
-    pub k: Matrix3<f64>,
+    pub k: Matrix3<T>,
 }
 
-impl HitchLoad {
+impl<T: crate::scalar::Scalar> HitchLoad<T> {
     /// The force at a given hitch acceleration.
-    pub fn force(&self, a: &Vector3<f64>) -> Vector3<f64> {
+    pub fn force(&self, a: &Vector3<T>) -> Vector3<T> {
         self.f0 - crate::scalar::gemm(&self.k, a)
     }
 }

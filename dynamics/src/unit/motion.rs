@@ -28,9 +28,9 @@ pub struct MotionInput<'a, T> {
     /// not evaluating the surface again. `None`: find the foot on the surface.
     pub contacts: Option<&'a [Contact]>,
     /// Each wheel's spin relative to the chassis [rad/s], a unit in slip contact's speeds
-    /// of their own (held, not differentiated: they enter the wheels' angular velocities
-    /// alone, and `Link` adds their rows). `None`: at rest, or rolling.
-    pub spins: Option<&'a [f64]>,
+    /// of their own (no partial-velocity direction of their own: they enter the wheels'
+    /// angular velocities alone, and `Link` adds their rows). `None`: at rest, or rolling.
+    pub spins: Option<&'a [T]>,
 }
 
 /// Motion of one wheel, world frame.
@@ -106,14 +106,14 @@ pub(crate) type Placed<T> = Option<(Vector3<T>, Vector3<T>)>;
 /// the contacts found at the state's real part if known (see [`MotionInput::contacts`]),
 /// and the wheels' spins in slip contact.
 #[derive(Clone, Copy)]
-pub(crate) struct Under<'a> {
+pub(crate) struct Under<'a, T> {
     pub ground: &'a Ground,
     pub contacts: Option<&'a [Contact]>,
-    pub spins: Option<&'a [f64]>,
+    pub spins: Option<&'a [T]>,
 }
 
-impl<'a> Under<'a> {
-    pub fn of<T>(input: &MotionInput<'a, T>) -> Self {
+impl<'a, T> Under<'a, T> {
+    pub fn of(input: &MotionInput<'a, T>) -> Self {
         Self {
             ground: input.ground,
             contacts: input.contacts,
@@ -166,7 +166,7 @@ pub(crate) struct ChassisMotion<T> {
 /// `steer(i)` is wheel i's steer angle and rate, `None` for a wheel heading along body x
 /// (angle and rate zero): the world heading and axle of those are computed once.
 pub(crate) fn assemble<T: Scalar>(
-    under: Under,
+    under: Under<T>,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
@@ -179,7 +179,7 @@ pub(crate) fn assemble<T: Scalar>(
 /// [`assemble`] for wheels that may move relative to the chassis: `place(i)` says where
 /// wheel i is (see [`Placed`]), as an articulated tractor's front wheels swing with θ.
 pub(crate) fn assemble_placed<T: Scalar>(
-    under: Under,
+    under: Under<T>,
     chassis: &Chassis,
     body: ChassisMotion<T>,
     steer: impl Fn(usize) -> Option<(T, T)>,
@@ -235,7 +235,7 @@ pub(crate) fn assemble_placed<T: Scalar>(
                 (_, None) => ground::foot(ground, &centre).distance,
             };
             let (rolling, spin) = if slips {
-                let spin = T::c(under.spins.map_or(0.0, |s| s[i]));
+                let spin = under.spins.map_or(T::zero(), |s| s[i]);
                 (spin + omega.dot(&axle), spin)
             } else {
                 let rolling = velocity.dot(&heading) / clearance;

@@ -78,26 +78,26 @@ impl Wheel {
 
     /// Vertical tyre force and its elastic part [N]:
     /// N = max(0, c (r0 − Z) − k Ż), N_el = c max(0, r0 − Z). Zero once the wheel lifts off.
-    pub fn tyre_force(&self, height: f64, climb: f64, damped: bool) -> (f64, f64) {
-        let d = self.radius - height;
-        if d <= 0.0 {
-            return (0.0, 0.0);
+    pub fn tyre_force<T: Scalar>(&self, height: T, climb: T, damped: bool) -> (T, T) {
+        let d = T::c(self.radius) - height;
+        if d <= T::zero() {
+            return (T::zero(), T::zero());
         }
-        let elastic = self.stiffness * d;
-        let k = if damped { self.damping } else { 0.0 };
-        ((elastic - k * climb).max(0.0), elastic)
+        let elastic = T::c(self.stiffness) * d;
+        let k = T::c(if damped { self.damping } else { 0.0 });
+        ((elastic - k * climb).max(T::zero()), elastic)
     }
 
     /// Rolling resistance at the wheel centre [N]: f N against the motion along h, the
     /// sign smoothed near standstill.
-    pub fn resistance(
+    pub fn resistance<T: Scalar>(
         &self,
-        load: f64,
-        heading: &Vector3<f64>,
-        velocity: &Vector3<f64>,
-    ) -> Vector3<f64> {
+        load: T,
+        heading: &Vector3<T>,
+        velocity: &Vector3<T>,
+    ) -> Vector3<T> {
         let v = velocity.dot(heading);
-        -heading * (self.rolling_resistance * load * (v / SIGN_SMOOTHING_SPEED).tanh())
+        -heading * (T::c(self.rolling_resistance) * load * (v / T::c(SIGN_SMOOTHING_SPEED)).tanh())
     }
 
     /// Angular momentum of the spinning wheel about its centre, world axes:

@@ -3,7 +3,7 @@
 
 use super::*;
 
-impl<const N: usize> Evaluation<N> {
+impl<const N: usize> Evaluation<f64, N> {
     /// [`Link::observe`].
     pub(super) fn observe(&self, p: &Parts, y: &[f64]) -> UnitSample {
         let ev = self;

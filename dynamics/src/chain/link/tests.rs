@@ -23,7 +23,7 @@ struct Flat {
     qdot: Vec<f64>,
 }
 
-impl<const N: usize> Evaluation<N> {
+impl<const N: usize> Evaluation<f64, N> {
     fn flat(&self, link: &Link) -> Flat {
         let (d_front, d_b) = link.parts.directions();
         let nu = link.parts.layout.speeds;
