@@ -38,7 +38,7 @@ mod unit;
 
 // The model of a unit: kinds, parameters, kinematics, drawing geometry.
 pub use unit::{
-    Articulated, ArticulatedSpec, BodyMotion, Driven, HalfFrame, HalfFrameSpec, HingedOutline,
+    Articulated, ArticulatedSpec, BodyMotion, Dof, Driven, HalfFrame, HalfFrameSpec, HingedOutline,
     MAX_ARTICULATION,
 };
 pub use unit::{
@@ -70,8 +70,12 @@ pub use solve::{
     Tolerance, MAX_SPEED, MIN_STEP, MIN_TOLERANCE,
 };
 pub use solve::{walk, Walker};
-// The train linearised: exact Jacobians, modes.
-pub use linear::Tangent;
+// The train linearised: exact Jacobians, modes, critical speeds.
+pub use linear::{CriticalSpeed, Tangent};
+/// The train linearised about its steady straight run: modes and critical speeds.
+pub mod modes {
+    pub use crate::linear::{analyse, straight, straight_units, sweep, Analysis, Mode, Steady};
+}
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};
 pub use sample::{TractionSample, TyreSample, UnitSample, WheelSample};

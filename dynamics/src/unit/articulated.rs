@@ -172,6 +172,22 @@ impl Unit for Articulated {
         // Heave Z, roll α and pitch β; plan position and heading are held.
         &[2, 3, 4]
     }
+    fn heading_coord(&self) -> usize {
+        5
+    }
+    fn plan_coords(&self) -> &'static [usize] {
+        &[0, 1]
+    }
+    fn coord_dofs(&self) -> &'static [Option<super::Dof>] {
+        super::dof::LEADER_COORDS
+    }
+    fn speed_dofs(&self) -> &'static [super::Dof] {
+        if self.chassis.slips() {
+            super::dof::FREE_BODY
+        } else {
+            super::dof::LEADER_ROLLING
+        }
+    }
     fn undeformed_coords(&self, x: f64, y: f64, heading: f64) -> Vec<f64> {
         // The hinge axis is vertical: θ moves no wheel centre up or down.
         let w = &self.chassis.wheels[0];

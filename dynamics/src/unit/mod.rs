@@ -9,6 +9,7 @@
 mod articulated;
 pub(crate) mod channels;
 mod chassis;
+mod dof;
 mod hitch;
 mod kind;
 mod measured;
@@ -22,6 +23,7 @@ mod wheel;
 
 pub use articulated::{Articulated, HalfFrame};
 pub use chassis::Chassis;
+pub use dof::Dof;
 pub use hitch::{HitchLoad, HitchMotion};
 pub use kind::{Placement, UnitSpec};
 pub(crate) use motion::{
@@ -88,6 +90,15 @@ pub trait Unit {
     fn draft(&self) -> Option<&Draft>;
     /// The coordinates the static equilibrium solves for (heave, roll and pitch).
     fn free_coords(&self) -> &'static [usize];
+    /// The index in q of the heading γ: turning every unit's by one angle, with the plan
+    /// position, is a symmetry of the equations on level ground (docs/model.md §13).
+    fn heading_coord(&self) -> usize;
+    /// The plan position (X, Y) in q, which no force reads on level ground: a leader's.
+    fn plan_coords(&self) -> &'static [usize];
+    /// What each coordinate moves (`None`: nothing of the body by itself).
+    fn coord_dofs(&self) -> &'static [Option<Dof>];
+    /// What each independent speed moves.
+    fn speed_dofs(&self) -> &'static [Dof];
     /// Undeformed start pose: level, tyres just touching, heading γ; a leader's CM at
     /// plan position (x, y).
     fn undeformed_coords(&self, x: f64, y: f64, heading: f64) -> Vec<f64>;
@@ -256,6 +267,18 @@ impl Unit for UnitModel {
     }
     fn free_coords(&self) -> &'static [usize] {
         dispatch!(self, u => u.free_coords())
+    }
+    fn heading_coord(&self) -> usize {
+        dispatch!(self, u => u.heading_coord())
+    }
+    fn plan_coords(&self) -> &'static [usize] {
+        dispatch!(self, u => u.plan_coords())
+    }
+    fn coord_dofs(&self) -> &'static [Option<Dof>] {
+        dispatch!(self, u => u.coord_dofs())
+    }
+    fn speed_dofs(&self) -> &'static [Dof] {
+        dispatch!(self, u => u.speed_dofs())
     }
     fn undeformed_coords(&self, x: f64, y: f64, heading: f64) -> Vec<f64> {
         dispatch!(self, u => u.undeformed_coords(x, y, heading))

@@ -107,6 +107,18 @@ impl Unit for Trailer {
         // Roll α and pitch β about the hitch; the heading is held.
         &[0, 1]
     }
+    fn heading_coord(&self) -> usize {
+        2
+    }
+    fn plan_coords(&self) -> &'static [usize] {
+        &[]
+    }
+    fn coord_dofs(&self) -> &'static [Option<super::Dof>] {
+        super::dof::TRAILER_COORDS
+    }
+    fn speed_dofs(&self) -> &'static [super::Dof] {
+        &super::dof::TRAILER_SPEEDS[..self.speeds()]
+    }
     fn undeformed_coords(&self, _x: f64, _y: f64, heading: f64) -> Vec<f64> {
         vec![0.0, 0.0, heading]
     }
