@@ -41,6 +41,9 @@ pub enum DynamicsError {
     Chain(String),
     #[error("static equilibrium: {0}")]
     Equilibrium(String),
+    /// The linearised train (docs/model.md §13): no steady run, or no eigenvalues.
+    #[error("modes: {0}")]
+    Modes(String),
     /// A wheel centre at or below the ground during the run: the tyre is compressed past
     /// its radius, which the rolling rate v / Z cannot take.
     #[error(

@@ -295,3 +295,203 @@ fn a_towed_trailer_yaws_as_the_one_degree_of_freedom_model() {
     assert!((mode.damping - zeta).abs() < 1e-3 * zeta);
     assert_eq!(mode.name, "yaw of hopper");
 }
+
+/// A run of `units` from the steady straight run at `speed`, perturbed along `mode` by
+/// `size` metres of its largest displacement, for `duration` s at RK4 steps of `h`: the
+/// mode's coordinate η(t) = w^H (y(t) − y₀) each step (w the left eigenvector).
+fn free_response(
+    an: &modes::Analysis,
+    mode: &modes::Mode,
+    forces: ForceSwitches,
+    size: f64,
+    duration: f64,
+    h: f64,
+) -> Vec<(f64, nalgebra::Complex<f64>)> {
+    let steady = &an.steady;
+    let y0 = &steady.y;
+    let y: Vec<f64> = (y0.iter().zip(&mode.shape))
+        .map(|(y, v)| y + size * v.re)
+        .collect();
+    let eq = Tangent::new(&steady.units, forces, &World::default()).unwrap();
+    let split: Vec<Vec<f64>> = (0..steady.units.len())
+        .map(|i| {
+            let end = if i + 1 < steady.units.len() {
+                eq.offset(i + 1)
+            } else {
+                eq.len()
+            };
+            y[eq.offset(i)..end].to_vec()
+        })
+        .collect();
+    let mut train = Train::new(steady.units.clone(), forces, split, Method::Rk4, 0.0).unwrap();
+    let (tol, c) = (
+        Tolerance::default(),
+        Controller {
+            h_min: 1e-9,
+            h_max: 1.0,
+        },
+    );
+    let eta = |train: &Train| {
+        let y: Vec<f64> = (0..steady.units.len())
+            .flat_map(|i| train.state(i).to_vec())
+            .collect();
+        (steady.read.iter())
+            .map(|&i| mode.left[i].conj() * (y[i] - y0[i]))
+            .sum::<nalgebra::Complex<f64>>()
+    };
+    let mut out = vec![(0.0, eta(&train))];
+    let n = (duration / h).round() as usize;
+    for k in 1..=n {
+        train.step(h, &tol, &c).unwrap();
+        train.set_time(k as f64 * h);
+        out.push((k as f64 * h, eta(&train)));
+    }
+    out
+}
+
+/// λ fitted to η(t) = η₀ e^{λt}: least-squares lines through ln |η| (the real part) and
+/// the unwrapped phase of η (the imaginary part).
+fn fit(eta: &[(f64, nalgebra::Complex<f64>)]) -> nalgebra::Complex<f64> {
+    let mut phase = Vec::with_capacity(eta.len());
+    let mut last: f64 = eta[0].1.arg();
+    let mut turns = 0.0;
+    for (_, e) in eta {
+        let a = e.arg();
+        if a - last > std::f64::consts::PI {
+            turns -= std::f64::consts::TAU;
+        } else if last - a > std::f64::consts::PI {
+            turns += std::f64::consts::TAU;
+        }
+        last = a;
+        phase.push(a + turns);
+    }
+    let line = |ys: &[f64]| {
+        let n = ys.len() as f64;
+        let (st, sy) = (eta.iter().map(|p| p.0).sum::<f64>(), ys.iter().sum::<f64>());
+        let stt: f64 = eta.iter().map(|p| p.0 * p.0).sum();
+        let sty: f64 = eta.iter().zip(ys).map(|(p, y)| p.0 * y).sum();
+        (n * sty - st * sy) / (n * stt - st * st)
+    };
+    let logs: Vec<f64> = eta.iter().map(|p| p.1.norm().ln()).collect();
+    nalgebra::Complex::new(line(&logs), line(&phase))
+}
+
+/// Each lightly damped mode (ζ < 0.3) of the paper's train at 3 m/s, on rolling tyres and
+/// on slipping ones: a time-domain run of the full equations from the steady run,
+/// perturbed by 1 mm along the mode, decays and turns at the predicted λ. The fit over
+/// three periods (RK4 at 1 ms, far inside its accuracy at these frequencies) agrees to
+/// 1 % of |λ| (the tolerance); the perturbation's nonlinear part is of order 10⁻³.
+#[test]
+fn the_free_response_decays_and_turns_as_the_modes_predict() {
+    let forces = ForceSwitches::default();
+    for units in [
+        presets::paper_train(HARMONIC, 3.0, 0),
+        presets::on_slipping_tyres(presets::paper_train(HARMONIC, 3.0, 0), &START, &forces),
+    ] {
+        let an = modes::analyse(&units, forces, &World::default(), 3.0, &names(3)).unwrap();
+        let mut checked = 0;
+        for mode in an
+            .modes
+            .iter()
+            .filter(|m| !m.neutral && m.im > 0.0 && m.damping < 0.3)
+        {
+            let period = std::f64::consts::TAU / mode.im;
+            let eta = free_response(&an, mode, forces, 1e-3, 3.0 * period, 1e-3);
+            let got = fit(&eta);
+            let gap = (got - mode.eigenvalue()).norm() / mode.eigenvalue().norm();
+            eprintln!(
+                "{:32} λ {:9.4} {:+9.4}i, run {:9.4} {:+9.4}i ({gap:.1e})",
+                mode.name, mode.re, mode.im, got.re, got.im
+            );
+            assert!(
+                gap < 0.01,
+                "{}: λ = {:?}, the run's {got:?}",
+                mode.name,
+                mode.eigenvalue()
+            );
+            checked += 1;
+        }
+        assert!(checked >= 5, "{checked} modes checked");
+    }
+}
+
+/// The paper's tractor on slipping tyres towing a hopper whose CM sits 0.8 m behind its
+/// axle: its yaw snakes above a critical speed. At 6 m/s the modes are stable and at
+/// 10.5 m/s one grows; a time-domain run from the steady run, the hopper's yaw rate
+/// kicked by 10⁻⁴ rad/s (a disturbance, not a mode), agrees: the articulation angle's
+/// deviation (the hopper's heading less the tractor's, free of the neutral turn of the
+/// whole train) over the last 5 of 25 s is below (stable) or above (unstable) that over
+/// the first 5. And the critical speed the bisection finds lies between the two.
+#[test]
+fn the_modes_are_stable_where_the_run_is_and_not_where_it_is_not() {
+    let forces = ForceSwitches::default();
+    let mut hopper = presets::jd_1910();
+    hopper.cm_ahead_of_axle = -0.8;
+    let tractor = presets::jd_8345r();
+    let units = presets::on_slipping_tyres(
+        vec![
+            tractor.build(Steering::Constant { angle: 0.0 }, 3.0),
+            hopper.build(tractor.hitch_height, 1),
+        ],
+        &START,
+        &forces,
+    );
+    let (analyses, critical) = modes::sweep(
+        &units,
+        forces,
+        &World::default(),
+        &[6.0, 10.5],
+        &names(2),
+        1e-3,
+    )
+    .unwrap();
+    for an in &analyses {
+        let unstable = an.modes.iter().any(|m| m.unstable());
+        let mut y = an.steady.y.clone();
+        let eq = Tangent::new(&an.steady.units, forces, &World::default()).unwrap();
+        let (hop, yaw_rate) = (eq.offset(1), eq.offset(1) + 3 + 2);
+        y[yaw_rate] += 1e-4;
+        let split = vec![y[..hop].to_vec(), y[hop..].to_vec()];
+        let mut train =
+            Train::new(an.steady.units.clone(), forces, split, Method::Rk4, 0.0).unwrap();
+        let (tol, c) = (
+            Tolerance::default(),
+            Controller {
+                h_min: 1e-9,
+                h_max: 1.0,
+            },
+        );
+        let h = 2e-3;
+        let articulation = |y: &[f64], t: &[f64]| y[2] - t[5];
+        let steady = articulation(&an.steady.y[hop..], &an.steady.y[..hop]);
+        let heading = |train: &Train| articulation(train.state(1), train.state(0)) - steady;
+        let (mut early, mut late): (f64, f64) = (0.0, 0.0);
+        for k in 1..=(25.0 / h) as usize {
+            train.step(h, &tol, &c).unwrap();
+            train.set_time(k as f64 * h);
+            let t = k as f64 * h;
+            let d = heading(&train).abs();
+            if t <= 5.0 {
+                early = early.max(d);
+            } else if t > 20.0 {
+                late = late.max(d);
+            }
+        }
+        eprintln!(
+            "{} m/s: least stable {:?}, heading deviation {early:.2e} early, {late:.2e} late",
+            an.speed,
+            an.least_stable().map(|m| (m.re, m.im, &m.name))
+        );
+        assert_eq!(unstable, late > early, "at {} m/s", an.speed);
+    }
+    assert!(!analyses[0].modes.iter().any(|m| m.unstable()));
+    assert!(analyses[1].modes.iter().any(|m| m.unstable()));
+    assert_eq!(critical.len(), 1, "{critical:?}");
+    let k = &critical[0];
+    assert!(
+        k.onset && k.speed > 6.0 && k.speed < 10.5 && k.tolerance <= 1e-3,
+        "{k:?}"
+    );
+    assert!(k.mode.contains("yaw"), "{k:?}");
+    eprintln!("critical speed {k:?}");
+}

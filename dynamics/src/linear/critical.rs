@@ -32,7 +32,12 @@ pub fn sweep(
     names: &[String],
     tolerance: f64,
 ) -> Result<(Vec<Analysis>, Vec<CriticalSpeed>), DynamicsError> {
-    let at = |v: f64| analyse(units, forces, world, v, names);
+    let at = |v: f64| {
+        analyse(units, forces, world, v, names).map_err(|e| match e {
+            e @ DynamicsError::Modes(_) => e,
+            e => DynamicsError::Modes(format!("at {v} m/s: {e}")),
+        })
+    };
     let analyses = speeds
         .iter()
         .map(|&v| at(v))

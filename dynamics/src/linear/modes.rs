@@ -16,8 +16,9 @@ use serde::{Deserialize, Serialize};
 /// the whole train, coasting on): neutral, not a mode that decays or grows.
 const NEUTRAL: f64 = 1e-9;
 
-/// The Schur decomposition's iterations at most and its tolerance.
+/// The Schur decomposition's iterations at most, and the balancing's sweeps.
 const SCHUR_ITERATIONS: usize = 10_000;
+const BALANCE_SWEEPS: usize = 100;
 
 /// One mode: an eigenvalue λ of the linearised train and its shape.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -92,11 +93,19 @@ pub fn analyse(
     let read = &steady.read;
     let full = eq.jacobian(0.0, &steady.y, read)?;
     let a = DMatrix::from_fn(read.len(), read.len(), |i, j| full[(read[i], j)]);
+    if let Some(k) = a.iter().position(|x| !x.is_finite()) {
+        return Err(DynamicsError::Modes(format!(
+            "the Jacobian at the steady run at {speed} m/s has a value that is not finite \
+             (entry {k})"
+        )));
+    }
     let labels = names::labels(&steady.units);
     let scale = a.amax();
     let (balanced, d) = balance(&a);
     let schur = nalgebra::linalg::Schur::try_new(balanced.clone(), 1e-15, SCHUR_ITERATIONS)
-        .ok_or_else(|| DynamicsError::Chain("the eigenvalues did not converge".into()))?;
+        .ok_or_else(|| {
+            DynamicsError::Modes(format!("at {speed} m/s the eigenvalues did not converge"))
+        })?;
     let mut modes = Vec::new();
     for lambda in schur.complex_eigenvalues().iter() {
         if lambda.im < 0.0 {
@@ -172,7 +181,11 @@ fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     let mut b = a.clone();
     let mut d = DVector::from_element(n, 1.0);
     let mut changed = true;
-    while changed {
+    // LAPACK's sweeps end in a few; the bound only guards against a pathological matrix.
+    for _ in 0..BALANCE_SWEEPS {
+        if !changed {
+            break;
+        }
         changed = false;
         for i in 0..n {
             let c: f64 = (0..n).filter(|&j| j != i).map(|j| b[(j, i)].abs()).sum();

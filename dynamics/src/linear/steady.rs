@@ -55,7 +55,7 @@ pub fn straight(
     speed: f64,
 ) -> Result<Steady, DynamicsError> {
     if !world.ground.is_flat() {
-        return Err(DynamicsError::Chain(
+        return Err(DynamicsError::Modes(
             "the steady straight run needs level ground (a plane tilts the run, a grid or \
              rough ground has no steady state)"
                 .into(),
@@ -95,7 +95,7 @@ pub fn straight(
     let mut iterations = 0;
     while f.amax() > TOLERANCE * scale {
         if iterations == MAX_ITERATIONS {
-            return Err(DynamicsError::Chain(format!(
+            return Err(DynamicsError::Modes(format!(
                 "no steady straight run at {speed} m/s: after {MAX_ITERATIONS} Newton steps \
                  a rate is still {:.3e}",
                 f.amax()
@@ -106,12 +106,21 @@ pub fn straight(
         let step = rows
             .svd(true, true)
             .solve(&f, 1e-14)
-            .map_err(|e| DynamicsError::Chain(format!("steady run: {e}")))?;
+            .map_err(|e| DynamicsError::Modes(format!("steady run: {e}")))?;
         for (k, &i) in unknowns.iter().enumerate() {
             y[i] -= step[k];
         }
         f = rates(&mut eq, &y)?;
         iterations += 1;
+    }
+    // A governor at its power or torque limit holds a lower speed than it is set to.
+    let held = y[units[0].coords()];
+    let governed = forces.drive && units[0].drive().is_some();
+    if governed && (held - speed).abs() > 1e-6 * speed.max(1.0) {
+        return Err(DynamicsError::Modes(format!(
+            "no steady straight run at {speed} m/s: the drive is at its limit and the train \
+             holds {held:.4} m/s (a lighter load, draft off, or more power runs faster)"
+        )));
     }
     Ok(Steady {
         units,
