@@ -24,7 +24,6 @@ pub fn rotation<T: Scalar>(a: &Angles<T>) -> Matrix3<T> {
 
 /// Body angular velocity from angle rates (docs/model.md §1):
 /// ω_x = α̇ cos γ + β̇ cos α sin γ, ω_y = −α̇ sin γ + β̇ cos α cos γ, ω_z = γ̇ − β̇ sin α.
-#[cfg(test)]
 pub(crate) fn body_rate<T: Scalar>(a: &Angles<T>, rates: &Vector3<T>) -> Vector3<T> {
     let (sa, ca) = a.x.sin_cos();
     let (sg, cg) = a.z.sin_cos();

@@ -74,7 +74,10 @@ pub use solve::{walk, Walker};
 pub use linear::{CriticalSpeed, Tangent};
 /// The train linearised about its steady straight run: modes and critical speeds.
 pub mod modes {
-    pub use crate::linear::{analyse, straight, straight_units, sweep, Analysis, Mode, Steady};
+    pub use crate::linear::{
+        analyse, straight, straight_units, sweep, turn, About, Analysis, Mode, Skipped, SpeedSweep,
+        Steady,
+    };
 }
 // Outputs and their analysis.
 pub use analysis::{peak_to_peak, period, Crossings, Range, HYSTERESIS};

@@ -8,8 +8,10 @@ mod modes;
 mod names;
 mod steady;
 mod tangent;
+mod turn;
 
-pub use critical::{sweep, CriticalSpeed};
+pub use critical::{sweep, CriticalSpeed, Skipped, SpeedSweep};
 pub use modes::{analyse, Analysis, Mode};
-pub use steady::{straight, straight_units, Steady};
+pub use steady::{straight, straight_units, About, Steady};
 pub use tangent::Tangent;
+pub use turn::turn;

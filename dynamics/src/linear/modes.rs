@@ -3,8 +3,9 @@
 //! with its right and left eigenvector and a name from its dominant motions.
 
 use super::names::{self, Part};
-use super::steady::{self, Steady};
+use super::steady::{self, About, Steady};
 use super::tangent::Tangent;
+use super::turn;
 use crate::error::DynamicsError;
 use crate::forces::ForceSwitches;
 use crate::ground::World;
@@ -80,19 +81,32 @@ impl Analysis {
 }
 
 /// The modes of `units` (named by `names`) at `speed` [m/s] under `forces` in `world`,
-/// about the steady straight run there (docs/model.md §13).
+/// about the steady straight run or turn there (docs/model.md §13).
 pub fn analyse(
     units: &[UnitModel],
     forces: ForceSwitches,
     world: &World,
     speed: f64,
+    about: About,
     names: &[String],
 ) -> Result<Analysis, DynamicsError> {
-    let steady = steady::straight(units, forces, world, speed)?;
-    let mut eq = Tangent::new(&steady.units, forces, world)?;
+    let (steady, a) = match about {
+        About::Straight => {
+            let steady = steady::straight(units, forces, world, speed)?;
+            let mut eq = Tangent::new(&steady.units, forces, world)?;
+            let read = &steady.read;
+            let full = eq.jacobian(0.0, &steady.y, read)?;
+            let a = DMatrix::from_fn(read.len(), read.len(), |i, j| full[(read[i], j)]);
+            (steady, a)
+        }
+        About::Turn => {
+            let steady = turn::turn(units, forces, world, speed)?;
+            let a = turn::linearised(&steady, forces, world)?;
+            (steady, a)
+        }
+    };
+    let eq = Tangent::new(&steady.units, forces, world)?;
     let read = &steady.read;
-    let full = eq.jacobian(0.0, &steady.y, read)?;
-    let a = DMatrix::from_fn(read.len(), read.len(), |i, j| full[(read[i], j)]);
     if let Some(k) = a.iter().position(|x| !x.is_finite()) {
         return Err(DynamicsError::Modes(format!(
             "the Jacobian at the steady run at {speed} m/s has a value that is not finite \
@@ -150,7 +164,7 @@ fn mode(
         *x *= biggest;
     }
     let (unit, dof) = match names::dominant(&parts) {
-        Some((Part::Body(i, d), _)) => (Some(i), Some(d)),
+        Some((Part::Body(i, d), _)) if !neutral => (Some(i), Some(d)),
         _ => (None, None),
     };
     let name = if neutral {

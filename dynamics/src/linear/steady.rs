@@ -1,6 +1,7 @@
 //! The steady straight run at a speed (docs/model.md §13): the state in which every rate
 //! the equations read vanishes, found by Newton's method on the exact Jacobian. The plan
-//! position, the wheels' angles and the work integrals run on; no force reads them.
+//! position, the wheels' angles and the work integrals run on; no force reads them. The
+//! steady turn is `turn.rs`'s.
 
 use super::tangent::Tangent;
 use crate::error::DynamicsError;
@@ -9,21 +10,38 @@ use crate::ground::World;
 use crate::solve::{start_states_in, Start};
 use crate::unit::{Steering, Unit, UnitModel};
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
 
 /// Newton's iterations at most, and the residual that ends them, relative to the largest
 /// rate the start has (a steady state to roundoff).
-const MAX_ITERATIONS: usize = 50;
-const TOLERANCE: f64 = 1e-12;
+pub(super) const MAX_ITERATIONS: usize = 50;
+pub(super) const TOLERANCE: f64 = 1e-12;
+
+/// The steady motion the train is linearised about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum About {
+    /// Straight running, the leader steered straight.
+    #[default]
+    Straight,
+    /// The steady turn at the leader's constant steering.
+    Turn,
+}
 
 /// A train in steady motion: its units as set for it, the state and how well it holds.
 #[derive(Clone, Debug)]
 pub struct Steady {
-    /// The units: the leader steered straight and governed to the speed.
+    pub about: About,
+    /// The units: the leader steered as the motion has it and governed to the speed.
     pub units: Vec<UnitModel>,
-    /// The train's state, every unit's in turn.
+    /// The train's state, every unit's in turn (Krylov angles, as a run takes it).
     pub y: Vec<f64>,
-    /// The indices of the states some rate reads (the others' columns are zero).
+    /// The states the linearised equations keep: those some rate reads (the others'
+    /// columns are zero), in a turn less the leader's heading (the others' relative to
+    /// it), in heading-outermost angles (`turn.rs`).
     pub read: Vec<usize>,
+    /// In a turn, the yaw rate Ω every unit turns at [rad/s] (zero straight).
+    pub yaw_rate: f64,
     /// The largest rate among `read` at `y` and Newton's iterations to it.
     pub residual: f64,
     pub iterations: usize,
@@ -36,12 +54,17 @@ pub fn straight_units(units: &[UnitModel], speed: f64) -> Vec<UnitModel> {
     if let Some(s) = units[0].steering_mut() {
         *s = Steering::Constant { angle: 0.0 };
     }
+    governed(&mut units, speed);
+    units
+}
+
+/// The leader's governor set to `speed`.
+pub(super) fn governed(units: &mut [UnitModel], speed: f64) {
     match &mut units[0] {
         UnitModel::Tractor(t) => t.drive.set_speed = speed,
         UnitModel::Articulated(t) => t.drive.set_speed = speed,
         UnitModel::Trailer(_) => {}
     }
-    units
 }
 
 /// The steady straight run of `units` at `speed` [m/s] under `forces` in `world`, from the
@@ -115,18 +138,33 @@ pub fn straight(
     }
     // A governor at its power or torque limit holds a lower speed than it is set to.
     let held = y[units[0].coords()];
-    let governed = forces.drive && units[0].drive().is_some();
-    if governed && (held - speed).abs() > 1e-6 * speed.max(1.0) {
-        return Err(DynamicsError::Modes(format!(
-            "no steady straight run at {speed} m/s: the drive is at its limit and the train \
-             holds {held:.4} m/s (a lighter load, draft off, or more power runs faster)"
-        )));
-    }
+    held_speed(&units, forces, held, speed, "straight run")?;
     Ok(Steady {
+        about: About::Straight,
+        yaw_rate: 0.0,
         units,
         y,
         read,
         residual: f.amax(),
         iterations,
     })
+}
+
+/// Whether the governor holds `speed` (it held `held`): one at its power or torque limit
+/// holds a lower speed than it is set to.
+pub(super) fn held_speed(
+    units: &[UnitModel],
+    forces: ForceSwitches,
+    held: f64,
+    speed: f64,
+    what: &str,
+) -> Result<(), DynamicsError> {
+    let governed = forces.drive && units[0].drive().is_some();
+    if governed && (held - speed).abs() > 1e-6 * speed.max(1.0) {
+        return Err(DynamicsError::Modes(format!(
+            "no steady {what} at {speed} m/s: the drive is at its limit and the train \
+             holds {held:.4} m/s (a lighter load, draft off, or more power runs faster)"
+        )));
+    }
+    Ok(())
 }

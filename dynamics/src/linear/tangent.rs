@@ -15,10 +15,10 @@ use num_dual::Dual64;
 /// A train's equations of motion, as values and as their Jacobian.
 #[derive(Clone, Debug)]
 pub struct Tangent {
-    values: Vec<Link>,
-    slopes: Vec<Link<Dual64>>,
+    pub(super) values: Vec<Link>,
+    pub(super) slopes: Vec<Link<Dual64>>,
     /// Where each unit's state starts in the train's state, and the total length.
-    offsets: Vec<usize>,
+    pub(super) offsets: Vec<usize>,
     len: usize,
 }
 
@@ -101,7 +101,7 @@ impl Tangent {
 
 /// The three passes of docs/model.md §6 along the chain, as the single-process train runs
 /// them: forward from the tractor, backward from the last unit, solve from the tractor.
-fn passes<T: Outer>(
+pub(super) fn passes<T: Outer>(
     links: &mut [Link<T>],
     offsets: &[usize],
     t: f64,

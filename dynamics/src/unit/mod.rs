@@ -144,6 +144,15 @@ impl UnitModel {
         }
     }
 
+    /// The steering law of a unit that leads.
+    pub fn steering(&self) -> Option<&Steering> {
+        match self {
+            UnitModel::Tractor(t) => Some(&t.steering),
+            UnitModel::Articulated(a) => Some(&a.steering),
+            UnitModel::Trailer(_) => None,
+        }
+    }
+
     /// The steering law of a unit that leads (set from outside when it is `live`).
     pub fn steering_mut(&mut self) -> Option<&mut Steering> {
         match self {
