@@ -1,7 +1,7 @@
 //! # coordinator
 //!
 //! The application on top of agritrain's libraries: the command line (`run`,
-//! `resume`, `sweep`, `certs`), the live keys ([`live`]) and the choice of engine and
+//! `resume`, `sweep`, `modes`, `certs`), the live keys ([`live`]) and the choice of engine and
 //! sinks for a run ([`app`]). The physics is `dynamics`, the scenario files `scenario`,
 //! the headless run `run`, the distributed engine `leader`, the recording `viewer`, the
 //! PNG figures `figures`, the sweeps `sweep`.

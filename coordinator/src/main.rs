@@ -70,6 +70,35 @@ enum Command {
               value_parser = clap::value_parser!(u64).range(1..))]
         max_steps: u64,
     },
+    /// The modes of a scenario's train about its steady straight run at each speed:
+    /// modes.csv (frequency, damping ratio, name), critical_speeds.json (where a damping
+    /// ratio crosses zero), the root locus and damping ratios (PNG and modes.rrd).
+    Modes {
+        /// The scenario file, e.g. scenarios/modes-harmonic-train.toml.
+        scenario: PathBuf,
+        /// Output folder (default: a new folder under runs/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace the analysis that --out holds.
+        #[arg(long, requires = "out")]
+        force: bool,
+        /// The speeds [m/s] as FROM:TO:STEP (default: 30 from a tenth of the scenario's
+        /// start speed to twice it).
+        #[arg(long, value_name = "FROM:TO:STEP")]
+        speeds: Option<String>,
+        /// The steady motion: `straight` (the leader steered straight) or `turn`.
+        #[arg(long, value_name = "straight|turn", default_value = "straight")]
+        about: String,
+        /// The bisection's tolerance on a critical speed [m/s].
+        #[arg(long, value_name = "M/S", default_value_t = modes::TOLERANCE)]
+        tolerance: f64,
+        /// Write only modes.csv and critical_speeds.json (no figures, no recording).
+        #[arg(long)]
+        no_figures: bool,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Make a run's private CA and one identity folder per participant (for --secure).
     Certs {
         /// Where: DIR/coordinator, DIR/unit-0 … DIR/unit-{N-1}, DIR/ca (the CA's key,
@@ -352,6 +381,37 @@ fn main() -> ExitCode {
                 },
             };
             return match sweep::sweep(&opts) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(exit_code(&e).max(2))
+                }
+            };
+        }
+        Command::Modes {
+            scenario,
+            out,
+            force,
+            speeds,
+            about,
+            tolerance,
+            no_figures,
+            quiet,
+        } => {
+            let opts = (|| -> anyhow::Result<modes::ModesOptions> {
+                Ok(modes::ModesOptions {
+                    scenario,
+                    out,
+                    force,
+                    speeds: speeds.as_deref().map(modes::speeds::parse).transpose()?,
+                    about: modes::about(&about)?,
+                    tolerance,
+                    quiet,
+                    figures: !no_figures,
+                    limits: Limits::default(),
+                })
+            })();
+            return match opts.and_then(|o| modes::modes(&o)) {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e:#}");

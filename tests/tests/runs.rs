@@ -21,6 +21,10 @@ mod checkpoints;
 #[path = "runs/sweeps.rs"]
 mod sweeps;
 
+/// `coordinator modes`: the files of an analysis, its refusals.
+#[path = "runs/modes.rs"]
+mod modes;
+
 /// Pacing, live input and its faults, in process.
 #[path = "runs/live.rs"]
 mod live;
