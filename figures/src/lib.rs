@@ -2,8 +2,10 @@
 //!
 //! agritrain's PNG figures, drawn with plotters: the run's plots as a sink ([`plots`]:
 //! the paper's Figs. 6 and 7 and the hitch forces), and the drawing helpers the sweep's
-//! charts share with them.
+//! and the modes' charts share with them ([`axes`]).
 
+pub mod axes;
 pub mod plots;
 
+pub use axes::{axes, Chart};
 pub use plots::{decimals, plot_err, register_font, PlotSink, FIG6, FIG7, FONT, HITCH, PALETTE};

@@ -5,7 +5,7 @@
 
 use dynamics::modes::Analysis;
 use dynamics::CriticalSpeed;
-use figures::{plot_err, register_font, FONT, PALETTE};
+use figures::{axes, decimals, plot_err, FONT, PALETTE};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -68,7 +68,6 @@ fn draw(
     marks: &[f64],
     zero_x: Option<f64>,
 ) -> anyhow::Result<()> {
-    register_font()?;
     let err = plot_err(path);
     let points = || groups.values().flatten();
     let range = |f: fn(&(f64, f64)) -> f64, with: &[f64]| {
@@ -85,23 +84,16 @@ fn draw(
     let extra_x: Vec<f64> = marks.iter().copied().chain(zero_x).collect();
     let ((x0, x1), (y0, y1)) = (range(|p| p.0, &extra_x), range(|p| p.1, &[0.0]));
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 26))
-        .margin(15)
-        .margin_right(30)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(&err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style((FONT, 16))
-        .axis_desc_style((FONT, 18))
-        .draw()
-        .map_err(&err)?;
+    let mut chart = axes(
+        &root,
+        path,
+        title,
+        (x_desc, y_desc),
+        x0..x1,
+        y0..y1,
+        80,
+        decimals(y0, y1),
+    )?;
     let dashed = BLACK.mix(0.5).stroke_width(1);
     chart
         .draw_series(DashedLineSeries::new([(x0, 0.0), (x1, 0.0)], 6, 4, dashed))

@@ -4,7 +4,7 @@
 
 use crate::file::{label, Sweep};
 use crate::Outcome;
-use figures::{decimals, plot_err, register_font, FONT, PALETTE};
+use figures::{axes, decimals, plot_err, FONT, PALETTE};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -49,7 +49,6 @@ fn draw(
     x_label: &str,
     curves: &BTreeMap<String, Vec<(f64, f64)>>,
 ) -> anyhow::Result<()> {
-    register_font()?;
     let err = plot_err(path);
     let points = || curves.values().flatten();
     let range = |f: fn(&(f64, f64)) -> f64| {
@@ -66,24 +65,16 @@ fn draw(
     };
     let ((x0, x1), (y0, y1)) = (range(|p| p.0), range(|p| p.1));
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 26))
-        .margin(15)
-        .margin_right(30)
-        .x_label_area_size(50)
-        .y_label_area_size(100)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(&err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(title)
-        .label_style((FONT, 16))
-        .axis_desc_style((FONT, 18))
-        .y_label_formatter(&|v| format!("{v:.*}", decimals(y0, y1)))
-        .draw()
-        .map_err(&err)?;
+    let mut chart = axes(
+        &root,
+        path,
+        title,
+        (x_label, title),
+        x0..x1,
+        y0..y1,
+        100,
+        decimals(y0, y1),
+    )?;
     for (i, (name, pts)) in curves.iter().enumerate() {
         let [r, g, b] = PALETTE[i % PALETTE.len()];
         let colour = RGBColor(r, g, b);
