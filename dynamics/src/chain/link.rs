@@ -38,6 +38,7 @@ use crate::unit::{
     channels, HitchLoad, HitchMotion, Motion, MotionInput, Unit, UnitModel, Wheel, DIRECTIONS,
     MAX_COORDS,
 };
+use contacts::find_contacts;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type Dirs<T, const N: usize> = SVector<T, N>;
@@ -575,34 +576,7 @@ impl<T: Outer, const N: usize> Evaluation<T, N> {
     }
 }
 
-/// Every wheel's contact with the ground, then the tool point's, into `out`; a point the
-/// ground does not cover stops the run, naming it.
-fn find_contacts<T: Scalar>(
-    unit: &UnitModel,
-    ground: &ground::Ground,
-    motion: &Motion<T>,
-    t: f64,
-    out: &mut Vec<Contact>,
-) -> Result<(), DynamicsError> {
-    let at = |what: String, p: &Vector3<f64>| {
-        ground::contact(ground, p).map_err(|e| DynamicsError::OffGround {
-            t,
-            what,
-            x: p.x,
-            y: p.y,
-            z: p.z,
-            reason: e.to_string(),
-        })
-    };
-    for (w, wm) in unit.chassis().wheels.iter().zip(&motion.wheels) {
-        out.push(at(format!("wheel {}", w.name), &wm.centre.map(|x| x.re()))?);
-    }
-    if let Some(tool) = &motion.tool {
-        out.push(at("the tool line".into(), &tool.position.map(|x| x.re()))?);
-    }
-    Ok(())
-}
-
+mod contacts;
 mod observe;
 #[cfg(test)]
 mod tests;
