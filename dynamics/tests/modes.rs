@@ -310,6 +310,18 @@ fn a_towed_trailer_yaws_as_the_one_degree_of_freedom_model() {
     );
     assert!((mode.damping - zeta).abs() < 1e-3 * zeta);
     assert_eq!(mode.name, "yaw of hopper");
+    // Named units: one name each, or the analysis says so.
+    let e = modes::analyse(
+        &units,
+        forces,
+        &World::default(),
+        v,
+        modes::About::Straight,
+        &names(1),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("1 names for 2 units"), "{e}");
 }
 
 /// A run of `units` from the steady straight run at `speed`, perturbed along `mode` by

@@ -90,6 +90,13 @@ pub fn analyse(
     about: About,
     names: &[String],
 ) -> Result<Analysis, DynamicsError> {
+    if names.len() != units.len() {
+        return Err(DynamicsError::Modes(format!(
+            "{} names for {} units: the modes are named after the units, one name each",
+            names.len(),
+            units.len()
+        )));
+    }
     let (steady, a) = match about {
         About::Straight => {
             let steady = steady::straight(units, forces, world, speed)?;
