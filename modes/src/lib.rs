@@ -145,9 +145,20 @@ pub fn modes(opts: &ModesOptions) -> anyhow::Result<ModesOutcome> {
     Ok(ModesOutcome { dir, sweep })
 }
 
-/// The analysis's folder: `--out` (refused if it holds an analysis, unless `--force`,
-/// which removes it first), else a new one under runs/.
+/// The analysis's folder: `--out` (refused if it holds a run, or an analysis unless
+/// `--force`, which removes that first), else a new one under runs/.
 fn folder(scenario: &Scenario, opts: &ModesOptions) -> anyhow::Result<PathBuf> {
+    if let Some(out) = opts.out.as_deref() {
+        let run: Vec<&str> = (run::folder::RUN_FILES.iter().copied())
+            .filter(|f| std::fs::symlink_metadata(out.join(f)).is_ok())
+            .collect();
+        anyhow::ensure!(
+            run.is_empty(),
+            "{} holds a run ({}): an analysis goes in a folder of its own, choose another --out",
+            out.display(),
+            run.join(", ")
+        );
+    }
     let dir = run::folder::create(
         &format!("modes-{}", scenario.name),
         opts.out.as_deref(),

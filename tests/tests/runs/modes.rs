@@ -173,6 +173,17 @@ fn what_the_analysis_cannot_take_is_named() {
         let e = format!("{:#}", modes::modes(&opts).unwrap_err());
         assert!(e.contains(says), "{says}: {e}");
     }
+    // A run's folder is not an analysis's, --force or not.
+    let held = dir.join("a-run");
+    std::fs::create_dir_all(&held).unwrap();
+    std::fs::write(held.join("timeseries.csv"), "t\n").unwrap();
+    let opts = ModesOptions {
+        force: true,
+        ..options(scenario("modes-harmonic-train"), held.clone(), vec![2.0])
+    };
+    let e = format!("{:#}", modes::modes(&opts).unwrap_err());
+    assert!(e.contains("holds a run (timeseries.csv)"), "{e}");
+    assert_eq!(text(&held.join("timeseries.csv")), "t\n");
     // Through the command line: a bad --speeds exits 2 naming it, before any work.
     let out = Command::new(binaries().join("coordinator"))
         .args(["modes", "--speeds", "3:1:1"])
