@@ -112,7 +112,6 @@ pub fn analyse(
             (steady, a)
         }
     };
-    let eq = Tangent::new(&steady.units, forces, world)?;
     let read = &steady.read;
     if let Some(k) = a.iter().position(|x| !x.is_finite()) {
         return Err(DynamicsError::Modes(format!(
@@ -133,7 +132,7 @@ pub fn analyse(
             continue;
         }
         let (v, w) = vectors(&balanced, &d, *lambda);
-        let mut shape = vec![Complex::new(0.0, 0.0); eq.len()];
+        let mut shape = vec![Complex::new(0.0, 0.0); steady.y.len()];
         let mut left = shape.clone();
         for (k, &i) in read.iter().enumerate() {
             shape[i] = v[k];
