@@ -51,9 +51,17 @@ pub struct UnitCols {
     pub position: [Col; 3],
     /// CM velocity, world frame [m/s].
     pub velocity: [Col; 3],
+    /// CM velocity in the body frame [m/s]: forward, left, up.
+    pub velocity_body: [Col; 3],
+    /// The body's angular velocity about its own z axis, the yaw rate [rad/s].
+    pub yaw_rate: Col,
     pub wheels: Vec<WheelCols>,
     /// Force at the front hitch, world frame [N] (none for the tractor).
     pub hitch: Option<[Col; 3]>,
+    /// The same force on this unit in its drawbar's frame [N]: the draft (along the
+    /// unit's heading, positive when pulled forward) and the side force (positive to the
+    /// unit's left), by [`drawbar_frame`].
+    pub drawbar: Option<[Col; 2]>,
     /// Each wheel's side: +1 left (body +y), −1 right, 0 on the centre line.
     pub sides: Vec<f64>,
     /// Behind the tractor, off flat ground or in slip contact: the lateral offset from
@@ -218,6 +226,22 @@ pub fn load_transfer(wheels: &[WheelSample], sides: &[f64]) -> f64 {
     }
 }
 
+/// The hitch force on a unit behind the tractor in its drawbar's frame [N]: x along the
+/// unit's heading (its body x axis projected on the horizontal), y to its left, z up.
+/// Returns (draft, side): the force that the unit ahead exerts on this one, −F for the
+/// column `hitch.f*` F (which is the force on the unit ahead), along x and along y. A
+/// drawbar fixed to the body on its centre line points along the heading, so the draft
+/// is the pull along the drawbar and the side force the push across it, whatever the
+/// world heading (docs/model.md §6). NaN for a sample without a hitch force.
+pub fn drawbar_frame(s: &UnitSample) -> [f64; 2] {
+    let Some(f) = s.hitch_force else {
+        return [f64::NAN; 2];
+    };
+    let x = s.rotation() * Vector3::x();
+    let h = x.xy().normalize();
+    [-(f.x * h.x + f.y * h.y), -(-f.x * h.y + f.y * h.x)]
+}
+
 impl Columns {
     /// The columns of a scenario's train (see the README for their meaning).
     pub fn new(scenario: &Scenario) -> Columns {
@@ -251,8 +275,8 @@ impl Columns {
             b.unit(format!("{n}.pitch"), "rad", u, |s| s.pitch);
             let velocity = b.vector(n, ["vx", "vy", "vz"], "m/s", u, |s| &s.velocity);
             let body = ["vx_body", "vy_body", "vz_body"];
-            b.vector(n, body, "m/s", u, |s| &s.velocity_body);
-            b.vector(n, ["wx", "wy", "wz"], "rad/s", u, |s| &s.omega_body);
+            let velocity_body = b.vector(n, body, "m/s", u, |s| &s.velocity_body);
+            let [_, _, yaw_rate] = b.vector(n, ["wx", "wy", "wz"], "rad/s", u, |s| &s.omega_body);
             let wheels: Vec<(WheelCols, Option<(Col, Col)>)> = (entry.model.chassis().wheels)
                 .iter()
                 .enumerate()
@@ -324,12 +348,22 @@ impl Columns {
                     s.hitch_force.as_ref().expect("checked: behind the tractor")
                 })
             });
+            let drawbar = hitch.is_some().then(|| {
+                [("draft", 0), ("side", 1)].map(|(q, k)| {
+                    b.push(format!("{n}.hitch.{q}"), "N", move |s, _| {
+                        drawbar_frame(&s[u])[k]
+                    })
+                })
+            });
             units.push(UnitCols {
                 name: n.clone(),
                 position,
                 velocity,
+                velocity_body,
+                yaw_rate,
                 wheels,
                 hitch,
+                drawbar,
                 sides,
                 lateral_offset,
                 slip,
