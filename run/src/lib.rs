@@ -259,6 +259,7 @@ impl Walker<'_> {
             scenario: self.scenario.name.clone(),
             integrator: Some(schedule.method),
             step: schedule.step,
+            coupling: schedule.coupling.to_string(),
             wall_seconds: wall,
             real_time_factor: schedule.duration / wall,
             completed: result.is_ok(),

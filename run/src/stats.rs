@@ -13,6 +13,9 @@ pub struct RunStats {
     pub integrator: Option<Method>,
     /// The schedule's step [s].
     pub step: f64,
+    /// How the units are coupled in time: `exact`, or `macro, H = … s, load …`.
+    #[serde(default)]
+    pub coupling: String,
     pub wall_seconds: f64,
     pub real_time_factor: f64,
     pub completed: bool,

@@ -26,6 +26,23 @@ pub enum Coupling {
     Macro { step: f64, load: LoadForecast },
 }
 
+impl std::fmt::Display for Coupling {
+    /// As the viewer's status and `summary.json`'s `run.coupling` name it: `exact`, or
+    /// `macro, H = 0.05 s, load linear`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Coupling::Exact => f.write_str("exact"),
+            Coupling::Macro { step, load } => {
+                let load = match load {
+                    LoadForecast::Hold => "hold",
+                    LoadForecast::Linear => "linear",
+                };
+                write!(f, "macro, H = {step} s, load {load}")
+            }
+        }
+    }
+}
+
 /// What a unit assumes of the load from behind over a macro step, F_E = F0 − K a_E:
 /// (F0, K) from the last exchange held, or extrapolated from the last two.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
