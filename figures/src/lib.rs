@@ -5,7 +5,9 @@
 //! and the modes' charts share with them ([`axes`]).
 
 pub mod axes;
+pub mod colours;
 pub mod plots;
 
 pub use axes::{axes, Chart};
+pub use colours::{series_colour, unit_colour, UNIT_COLOURS};
 pub use plots::{decimals, plot_err, register_font, PlotSink, FIG6, FIG7, FONT, HITCH, PALETTE};

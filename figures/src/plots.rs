@@ -27,18 +27,7 @@ pub const FIG6: &str = "fig6-wheel-speeds.png";
 pub const FIG7: &str = "fig7-cm-velocities.png";
 pub const HITCH: &str = "hitch-forces.png";
 
-/// Series colours, in order (also used by the viewer): the first wheel or unit of a
-/// figure is drawn in the first colour, and so on.
-pub const PALETTE: [[u8; 3]; 8] = [
-    [31, 119, 180],
-    [214, 39, 40],
-    [44, 160, 44],
-    [255, 127, 14],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [23, 190, 207],
-];
+pub use crate::colours::PALETTE;
 
 pub const FONT: &str = "sans-serif";
 

@@ -13,17 +13,6 @@ use scenario::{Scenario, UnitEntry};
 pub const HITCH_FORCE_SCALE: f64 = 1e-4;
 /// Length of a tyre-load arrow per newton [m/N]: 1 m per 20 kN.
 pub const TYRE_LOAD_SCALE: f64 = 5e-5;
-/// Chassis colours by unit: the tractor, the hopper, the seeder, then further units
-/// (the velocity plots draw each unit in its colour).
-const UNIT_COLOURS: [[u8; 3]; 6] = [
-    [60, 150, 50],
-    [235, 190, 30],
-    [215, 110, 40],
-    [70, 140, 210],
-    [170, 90, 170],
-    [40, 170, 160],
-];
-
 /// A wheel as drawn: body-frame centre, size, whether it steers.
 pub(super) struct WheelGeom {
     /// Its label, e.g. "11", and the entity of its frame, a child of the unit's.
@@ -74,7 +63,7 @@ impl UnitGeom {
         Self {
             name: entry.name.clone(),
             path,
-            colour: UNIT_COLOURS[index % UNIT_COLOURS.len()],
+            colour: figures::unit_colour(index),
             outline,
             wheels,
             steer_input: model.steered_by().unwrap_or(SteerInput::Psi),
