@@ -161,7 +161,7 @@ impl Sweep {
     }
 }
 
-/// "key = value, …" for messages and legends.
+/// "key = value, …" for messages (legends name units too: [`crate::units::key_value`]).
 pub fn label(keys: &[String], values: &[f64]) -> String {
     let parts: Vec<String> = keys
         .iter()

@@ -1,11 +1,13 @@
 //! `coordinator sweep SWEEP.toml`: a base scenario run many times with parameters
 //! varied ([`file`]), the runs in process on every core (rayon), one row per run in
-//! `sweep.csv` with its figures of merit ([`merit`]) and a figure of each merit against
-//! the varied parameters ([`chart`]). A run that fails is a row with its error.
+//! `sweep.csv` with its figures of merit ([`merit`]: over the steady part, the start-up
+//! apart) and a figure of each merit against the varied parameters ([`chart`], in the
+//! units of [`units`]). A run that fails is a row with its error.
 
 pub mod chart;
 pub mod file;
 pub mod merit;
+pub mod units;
 
 pub use file::{Case, Combine, Sweep};
 
@@ -116,63 +118,50 @@ pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
     })
 }
 
-/// The merits' names: each unit's peak-to-peak vx and vy over the steady part, each
-/// trailer's largest lateral offset, [`Merit::names`], each unit's largest |load transfer
-/// ratio| and the first lift-off's time; then, for each unit in slip contact, its largest
-/// |crab angle| and |slip angle|, and a driving one's wheel slip and tractive efficiency
-/// over the steady part (docs/model.md §12).
+/// The merits' names: each unit's peak-to-peak vx and vy over the steady part,
+/// [`Merit::names`] over the steady part, the energy-balance gap, each driving unit in
+/// slip contact's wheel slip and tractive efficiency over the steady part (docs/model.md
+/// §12); then [`Merit::names`] over the start-up, prefixed [`merit::STARTUP`].
 fn names(columns: &Columns) -> Vec<String> {
     let mut names = Vec::new();
     for u in &columns.units {
         names.push(format!("{}.vx_peak_to_peak", u.name));
         names.push(format!("{}.vy_peak_to_peak", u.name));
     }
-    for u in columns.units.iter().skip(1) {
-        names.push(format!("{}.lateral_offset_max", u.name));
-    }
     names.extend(Merit::names(columns));
+    names.push(merit::WHOLE_RUN.into());
     for u in &columns.units {
-        names.push(format!("{}.ltr_max", u.name));
-    }
-    names.push("first_lift_off_time".into());
-    for u in &columns.units {
-        let Some(slip) = &u.slip else { continue };
-        names.push(format!("{}.crab_max", u.name));
-        names.push(format!("{}.slip_angle_max", u.name));
-        if slip.traction.is_some() {
+        if u.slip.as_ref().is_some_and(|s| s.traction.is_some()) {
             names.push(format!("{}.wheel_slip", u.name));
             names.push(format!("{}.tractive_efficiency", u.name));
         }
     }
+    let startup = Merit::names(columns).into_iter();
+    names.extend(startup.map(|n| format!("{}{n}", merit::STARTUP)));
     names
 }
 
 /// The merits of a run, as [`names`] lists them, from its summary and its [`Merit`].
-fn values(file: &run::SummaryFile, merit: &Merit) -> Vec<f64> {
+fn values(columns: &Columns, file: &run::SummaryFile, merit: &Merit) -> Vec<f64> {
     let mut values = Vec::new();
     for u in &file.units {
         for axis in [&u.vx, &u.vy] {
             values.push(axis.peak_to_peak.unwrap_or(f64::NAN));
         }
     }
-    let magnitude = |e: &Option<run::Extreme>| e.as_ref().map_or(f64::NAN, |e| e.value.abs());
-    for u in file.units.iter().skip(1) {
-        values.push(magnitude(&u.lateral_offset_extreme));
-    }
-    values.extend(merit.values());
-    for u in &file.units {
-        values.push(magnitude(&u.ltr_extreme));
-    }
-    let first = file.units.iter().filter_map(|u| u.first_lift_off.as_ref());
-    values.push(first.map(|l| l.time).fold(f64::NAN, f64::min));
-    for slip in file.units.iter().filter_map(|u| u.slip.as_ref()) {
-        values.push(magnitude(&slip.crab_extreme));
-        values.push(magnitude(&slip.slip_angle_extreme));
-        if let Some(t) = &slip.traction {
-            values.push(t.wheel_slip_steady_mean.unwrap_or(f64::NAN));
-            values.push(t.tractive_efficiency_steady_mean.unwrap_or(f64::NAN));
+    values.extend(merit.steady());
+    values.push(merit.energy_balance_gap());
+    for (u, s) in columns.units.iter().zip(&file.units) {
+        if u.slip.as_ref().is_some_and(|s| s.traction.is_some()) {
+            let t = s.slip.as_ref().and_then(|s| s.traction.as_ref());
+            values.push(t.and_then(|t| t.wheel_slip_steady_mean).unwrap_or(f64::NAN));
+            values.push(
+                t.and_then(|t| t.tractive_efficiency_steady_mean)
+                    .unwrap_or(f64::NAN),
+            );
         }
     }
+    values.extend(merit.startup());
     values
 }
 
@@ -201,7 +190,7 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
     let summary_path =
         keep.map_or_else(|| PathBuf::from("summary.json"), |d| d.join("summary.json"));
     let mut summary = Summary::new(&summary_path, s, &columns);
-    let mut merit = Merit::new(&columns);
+    let mut merit = Merit::new(&columns, s.steady_from);
     let mut engine = InProcess::new(s)?;
     let mut csv = match keep {
         Some(d) => {
@@ -236,7 +225,7 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
         summary.save_file()?;
     }
     result?;
-    Ok(values(&summary.file(), &merit))
+    Ok(values(&columns, &summary.file(), &merit))
 }
 
 /// `sweep.csv`: run, the varied values, status, the merits, wall time.
@@ -274,4 +263,35 @@ fn write_csv(
     }
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every merit of a rolling train and of a slipping, driving one has its unit and
+    /// resolution on the figures, and the start-up's are the steady part's, prefixed.
+    #[test]
+    fn every_merit_has_a_scale() {
+        for name in ["harmonic-steer", "soft-soil-draft", "side-slope-slip"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../scenarios")
+                .join(format!("{name}.toml"));
+            let s = scenario::Scenario::load_within(&path, &Limits::default()).unwrap();
+            let names = names(&Columns::new(&s));
+            for n in &names {
+                assert!(units::merit_scale(n).is_some(), "{name}: {n}");
+            }
+            let steady = Merit::names(&Columns::new(&s));
+            let startup: Vec<&String> = names
+                .iter()
+                .filter(|n| n.starts_with(merit::STARTUP))
+                .collect();
+            assert_eq!(startup.len(), steady.len(), "{name}");
+            for (a, b) in startup.iter().zip(&steady) {
+                assert_eq!(**a, format!("startup.{b}"));
+                assert!(names.contains(b));
+            }
+        }
+    }
 }
