@@ -30,6 +30,23 @@ pub const PALETTE: [[u8; 3]; 7] = [
     [187, 187, 187],
 ];
 
+/// The units' colours by name, in [`UNIT_COLOURS`]'s order, for keys written out.
+pub const UNIT_COLOUR_NAMES: [&str; 8] = [
+    "blue",
+    "orange",
+    "green",
+    "vermillion",
+    "purple",
+    "sky blue",
+    "yellow",
+    "grey",
+];
+
+/// The name of unit `i`'s colour.
+pub fn unit_colour_name(i: usize) -> &'static str {
+    UNIT_COLOUR_NAMES[i % UNIT_COLOUR_NAMES.len()]
+}
+
 /// The colour of unit `i` (train order).
 pub fn unit_colour(i: usize) -> [u8; 3] {
     UNIT_COLOURS[i % UNIT_COLOURS.len()]

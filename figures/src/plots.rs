@@ -1,6 +1,12 @@
-//! The paper's figures as PNG files in the run folder, drawn when the run ends:
-//! `fig6-wheel-speeds.png` (tractor wheel speeds, by axle), `fig7-cm-velocities.png`
-//! (every unit's CM velocity) and `hitch-forces.png`.
+//! The run's figures as PNG files in its folder, drawn when the run ends:
+//! `fig6-wheel-speeds.png` (the tractor's wheel speeds, by axle), `fig7-cm-velocities.png`
+//! (every unit's CM velocity, world frame, as the paper's Fig. 7), `body-velocities.png`
+//! (the same in each body's frame, and the yaw rates), `hitch-forces.png` (on each
+//! trailer, in its drawbar's frame) and `paper-comparison.png` (the steady part's
+//! peak-to-peak values beside the paper's).
+//!
+//! Every unit's curves are drawn in its colour ([`unit_colour`]), a panel's wheels in
+//! [`PALETTE`]; a curve that may lie on another is dashed.
 //!
 //! Text is set in DejaVu Sans, shipped inside the `dejavu` crate, so the figures build
 //! and render without any system font.
@@ -9,11 +15,17 @@
 //! [`POINTS`](run::sinks::decimate::POINTS) points each, min/max per bucket), so the sink's
 //! memory is bounded whatever the run's length, and a run of up to that many rows is
 //! drawn from every row. Their state is what a checkpoint holds ([`PlotSink::state`],
-//! [`PlotSink::restore`]).
+//! [`PlotSink::restore`]). The steady part's peak-to-peak values are curves there too,
+//! NaN before `steady_from`: a bucket's min/max passes over NaN, so the extremes of such
+//! a curve are those of its steady rows, exactly, at any length.
 
+use crate::colours::{series_colour, unit_colour};
+use crate::draw::{self, Curve, Figure, Panel};
+use crate::paper::{self, Comparison, UnitPeaks};
 use dynamics::Unit;
 use plotters::prelude::*;
 use run::codec::{decode_part, encode_part};
+use run::sinks::columns::UnitCols;
 use run::sinks::decimate::Decimated;
 use run::{Col, Columns, Resumed, Row, Sink, SinkContext, SinkEntry};
 use scenario::Scenario;
@@ -25,9 +37,12 @@ pub const HEIGHT: u32 = 1000;
 /// File names in the run folder.
 pub const FIG6: &str = "fig6-wheel-speeds.png";
 pub const FIG7: &str = "fig7-cm-velocities.png";
+pub const BODY: &str = "body-velocities.png";
 pub const HITCH: &str = "hitch-forces.png";
+pub const PAPER: &str = "paper-comparison.png";
 
 pub use crate::colours::PALETTE;
+pub use crate::draw::{LEGEND, STEADY_BAND};
 
 pub const FONT: &str = "sans-serif";
 
@@ -41,101 +56,130 @@ pub fn register_font() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One curve of a panel: the points (t, value) of a column divided by `divisor` (1 for
-/// SI units), filled in when the figure is drawn.
-struct Curve {
-    name: String,
-    colour: [u8; 3],
-    series: usize,
-    divisor: f64,
-    points: Vec<(f64, f64)>,
+/// A curve kept: a column's value per row, or (`steady_only`) NaN before the steady part.
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    col: Col,
+    steady_only: bool,
 }
 
-/// One chart of a figure.
-struct Panel {
-    title: String,
-    y_label: String,
-    curves: Vec<Curve>,
+/// Where the comparison's values are among the curves kept: per unit its steady v_x and
+/// v_y, per tractor wheel its label and steady speed.
+struct Steady {
+    units: Vec<(String, [usize; 2])>,
+    wheels: Vec<(String, usize)>,
 }
 
-/// One PNG file: stacked panels sharing the time axis.
-struct Figure {
-    file: &'static str,
-    title: &'static str,
-    panels: Vec<Panel>,
-}
-
-/// Collects the series of Figs. 6 and 7 and the hitch forces; draws them at the end.
+/// Collects the series of the figures; draws them at the end.
 pub struct PlotSink {
     dir: PathBuf,
+    steady_from: f64,
     figures: Vec<Figure>,
-    /// The columns drawn, and their curves so far (in the same order).
-    series: Vec<Col>,
+    steady: Steady,
+    /// The curves kept, and their points so far (in the same order).
+    series: Vec<Source>,
     curves: Decimated,
+}
+
+/// Collects the curves' sources and makes the figures' curves of them.
+#[derive(Default)]
+struct Sources(Vec<Source>);
+
+impl Sources {
+    fn add(&mut self, col: Col, steady_only: bool) -> usize {
+        self.0.push(Source { col, steady_only });
+        self.0.len() - 1
+    }
+
+    /// A curve named `name` in `colour` and stroke `dash` of column `col` × `scale`.
+    fn curve(
+        &mut self,
+        name: &str,
+        (colour, dash): ([u8; 3], usize),
+        col: Col,
+        scale: f64,
+    ) -> Curve {
+        Curve {
+            name: name.to_string(),
+            colour,
+            dash,
+            series: self.add(col, false),
+            scale,
+            points: Vec::new(),
+        }
+    }
+
+    /// A panel of a curve per unit of `units` (index, name, column), each in its colour.
+    fn per_unit(
+        &mut self,
+        (title, y_label, floor): (String, String, f64),
+        units: &[(usize, &str, Col)],
+        scale: f64,
+    ) -> Panel {
+        Panel {
+            title,
+            y_label,
+            floor,
+            curves: (units.iter())
+                .map(|&(i, name, col)| self.curve(name, (unit_colour(i), i), col, scale))
+                .collect(),
+        }
+    }
 }
 
 impl PlotSink {
     pub fn new(scenario: &Scenario, columns: &Columns, run_dir: &Path) -> PlotSink {
-        let mut series = Vec::new();
-        let mut curve = |name: String, colour: usize, col: Col, divisor: f64| {
-            series.push(col);
-            Curve {
-                name,
-                colour: PALETTE[colour % PALETTE.len()],
-                series: series.len() - 1,
-                divisor,
-                points: Vec::new(),
-            }
-        };
-        let mut figures = vec![Figure {
-            file: FIG6,
-            title: "Fig. 6: tractor wheel speeds ω = v·h / Z (eq. 15)",
-            panels: fig6(scenario, columns, &mut curve),
-        }];
-        let velocities: Vec<_> = columns
-            .units
-            .iter()
-            .map(|u| (&u.name, u.velocity))
-            .collect();
-        let hitches: Vec<_> = columns
-            .units
-            .iter()
-            .filter_map(|u| Some((&u.name, u.hitch?)))
-            .collect();
-        type Label = fn(&str) -> String;
-        let by_axis: [(&'static str, &'static str, Label, Label, _, f64); 2] = [
-            (
-                FIG7,
-                "Fig. 7: velocities of the units' centres of mass",
-                |q| format!("v_{q} of the CM (world frame)"),
-                |q| format!("v_{q} [m/s]"),
-                velocities,
-                1.0,
-            ),
-            (
-                HITCH,
-                "Hitch forces, world frame",
-                |q| format!("F_{q} at each unit's front hitch (on the unit ahead)"),
-                |q| format!("F_{q} [kN]"),
-                hitches,
-                1000.0,
-            ),
+        let mut s = Sources::default();
+        let steady = Some(scenario.steady_from);
+        let mut figures = vec![
+            Figure {
+                file: FIG6,
+                title: "Fig. 6: tractor wheel speeds ω = v·h / Z (eq. 15)".into(),
+                steady,
+                panels: fig6(scenario, columns, &mut s),
+            },
+            Figure {
+                file: FIG7,
+                title: "Fig. 7: velocities of the units' centres of mass, world frame".into(),
+                steady,
+                panels: fig7(columns, &mut s),
+            },
+            Figure {
+                file: BODY,
+                title: "Body frame: v_x forward, v_y to the left, and the yaw rate ω_z".into(),
+                steady: None,
+                panels: body(columns, &mut s),
+            },
         ];
-        for (file, title, panel, y_label, vectors, divisor) in by_axis {
-            if !vectors.is_empty() {
-                let panels = per_axis(panel, y_label, &vectors, divisor, &mut curve);
-                figures.push(Figure {
-                    file,
-                    title,
-                    panels,
-                });
-            }
+        let panels = hitch(columns, &mut s);
+        if panels.iter().any(|p| !p.curves.is_empty()) {
+            figures.push(Figure {
+                file: HITCH,
+                title: "Hitch forces on each trailer, in its drawbar's frame \
+                        (world frame in timeseries.csv)"
+                    .into(),
+                steady: None,
+                panels,
+            });
         }
+        let steady = Steady {
+            units: (columns.units.iter())
+                .map(|u| {
+                    let [x, y, _] = u.velocity;
+                    (u.name.clone(), [s.add(x, true), s.add(y, true)])
+                })
+                .collect(),
+            wheels: (columns.units[0].wheels.iter())
+                .map(|w| (w.name.clone(), s.add(w.rpm, true)))
+                .collect(),
+        };
         PlotSink {
             dir: run_dir.to_path_buf(),
+            steady_from: scenario.steady_from,
             figures,
-            curves: Decimated::new(series.len()),
-            series,
+            steady,
+            curves: Decimated::new(s.0.len()),
+            series: s.0,
         }
     }
 
@@ -172,14 +216,104 @@ impl PlotSink {
         self.curves = curves;
         Ok(())
     }
+
+    /// Peak-to-peak of kept curve `i`: over its numbers, NaN (rows before the steady
+    /// part) left out; `None` without any.
+    fn peak_to_peak(&self, i: usize) -> Option<f64> {
+        let (lo, hi) = (self.curves.points(i).iter())
+            .map(|p| p.v)
+            .filter(|v| !v.is_nan())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        Some(hi - lo).filter(|d| d.is_finite())
+    }
+
+    /// What `paper-comparison.png` shows: the steady part's peak-to-peak values so far.
+    pub fn comparison(&self) -> Comparison {
+        Comparison {
+            from: self.steady_from,
+            until: self.curves.span().map(|s| s.1),
+            units: (self.steady.units.iter())
+                .map(|(name, [x, y])| UnitPeaks {
+                    name: name.clone(),
+                    vx: self.peak_to_peak(*x),
+                    vy: self.peak_to_peak(*y),
+                })
+                .collect(),
+            wheels: (self.steady.wheels.iter())
+                .map(|(name, i)| (name.clone(), self.peak_to_peak(*i)))
+                .collect(),
+        }
+    }
 }
 
-/// Fig. 6: a panel per axle of the tractor (front first), a curve per wheel [rpm].
-fn fig6(
-    scenario: &Scenario,
-    columns: &Columns,
-    curve: &mut impl FnMut(String, usize, Col, f64) -> Curve,
-) -> Vec<Panel> {
+/// The units that have a column `f`: their index, name and that column.
+fn of(columns: &Columns, f: impl Fn(&UnitCols) -> Option<Col>) -> Vec<(usize, &str, Col)> {
+    (columns.units.iter().enumerate())
+        .filter_map(|(i, u)| Some((i, u.name.as_str(), f(u)?)))
+        .collect()
+}
+
+/// Fig. 7: a panel per world axis, a curve per unit [m/s].
+fn fig7(columns: &Columns, s: &mut Sources) -> Vec<Panel> {
+    (["x", "y", "z"].iter().enumerate())
+        .map(|(k, q)| {
+            let panel = (
+                format!("v_{q} of the CM, world frame"),
+                format!("v_{q} [m/s]"),
+                0.01,
+            );
+            s.per_unit(panel, &of(columns, |u| Some(u.velocity[k])), 1.0)
+        })
+        .collect()
+}
+
+/// The body frame: each unit's forward and leftward velocity [m/s] and its yaw rate
+/// [rad/s], steady in a steady turn where the world components swing.
+fn body(columns: &Columns, s: &mut Sources) -> Vec<Panel> {
+    let panels = [
+        ("v_x of the CM, forward (body frame)", "v_x [m/s]", 0.01),
+        ("v_y of the CM, to the left (body frame)", "v_y [m/s]", 0.01),
+        ("yaw rate ω_z of the body", "ω_z [rad/s]", 0.001),
+    ];
+    (panels.iter().enumerate())
+        .map(|(k, &(title, y, floor))| {
+            let cols = of(columns, |u| match k {
+                0 | 1 => Some(u.velocity_body[k]),
+                _ => Some(u.yaw_rate),
+            });
+            s.per_unit((title.into(), y.into(), floor), &cols, 1.0)
+        })
+        .collect()
+}
+
+/// The hitch force on each trailer in its drawbar's frame [kN]: draft, side force and
+/// F_z; the force on the trailer, so F_z on it is −`hitch.fz` (the force on the unit
+/// ahead).
+fn hitch(columns: &Columns, s: &mut Sources) -> Vec<Panel> {
+    let panels = [
+        (
+            "draft: the pull on the trailer along its heading",
+            "draft [kN]",
+        ),
+        ("side force on the trailer, to its left", "side [kN]"),
+        ("F_z on the trailer at its hitch, up", "F_z [kN]"),
+    ];
+    (panels.iter().enumerate())
+        .map(|(k, &(title, y))| {
+            let (cols, scale) = match k {
+                0 | 1 => (of(columns, |u| Some(u.drawbar?[k])), 1e-3),
+                _ => (of(columns, |u| Some(u.hitch?[2])), -1e-3),
+            };
+            s.per_unit((title.into(), y.into(), 0.1), &cols, scale)
+        })
+        .collect()
+}
+
+/// Fig. 6: a panel per axle of the tractor (front first), a curve per wheel [rpm], the
+/// second of an axle dashed (left and right lie on each other in a straight run).
+fn fig6(scenario: &Scenario, columns: &Columns, s: &mut Sources) -> Vec<Panel> {
     let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
     for (i, w) in scenario.units[0].model.chassis().wheels.iter().enumerate() {
         match axles
@@ -204,54 +338,15 @@ fn fig6(
                 _ => format!("axle {}", k + 1),
             },
             y_label: "ω [rpm]".into(),
-            curves: axle
-                .iter()
-                .map(|&i| curve(format!("ω{}", wheels[i].name), i, wheels[i].rpm, 1.0))
+            floor: 0.1,
+            curves: (axle.iter().enumerate())
+                .map(|(j, &i)| {
+                    let name = format!("ω{}", wheels[i].name);
+                    s.curve(&name, (series_colour(i), j), wheels[i].rpm, 1.0)
+                })
                 .collect(),
         })
         .collect()
-}
-
-/// A panel per axis x, y, z, a curve per named vector of columns.
-fn per_axis(
-    title: impl Fn(&str) -> String,
-    y_label: impl Fn(&str) -> String,
-    vectors: &[(&String, [Col; 3])],
-    divisor: f64,
-    curve: &mut impl FnMut(String, usize, Col, f64) -> Curve,
-) -> Vec<Panel> {
-    ["x", "y", "z"]
-        .iter()
-        .enumerate()
-        .map(|(k, q)| Panel {
-            title: title(q),
-            y_label: y_label(q),
-            curves: vectors
-                .iter()
-                .enumerate()
-                .map(|(i, (name, cols))| curve((*name).clone(), i, cols[k], divisor))
-                .collect(),
-        })
-        .collect()
-}
-
-/// Value range of the curves with a margin; a flat or empty series gets a unit span.
-fn y_range(curves: &[Curve]) -> (f64, f64) {
-    let (lo, hi) = curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite())
-        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if lo > hi {
-        return (-1.0, 1.0);
-    }
-    let span = hi - lo;
-    let pad = if span > 1e-9 * hi.abs().max(lo.abs()).max(1e-12) {
-        0.06 * span
-    } else {
-        0.5 * hi.abs().max(1.0) * 1e-3
-    };
-    (lo - pad, hi + pad)
 }
 
 /// Decimals for tick labels about a tenth of the range apart.
@@ -268,77 +363,18 @@ pub fn plot_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> anyhow::Erro
     move |e| anyhow::anyhow!("drawing {}: {e}", path.display())
 }
 
-/// Draws a figure of stacked panels sharing the time axis, which spans `span` (the
-/// times of the first and the latest row, if any).
-///
-/// Curves of every row (`whole`) are each one joined line. Decimated curves alternate
-/// between the extremes of neighbouring buckets, nearly vertical zigzags whose joins
-/// plotters' polygon for a line 2 px wide turns into spikes reaching far past the points
-/// (out of the panel), so they are drawn segment by segment, without joins.
-fn draw(
-    path: &Path,
-    title: &str,
-    span: Option<(f64, f64)>,
-    whole: bool,
-    panels: &[Panel],
-) -> anyhow::Result<()> {
-    register_font()?;
-    let err = plot_err(path);
-    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let root = root.titled(title, (FONT, 30)).map_err(&err)?;
-    let (t0, t1) = span.unwrap_or((0.0, 1.0));
-    let t1 = t1.max(t0 + 1e-6);
-    for (area, p) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
-        let (y0, y1) = y_range(&p.curves);
-        let mut chart = ChartBuilder::on(area)
-            .caption(&p.title, (FONT, 20))
-            .margin(10)
-            .margin_right(30)
-            .x_label_area_size(45)
-            .y_label_area_size(95)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(p.y_label.as_str())
-            .label_style((FONT, 16))
-            .axis_desc_style((FONT, 18))
-            .y_label_formatter(&|v| format!("{v:.*}", decimals(y0, y1)))
-            .draw()
-            .map_err(&err)?;
-        for c in &p.curves {
-            let [r, g, b] = c.colour;
-            let style = RGBColor(r, g, b).stroke_width(2);
-            let points = c.points.iter().copied();
-            if whole {
-                chart.draw_series(LineSeries::new(points, style))
-            } else {
-                let segments = c.points.windows(2);
-                chart.draw_series(segments.map(|w| PathElement::new(vec![w[0], w[1]], style)))
-            }
-            .map_err(&err)?
-            .label(c.name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 16))
-            .draw()
-            .map_err(&err)?;
-    }
-    root.present().map_err(&err)?;
-    Ok(())
-}
-
 impl Sink for PlotSink {
     fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        self.curves
-            .push(row.t(), self.series.iter().map(|col| row[*col]));
+        let t = row.t();
+        let steady = t >= self.steady_from;
+        let values = (self.series.iter()).map(|s| {
+            if s.steady_only && !steady {
+                f64::NAN
+            } else {
+                row[s.col]
+            }
+        });
+        self.curves.push(t, values);
         Ok(())
     }
 
@@ -348,11 +384,11 @@ impl Sink for PlotSink {
         for f in &mut self.figures {
             for c in f.panels.iter_mut().flat_map(|p| &mut p.curves) {
                 let points = self.curves.points(c.series);
-                c.points = points.iter().map(|p| (p.t, p.v / c.divisor)).collect();
+                c.points = points.iter().map(|p| (p.t, p.v * c.scale)).collect();
             }
-            draw(&self.dir.join(f.file), f.title, span, whole, &f.panels)?;
+            draw::figure(&self.dir.join(f.file), f, span, whole)?;
         }
-        Ok(())
+        paper::draw(&self.dir.join(PAPER), &self.comparison())
     }
 
     fn save(&self, out: &mut dyn std::io::Write) -> anyhow::Result<()> {

@@ -24,7 +24,7 @@ pub const FILE: &str = "checkpoint.bin";
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 16] = b"agritrain-ckpt\n\0";
 /// The layout's version: a checkpoint of another is refused, never guessed at.
-pub const FORMAT: u32 = 4;
+pub const FORMAT: u32 = 5;
 /// The program that writes (and may resume) checkpoints.
 pub const PROGRAM: &str = concat!("agritrain ", env!("CARGO_PKG_VERSION"));
 /// The most sink parts a checkpoint may name.

@@ -18,11 +18,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// The paper's reported fluctuations (docs/model.md §7), by unit index.
-const PAPER_VX: [f64; 3] = [0.25, 0.18, 0.17];
-const PAPER_VY: [f64; 3] = [1.156, 0.87, 0.86];
-const PAPER_WHEEL_RPM: f64 = 0.275;
-const PAPER_WHEEL_PERIOD: f64 = 12.0;
+/// The paper's reported fluctuations, peak-to-peak over the steady part (docs/model.md
+/// §10): CM v_x and v_y [m/s] by unit index (tractor, hopper, seeder), the tractor's
+/// wheel speeds [rpm] and their period [s]. The figures and the viewer show them too.
+pub const PAPER_VX: [f64; 3] = [0.25, 0.18, 0.17];
+pub const PAPER_VY: [f64; 3] = [1.156, 0.87, 0.86];
+pub const PAPER_WHEEL_RPM: f64 = 0.275;
+pub const PAPER_WHEEL_PERIOD: f64 = 12.0;
 
 /// Everything the summary has gathered from the rows so far; serialised bit for bit
 /// (floats as their bits), so that a run resumed from it writes the same summary.

@@ -6,7 +6,7 @@ use super::in_process;
 use agritrain_tests::*;
 use coordinator::{Engine, InProcess, RerunTarget, RunConfig, Scenario};
 use dynamics::{Decision, MemberState, Planner, UnitSample};
-use figures::{FIG6, FIG7, HITCH};
+use figures::{BODY, FIG6, FIG7, HITCH, PAPER};
 use run::checkpoint::{Checkpoint, FILE, MAGIC};
 use std::path::{Path, PathBuf};
 
@@ -37,7 +37,7 @@ fn summary_of(dir: &Path) -> serde_json::Value {
 
 /// The files of `dir` that a resumed run must reproduce, against `reference`'s.
 fn assert_same_files(reference: &Path, dir: &Path) {
-    for file in ["timeseries.csv", FIG6, FIG7, HITCH] {
+    for file in ["timeseries.csv", FIG6, FIG7, HITCH, BODY, PAPER] {
         assert!(
             std::fs::read(reference.join(file)).unwrap() == std::fs::read(dir.join(file)).unwrap(),
             "{} differs from {}",

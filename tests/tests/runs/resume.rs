@@ -4,7 +4,7 @@
 use agritrain_tests::*;
 use coordinator::{Columns, InProcess, Row, Scenario, Sink};
 use figures::PlotSink;
-use figures::{FIG6, FIG7, HITCH};
+use figures::{BODY, FIG6, FIG7, HITCH, PAPER};
 use run::sinks::decimate::Decimated;
 use run::sinks::decimate::POINTS;
 use run::sinks::summary::SummaryState;
@@ -85,7 +85,7 @@ fn summary_and_figures_resume_from_their_state() {
         resumed.1.restore(curves).unwrap();
         feed(&mut resumed, &rows[cut..]);
         finish(resumed);
-        for file in ["summary.json", FIG6, FIG7, HITCH] {
+        for file in ["summary.json", FIG6, FIG7, HITCH, BODY, PAPER] {
             let (a, b) = (dir.join("whole").join(file), out.join(file));
             assert!(
                 std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
