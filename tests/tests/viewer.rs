@@ -423,44 +423,16 @@ fn share(image: &(u32, u32, Vec<u8>), region: [f64; 4], test: impl Fn(&[u8]) -> 
     n as f64 / ((xb - xa) * (yb - ya)).max(1) as f64
 }
 
-/// `scripts/screenshot` opens a short recording in a real viewer (Xvfb, software Vulkan)
-/// and writes a picture at two times; each is checked by region: the 3D views on the
-/// soil-coloured background of the layout, the plots dark with coloured curves, and the
-/// pictures differ where the time shows. Skipped, with the reason printed, where the
-/// script cannot install its tools (not root, no apt-get).
-#[test]
-fn screenshots_of_a_real_viewer_are_not_blank() {
-    let _serial = serial();
-    let dir = scratch("viewer-shots");
-    let scenario = Scenario::load(&shortened("harmonic-steer", 2.0, &dir)).unwrap();
-    let columns = Arc::new(Columns::new(&scenario));
-    let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &columns, &dir)
-        .unwrap()
-        .unwrap();
-    run(&scenario, &columns, &mut [&mut rec]);
-    drop(rec);
-    let script = root().join("scripts/screenshot");
-    let out = Command::new(&script)
-        .arg(dir.join("recording.rrd"))
-        .args(["--at", "0.5", "--at", "2", "--out"])
-        .arg(&dir)
-        .args(["--name", "shot", "--timeout", "300"])
-        .output()
-        .unwrap();
-    let said = String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(3) {
-        eprintln!("skipped: scripts/screenshot cannot run here: {said}");
-        return;
-    }
-    assert!(out.status.success(), "scripts/screenshot: {said}");
-    let shots: Vec<_> = ["shot-t0.5.png", "shot-t2.png"]
-        .iter()
-        .map(|f| decode(&dir.join(f)))
-        .collect();
-    // The layout: 3D views on the left two fifths (the train above the field), the
-    // status text below them, the plots on the right, the time panel at the bottom.
-    let (train, field) = ([0.0, 0.06, 0.4, 0.4], [0.0, 0.47, 0.4, 0.72]);
-    let plots = [0.41, 0.06, 1.0, 0.83];
+/// The regions of a picture of the layout (fractions of the screen: left, top, right,
+/// bottom): the 3D views on the left two fifths (the chase camera above the field), the
+/// status text below them, the plots' tabs on the right, the time panel at the bottom.
+const TRAIN: [f64; 4] = [0.0, 0.06, 0.4, 0.36];
+const FIELD: [f64; 4] = [0.0, 0.42, 0.4, 0.6];
+const PLOTS: [f64; 4] = [0.41, 0.06, 1.0, 0.72];
+
+/// A picture of the layout, checked by region: the 3D views on the soil-coloured
+/// background with the train in the chase view, the plots dark with coloured curves.
+fn check_layout(shot: &(u32, u32, Vec<u8>), name: &str) {
     let soil = |p: &[u8]| p == [118, 92, 62];
     let dark = |p: &[u8]| p.iter().all(|c| *c < 40);
     // A curve: a saturated colour (one channel well above another).
@@ -468,34 +440,177 @@ fn screenshots_of_a_real_viewer_are_not_blank() {
         let (max, min) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
         max > 120 && max - min > 80
     };
-    for (i, shot) in shots.iter().enumerate() {
-        assert_eq!((shot.0, shot.1), (1600, 1000), "shot {i}");
-        let s = share(shot, train, soil);
-        assert!(s > 0.3, "shot {i}: the train view is {s:.2} soil");
-        let s = share(shot, field, soil);
-        assert!(s > 0.3, "shot {i}: the field view is {s:.2} soil");
-        // Something besides the soil in the train view: the train.
-        let s = share(shot, train, |p| {
-            !soil(p) && !p.iter().all(|c| c.abs_diff(p[0]) < 3)
-        });
-        assert!(
-            s > 0.01,
-            "shot {i}: the train view shows {s:.3} of other colours"
-        );
-        let s = share(shot, plots, dark);
-        assert!(s > 0.5, "shot {i}: the plots are {s:.2} dark background");
-        let s = share(shot, plots, curve);
-        assert!(s > 0.005, "shot {i}: the plots show {s:.4} of curves");
+    assert_eq!((shot.0, shot.1), (1600, 1000), "{name}");
+    let s = share(shot, TRAIN, soil);
+    assert!(s > 0.3, "{name}: the train view is {s:.2} soil");
+    let s = share(shot, FIELD, soil);
+    assert!(s > 0.3, "{name}: the field view is {s:.2} soil");
+    // Something besides the soil and grey in the chase view: the train's colours.
+    let s = share(shot, TRAIN, |p| !soil(p) && curve(p));
+    assert!(
+        s > 0.01,
+        "{name}: the train view shows {s:.3} of the units' colours"
+    );
+    let s = share(shot, PLOTS, dark);
+    assert!(s > 0.4, "{name}: the plots are {s:.2} dark background");
+    let s = share(shot, PLOTS, curve);
+    assert!(s > 0.003, "{name}: the plots show {s:.4} of curves");
+}
+
+/// Runs `scripts/screenshot` with these arguments; `None` when it cannot run here (the
+/// reason printed), else the pictures it wrote.
+fn screenshot(args: &[&str], dir: &Path) -> Option<()> {
+    let script = root().join("scripts/screenshot");
+    // The script's own options before the arguments: with --live, what follows `--`
+    // is the command.
+    let out = Command::new(&script)
+        .arg("--out")
+        .arg(dir)
+        .args(args)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("skipped: scripts/screenshot cannot run here: {said}");
+        return None;
     }
-    // The time moved between them: the status text and the plots' cursors differ.
+    assert!(out.status.success(), "scripts/screenshot {args:?}: {said}");
+    Some(())
+}
+
+/// `scripts/screenshot` opens short recordings in a real viewer (Xvfb, software Vulkan)
+/// and writes pictures, checked by region: the harmonic run at two times (which must
+/// differ where the time shows), a turn with the hitch tab open, and an articulated
+/// turn. Skipped, with the reason printed, where the script cannot install its tools
+/// (not root, no apt-get).
+#[test]
+fn screenshots_of_a_real_viewer_are_not_blank() {
+    let _serial = serial();
+    let dir = scratch("viewer-shots");
+    let mut files = Vec::new();
+    for (name, duration) in [
+        ("harmonic-steer", 2.0),
+        ("constant-steer", 4.0),
+        ("articulated-turn", 4.0),
+    ] {
+        let run_dir = dir.join(name);
+        std::fs::create_dir_all(&run_dir).unwrap();
+        let scenario = Scenario::load(&shortened(name, duration, &run_dir)).unwrap();
+        let columns = Arc::new(Columns::new(&scenario));
+        let mut rec = RerunSink::new(&RerunTarget::File, &scenario, &columns, &run_dir)
+            .unwrap()
+            .unwrap();
+        run(&scenario, &columns, &mut [&mut rec]);
+        drop(rec);
+        files.push(run_dir.join("recording.rrd"));
+    }
+    let file = |k: usize| files[k].to_str().unwrap().to_string();
+    let harmonic = [
+        file(0),
+        "--at".into(),
+        "0.5".into(),
+        "--at".into(),
+        "2".into(),
+    ];
+    let harmonic: Vec<&str> = harmonic.iter().map(String::as_str).collect();
+    if screenshot(&[&harmonic[..], &["--name", "harmonic"]].concat(), &dir).is_none() {
+        return;
+    }
+    // The tabs' places on a 1600 × 1000 screen: "Hitches" is the third.
+    let turn = file(1);
+    screenshot(
+        &[
+            &turn,
+            "--at",
+            "4",
+            "--name",
+            "turn",
+            "--click",
+            "915,41:hitches",
+        ],
+        &dir,
+    )
+    .unwrap();
+    let articulated = file(2);
+    screenshot(&[&articulated, "--at", "4", "--name", "articulated"], &dir).unwrap();
+    let shots: Vec<_> = [
+        "harmonic-t0.5.png",
+        "harmonic-t2.png",
+        "turn-t4.png",
+        "articulated-t4.png",
+    ]
+    .iter()
+    .map(|f| (f, decode(&dir.join(f))))
+    .collect();
+    for (name, shot) in &shots {
+        check_layout(shot, name);
+    }
+    // The hitch tab: its two panels' curves (draft, side force, F_z) fill the plots.
+    let hitches = decode(&dir.join("turn-t4-hitches.png"));
+    assert_ne!(hitches.2, shots[2].1 .2, "the click opened another tab");
+    // The time moved between the first two: the status text and the plots' cursors differ.
     let differ = shots[0]
-        .2
+        .1
+         .2
         .chunks(3)
-        .zip(shots[1].2.chunks(3))
+        .zip(shots[1].1 .2.chunks(3))
         .filter(|(a, b)| a != b)
         .count();
     assert!(
         differ > 2000,
         "the two pictures differ in {differ} pixels only"
+    );
+}
+
+/// A live viewer (`--rerun connect` to a real viewer under Xvfb) pictured at 2 s and at
+/// 10 s of wall time while a run paced at real time streams to it: both show the whole
+/// layout, and at 10 s the plots hold curves and the 3D view the train (the view keeps
+/// up: a frame at most every tenth of a second, each of every row since the last). The
+/// run keeps its pace with the viewer drawing.
+#[test]
+fn a_live_viewer_keeps_up_with_a_paced_run() {
+    let _serial = serial();
+    let dir = scratch("viewer-live");
+    let scenario = shortened("harmonic-steer", 14.0, &dir);
+    let coordinator = binaries().join("coordinator");
+    let out_dir = dir.join("run");
+    let command = [
+        coordinator.to_str().unwrap(),
+        "run",
+        scenario.to_str().unwrap(),
+        "--in-process",
+        "--pace",
+        "1",
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--rerun",
+        "connect",
+        "{url}",
+    ];
+    let args = [
+        &[
+            "--live", "--wall", "2", "--wall", "10", "--name", "live", "--",
+        ][..],
+        &command[..],
+    ]
+    .concat();
+    if screenshot(&args, &dir).is_none() {
+        return;
+    }
+    for name in ["live-wall2.png", "live-wall10.png"] {
+        let shot = decode(&dir.join(name));
+        let soil = |p: &[u8]| p == [118, 92, 62];
+        let s = share(&shot, TRAIN, soil);
+        assert!(s > 0.3, "{name}: the train view is {s:.2} soil");
+    }
+    check_layout(&decode(&dir.join("live-wall10.png")), "live-wall10.png");
+    let summary: serde_json::Value =
+        serde_json::from_str(&text(&out_dir.join("summary.json"))).unwrap();
+    let pace = &summary["run"]["pace"];
+    assert_eq!(summary["run"]["completed"], true, "{summary}");
+    assert!(
+        pace["late_steps"].as_u64().unwrap() * 100 <= pace["steps"].as_u64().unwrap(),
+        "the paced run missed more than 1 % of its step boundaries with a live viewer: {pace}"
     );
 }

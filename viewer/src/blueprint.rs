@@ -1,7 +1,7 @@
 //! The recording's layout (rerun blueprint): the train followed by the camera, the
 //! field from above and the status text, beside a grid of every plot panel.
 
-use super::scene::{Corner, Scene};
+use super::scene::{Corner, Scene, Tab};
 use anyhow::Context;
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
 use rerun::external::re_sdk_types::blueprint::archetypes as bpa;
@@ -21,8 +21,9 @@ pub(crate) enum Feed {
 /// Soil, the background of the 3D views, and the following view's grid on it.
 const SOIL: [u8; 3] = [118, 92, 62];
 const SOIL_GRID: [u8; 3] = [92, 70, 46];
-/// Columns of the grid of plot panels.
-const PLOT_COLUMNS: u32 = 4;
+/// Columns of each tab's grid of plot panels: two, so that a tab of up to six panels
+/// leaves each the height for at least four y ticks.
+const PLOT_COLUMNS: u32 = 2;
 
 /// The layout, built by hand so that the 3D view can follow the tractor (the high-level
 /// blueprint API cannot set a view's eye). Sent after the first row, so that the
@@ -47,7 +48,14 @@ pub(super) fn send_blueprint(
         layout.field(scene)?,
         layout.view("TextDocument", "Status", "/status", &["+ /status".into()])?,
     ];
-    let plots = layout.plots(scene)?;
+    let mut plots = layout.plots(scene)?;
+    let paper = layout.view(
+        "TextDocument",
+        "Against the paper",
+        "/paper",
+        &["+ /paper".into()],
+    )?;
+    plots.push((Tab::Paper, paper));
     layout.viewport(&left, &plots)?;
     layout.panels(feed)?;
     let msgs = storage.take();
@@ -112,30 +120,39 @@ impl Layout {
         Ok(())
     }
 
-    /// The 3D view whose camera follows the leading unit. The camera keeps a distance
-    /// set by the view's bounds, so it holds the train, its forces and the last metres
-    /// of its tracks only (the viewer's own grid shows flat ground passing; other ground
-    /// is its mesh).
+    /// The chase camera: a 3D view in the frame of `/world/chase`, which moves with the
+    /// leader's CM and turns with its heading (not its roll or pitch), the eye fixed in
+    /// it to the right of the train, ahead of its middle and above it. rerun draws the
+    /// entities outside the view's origin (the ground, the train) through the inverse of
+    /// the origin's transform, so the camera turns with the tractor in a turn.
+    /// `EyeControls3D`'s tracking entity would follow the position only, its direction
+    /// fixed in the world. The viewer's own grid is drawn in the view's frame and would
+    /// travel with the train, so it is off and the ground's grid lines are shown.
     fn following(&self, scene: &Scene) -> anyhow::Result<String> {
-        let leader = format!("/{}", scene.units[0].path);
-        // On other ground than flat, the ground near the tractor is under /world/recent.
         let follow = self.view(
             "3D",
-            &format!("Train (camera follows the {})", scene.units[0].name),
-            "/world",
+            &format!("Train (chase camera on the {})", scene.units[0].name),
+            "/world/chase",
             &[
                 "+ /world/train/**".into(),
                 "+ /world/forces/**".into(),
                 "+ /world/recent/**".into(),
+                "+ /world/ground".into(),
+                "+ /world/ground_lines".into(),
             ],
         )?;
+        let l = scene.length;
+        let target = [-0.5 * l, 0.0, 0.0];
+        let eye = [target[0] + 0.25 * l, -0.95 * l, 0.5 * l];
         self.bp.log(
             format!("{follow}/EyeControls3D"),
             &bpa::EyeControls3D::new()
                 .with_kind(bpc::Eye3DKind::Orbital)
-                .with_tracking_entity(leader.as_str()),
+                .with_position(eye.map(|v| v as f32))
+                .with_look_target(target.map(|v| v as f32))
+                .with_eye_up([0.0, 0.0, 1.0]),
         )?;
-        self.soil(&follow, scene.relief.is_none())?;
+        self.soil(&follow, false)?;
         Ok(follow)
     }
 
@@ -181,8 +198,8 @@ impl Layout {
         Ok(field)
     }
 
-    /// A time-series view for every plot panel, each with its legend or none.
-    fn plots(&self, scene: &Scene) -> anyhow::Result<Vec<String>> {
+    /// A time-series view for every plot panel, each with its legend or none, and its tab.
+    fn plots(&self, scene: &Scene) -> anyhow::Result<Vec<(Tab, String)>> {
         let mut plots = Vec::new();
         for p in &scene.panels {
             let path = self.view("TimeSeries", &p.title, &p.origin, &["+ $origin/**".into()])?;
@@ -198,13 +215,14 @@ impl Layout {
                 None => bpa::PlotLegend::new().with_visible(false),
             };
             self.bp.log(format!("{path}/PlotLegend"), &legend)?;
-            plots.push(path);
+            plots.push((p.tab, path));
         }
         Ok(plots)
     }
 
-    /// The viewport: the views of `left` stacked beside a grid of the `plots`.
-    fn viewport(&self, left: &[String; 3], plots: &[String]) -> anyhow::Result<()> {
+    /// The viewport: the views of `left` stacked beside tabs of the `plots`, a grid each,
+    /// the first tab (the paper's figures) shown.
+    fn viewport(&self, left: &[String; 3], plots: &[(Tab, String)]) -> anyhow::Result<()> {
         let container = |kind: bpc::ContainerKind, items: &[String]| {
             let path = format!("/container/{}", Uuid::new_v4());
             let included = items
@@ -218,11 +236,32 @@ impl Layout {
         let (stack, stack_arch) = container(bpc::ContainerKind::Vertical, left);
         self.bp.log(
             stack.as_str(),
-            &stack_arch.with_row_shares([5.0f32, 4.0, 1.4]),
+            &stack_arch.with_row_shares([5.0f32, 4.0, 2.0]),
         )?;
-        let (grid, grid_arch) = container(bpc::ContainerKind::Grid, plots);
-        self.bp
-            .log(grid.as_str(), &grid_arch.with_grid_columns(PLOT_COLUMNS))?;
+        let mut tabs: Vec<Tab> = plots.iter().map(|(t, _)| *t).collect();
+        tabs.sort();
+        tabs.dedup();
+        let mut grids = Vec::new();
+        for tab in tabs {
+            let views: Vec<String> = (plots.iter())
+                .filter(|(t, _)| *t == tab)
+                .map(|(_, p)| p.clone())
+                .collect();
+            let (grid, arch) = container(bpc::ContainerKind::Grid, &views);
+            self.bp.log(
+                grid.as_str(),
+                &arch
+                    .with_grid_columns(PLOT_COLUMNS.min(views.len() as u32))
+                    .with_display_name(tab.title()),
+            )?;
+            grids.push(grid);
+        }
+        let (tabbed, tabbed_arch) = container(bpc::ContainerKind::Tabs, &grids);
+        let mut tabbed_arch = tabbed_arch;
+        if let Some(first) = grids.first() {
+            tabbed_arch = tabbed_arch.with_active_tab(first.as_str());
+        }
+        self.bp.log(tabbed.as_str(), &tabbed_arch)?;
         let root_id = Uuid::new_v4();
         let root = format!("/container/{root_id}");
         self.bp.log(
@@ -230,7 +269,7 @@ impl Layout {
             &bpa::ContainerBlueprint::new(bpc::ContainerKind::Horizontal)
                 .with_contents([
                     bpc::IncludedContent(stack.as_str().into()),
-                    bpc::IncludedContent(grid.as_str().into()),
+                    bpc::IncludedContent(tabbed.as_str().into()),
                 ])
                 .with_col_shares([2.0f32, 3.0]),
         )?;

@@ -8,6 +8,13 @@ use dynamics::UnitSample;
 use nalgebra::{Matrix3, Vector3};
 use rerun::RecordingStream;
 
+/// The tyre-load arrows' colour (white: no unit's colour), and the lifted wheels' rings'.
+const TYRE_LOAD: [u8; 3] = [240, 240, 240];
+const LIFT_OFF: [u8; 3] = [230, 30, 30];
+/// How far above the higher roof of the two bodies a hitch-force arrow is drawn [m]:
+/// clear of the units' names, which sit just above their roofs.
+const HITCH_ARROW_LIFT: f64 = 3.0;
+
 /// A rotation as rerun's column-major 3×3 matrix.
 fn mat3(r: &Matrix3<f64>) -> rerun::datatypes::Mat3x3 {
     let mut m = [0.0f32; 9];
@@ -59,6 +66,9 @@ pub(super) fn wheels(
     let mut tips = Vec::with_capacity(u.wheels.len());
     let mut loads = Vec::with_capacity(u.wheels.len());
     let mut load_labels = Vec::with_capacity(u.wheels.len());
+    let mut lifted: Vec<Vec<[f32; 3]>> = Vec::new();
+    let mut lifted_at = Vec::new();
+    let mut lifted_names = Vec::new();
     let mut tracks = Vec::with_capacity(u.wheels.len() + SEED_ROWS);
     // Tracks and seed rows above the ground: a little more on relief, whose mesh's
     // triangles cut through the surface's bumps.
@@ -86,6 +96,25 @@ pub(super) fn wheels(
                 ),
             )?;
         }
+        if ws.load == 0.0 {
+            // A ring about the lifted wheel, in its plane, and a label above it.
+            let (forward, up) = (
+                r * wheel_rotation(delta, 0.0) * Vector3::x(),
+                r * Vector3::z(),
+            );
+            let middle = s.position + r * centre;
+            let radius = 1.2 * w.radius;
+            lifted.push(
+                (0..=32)
+                    .map(|k| {
+                        let a = k as f64 * std::f64::consts::TAU / 32.0;
+                        f32s(&(middle + radius * (a.cos() * forward + a.sin() * up)))
+                    })
+                    .collect(),
+            );
+            lifted_at.push(f32s(&(middle + (radius + 0.3) * up)));
+            lifted_names.push(format!("lift-off {}", w.name));
+        }
         let mut contact = s.position + r * centre;
         let ground = scene.height(contact.x, contact.y);
         contact.z = ground;
@@ -109,10 +138,25 @@ pub(super) fn wheels(
         format!("world/forces/{}/tyre_loads", u.name),
         &rerun::Arrows3D::from_vectors(loads)
             .with_origins(tips)
-            .with_colors([[70, 130, 255]])
+            .with_colors([TYRE_LOAD])
             .with_radii([0.05])
             .with_labels(load_labels)
             .with_show_labels(false),
+    )?;
+    // Logged every row, empty while every wheel carries load (so that a ring goes).
+    rec.log(
+        format!("world/forces/{}/lift_off", u.name),
+        &rerun::LineStrips3D::new(lifted)
+            .with_colors([LIFT_OFF])
+            .with_radii([0.06]),
+    )?;
+    rec.log(
+        format!("world/forces/{}/lift_off_label", u.name),
+        &rerun::Points3D::new(lifted_at)
+            .with_colors([LIFT_OFF])
+            .with_radii([0.08])
+            .with_labels(lifted_names)
+            .with_show_labels(true),
     )?;
     Ok(tracks)
 }
@@ -128,7 +172,7 @@ pub(super) fn hitch_force(
     f: &Vector3<f64>,
     h: &Vector3<f64>,
 ) -> anyhow::Result<()> {
-    let lift = u.roof().max(ahead.roof()) + 1.5;
+    let lift = u.roof().max(ahead.roof()) + HITCH_ARROW_LIFT;
     let at = s.position + s.rotation() * h;
     let up = Vector3::new(at.x, at.y, scene.height(at.x, at.y) + lift);
     rec.log(

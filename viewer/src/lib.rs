@@ -10,13 +10,17 @@
 mod blueprint;
 mod bodies;
 mod painter;
+mod panels;
+mod paper;
+mod parts;
 pub mod scene;
 mod sink;
+mod status;
 mod terrain;
 mod trails;
 
 pub use scene::{HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
-pub use sink::{RerunSink, INDEXED_ROWS};
+pub use sink::{RerunSink, FRAME_RATE, INDEXED_ROWS};
 
 use std::net::{TcpStream, ToSocketAddrs};
 use std::path::PathBuf;

@@ -4,7 +4,10 @@
 
 use super::blueprint::{send_blueprint, Feed};
 use super::bodies::{hitch_force, pose, wheels};
-use super::scene::{Scene, UnitGeom, Value, HITCH_FORCE_SCALE, TYRE_LOAD_SCALE};
+use super::scene::{Panel, Scene, Series, Stroke, Value};
+use crate::paper::Paper;
+use crate::sink::{Mailbox, Sent};
+use crate::status::{status, View};
 use crate::terrain::Near;
 use crate::trails::*;
 use nalgebra::Vector3;
@@ -30,6 +33,8 @@ pub(super) struct Painter {
     ranges: Vec<Range>,
     /// The ground near the tractor, on other ground than flat.
     near: Option<Near>,
+    /// The steady part's extremes, for the paper panel.
+    paper: Paper,
 }
 
 /// Half-size of the ground patch drawn about the tractor in the following view [m].
@@ -94,7 +99,6 @@ impl Painter {
             })
             .collect();
         Self {
-            scene,
             trails,
             recent,
             feed,
@@ -102,6 +106,8 @@ impl Painter {
             first: None,
             ranges,
             near: None,
+            paper: Paper::new(&scene),
+            scene,
         }
     }
 
@@ -129,7 +135,42 @@ impl Painter {
         Ok(())
     }
 
-    /// Geometry and series styles: logged once, static.
+    /// The world's axes at the start, a grid square long, east (+X, red) and north (+Y, green),
+    /// and the ground grid's spacing written beside them: static.
+    fn compass(&self, rec: &RecordingStream, spacing: f64) -> anyhow::Result<()> {
+        let [x, y, heading] = self.scene.start;
+        // Beside the start, to the right of the train and behind it, clear of the bodies.
+        let (back, right) = (-8.0, -6.0);
+        let (ox, oy) = (
+            x + back * heading.cos() - right * heading.sin(),
+            y + back * heading.sin() + right * heading.cos(),
+        );
+        let z = (self.scene.height(ox, oy) + 0.1) as f32;
+        let (ox, oy) = (ox as f32, oy as f32);
+        // As long as a grid square, so that the field view shows them.
+        let a = spacing as f32;
+        rec.log_static(
+            "world/axes",
+            &rerun::Arrows3D::from_vectors([[a, 0.0, 0.0], [0.0, a, 0.0]])
+                .with_origins([[ox, oy, z], [ox, oy, z]])
+                .with_colors([[230, 60, 50], [60, 200, 80]])
+                .with_radii([0.02 * a])
+                .with_labels(["X (east)", "Y (north)"])
+                .with_show_labels(true),
+        )?;
+        rec.log_static(
+            "world/axes/grid",
+            &rerun::Points3D::new([[ox + 0.5 * a, oy - 0.6 * a, z]])
+                .with_radii([-0.5f32])
+                .with_colors([LABEL])
+                .with_labels([format!("ground grid {spacing} m")])
+                .with_show_labels(true),
+        )?;
+        Ok(())
+    }
+
+    /// The ground and the series' styles: logged once, static (the bodies' static parts
+    /// follow the first row's poses).
     pub fn setup(&mut self, rec: &RecordingStream) -> anyhow::Result<()> {
         rec.set_log_time_enabled(false);
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
@@ -144,18 +185,26 @@ impl Painter {
         } else {
             self.flat_ground(rec, [cx, cy], half, spacing)?;
         }
-        for (i, u) in self.scene.units.iter().enumerate() {
-            self.setup_unit(rec, u, i == 0)?;
-        }
+        self.compass(rec, spacing)?;
         for p in &self.scene.panels {
             for s in &p.series {
-                rec.log_static(
-                    s.path.as_str(),
-                    &rerun::SeriesLines::new()
-                        .with_names([s.name.as_str()])
-                        .with_colors([s.colour])
-                        .with_widths([1.5f32]),
-                )?;
+                match s.stroke {
+                    Stroke::Line(width) => rec.log_static(
+                        s.path.as_str(),
+                        &rerun::SeriesLines::new()
+                            .with_names([s.name.as_str()])
+                            .with_colors([s.colour])
+                            .with_widths([width]),
+                    )?,
+                    Stroke::Points(marker) => rec.log_static(
+                        s.path.as_str(),
+                        &rerun::SeriesPoints::new()
+                            .with_names([s.name.as_str()])
+                            .with_colors([s.colour])
+                            .with_markers([marker])
+                            .with_marker_sizes([1.0f32]),
+                    )?,
+                }
             }
             // The points that hold the y-range open: too small to see, and without a
             // name, so that the legend leaves them out.
@@ -170,126 +219,6 @@ impl Painter {
         Ok(())
     }
 
-    fn setup_unit(&self, rec: &RecordingStream, u: &UnitGeom, leader: bool) -> anyhow::Result<()> {
-        let top = u.outline.body_centre.z + u.outline.body_half.z;
-        if let Some(h) = &u.outline.hinged {
-            // The front half-frame, in its own frame at the hinge; the hinge pin.
-            let centre = h.body_centre - h.hinge;
-            rec.log_static(
-                format!("{}/front/body", u.path),
-                &rerun::Boxes3D::from_centers_and_half_sizes([f32s(&centre)], [f32s(&h.body_half)])
-                    .with_colors([u.colour])
-                    .with_fill_mode(rerun::FillMode::Solid),
-            )?;
-            let pin = vec![vec![[0.0f32, 0.0, -0.4], [0.0, 0.0, 0.6]]];
-            let look = Look::new(0.08, [200, 200, 200]);
-            strips(rec, format!("{}/front/hinge", u.path), pin, look, None)?;
-            if leader {
-                // Cab over the front frame's rear part, bonnet ahead of it.
-                cab_and_bonnet(
-                    rec,
-                    &format!("{}/front", u.path),
-                    centre,
-                    h.body_half,
-                    u.colour,
-                )?;
-            }
-        } else if leader {
-            cab_and_bonnet(
-                rec,
-                &u.path,
-                u.outline.body_centre,
-                u.outline.body_half,
-                u.colour,
-            )?;
-        }
-        rec.log_static(
-            format!("{}/body", u.path),
-            &rerun::Boxes3D::from_centers_and_half_sizes(
-                [f32s(&u.outline.body_centre)],
-                [f32s(&u.outline.body_half)],
-            )
-            .with_colors([u.colour])
-            .with_fill_mode(rerun::FillMode::Solid),
-        )?;
-        // The name above the unit, light text on the label's dark background.
-        let above = Vector3::new(u.outline.body_centre.x, 0.0, u.roof() + 0.3);
-        label(rec, format!("{}/label", u.path), above, &u.name)?;
-        let cm = format!("{}/cm", u.path);
-        points(rec, cm, vec![[0.0f32; 3]], Look::new(0.12, [20, 20, 20]))?;
-        let (front, back) = (
-            u.outline.body_centre.x + u.outline.body_half.x,
-            u.outline.body_centre.x - u.outline.body_half.x,
-        );
-        let mut hitches = Vec::new();
-        let mut bars = Vec::new();
-        for (h, edge) in [(u.outline.front_hitch, front), (u.outline.rear_hitch, back)] {
-            if let Some(h) = h {
-                hitches.push(f32s(&h));
-                bars.push(vec![[edge as f32, 0.0, h.z as f32], f32s(&h)]);
-            }
-        }
-        if !hitches.is_empty() {
-            let path = format!("{}/hitches", u.path);
-            points(rec, path, hitches, Look::new(0.1, [220, 30, 30]))?;
-            let path = format!("{}/drawbars", u.path);
-            strips(rec, path, bars, Look::new(0.06, [60, 60, 60]), None)?;
-        }
-        if let Some((c, width)) = u.outline.tool {
-            let half = 0.5 * width as f32;
-            let (x, z) = (c.x as f32, c.z as f32 + 0.05);
-            let line = vec![vec![[x, -half, z], [x, half, z]]];
-            let path = format!("{}/tool", u.path);
-            strips(rec, path, line, Look::new(0.05, [120, 60, 20]), None)?;
-            // Its label at its right end, clear of the unit's name.
-            let end = Vector3::new(c.x, -0.5 * width - 0.6, top.min(1.0));
-            label(
-                rec,
-                format!("{}/tool_label", u.path),
-                end,
-                &format!("tool {width:.1} m"),
-            )?;
-        }
-        for w in &u.wheels {
-            rec.log_static(
-                format!("{}/tyre", w.path),
-                &rerun::Cylinders3D::from_lengths_and_radii([w.width as f32], [w.radius as f32])
-                    .with_rotation_axis_angles([rerun::RotationAxisAngle::new(
-                        [1.0, 0.0, 0.0],
-                        rerun::Angle::from_degrees(-90.0),
-                    )])
-                    .with_colors([[35, 35, 35]])
-                    .with_fill_mode(rerun::FillMode::Solid),
-            )?;
-            // Spokes on both faces, so that the spin shows.
-            let (r, y) = (0.85 * w.radius as f32, 0.5 * w.width as f32 + 0.01);
-            let mut spokes = Vec::new();
-            for y in [-y, y] {
-                spokes.push(vec![[-r, y, 0.0], [r, y, 0.0]]);
-                spokes.push(vec![[0.0, y, -r], [0.0, y, r]]);
-            }
-            let path = format!("{}/spokes", w.path);
-            strips(rec, path, spokes, Look::new(0.03, [250, 210, 30]), None)?;
-            if w.steered {
-                // Where the wheel points: a line over the tyre along its rolling
-                // direction (in a frame that steers but does not spin), and one along
-                // the body beside it, so that a steer angle of a few degrees shows.
-                let z = w.radius as f32 + 0.08;
-                let ahead = vec![vec![[-0.6f32, 0.0, z], [2.4, 0.0, z]]];
-                let path = format!("{}/steer{}/heading", u.path, w.name);
-                strips(rec, path, ahead, Look::new(0.05, [250, 210, 30]), None)?;
-                let c = w.centre;
-                let body = vec![vec![
-                    [c.x as f32 - 0.6, c.y as f32, c.z as f32 + z],
-                    [c.x as f32 + 2.4, c.y as f32, c.z as f32 + z],
-                ]];
-                let path = format!("{}/steer{}_body_axis", u.path, w.name);
-                strips(rec, path, body, Look::new(0.025, [235, 235, 235]), None)?;
-            }
-        }
-        Ok(())
-    }
-
     /// One output row: poses, forces, trails, every series and the status text; after
     /// the first, the layout. `wall` is the wall time [s] at which the run handed the
     /// row over, for the real-time factor.
@@ -300,17 +229,63 @@ impl Painter {
         row: &Row,
         wall: f64,
     ) -> anyhow::Result<()> {
-        let samples = &row.samples;
+        self.check(row)?;
+        rec.set_time_sequence("step", step as i64);
+        rec.set_duration_secs("sim_time", row.t());
+        self.series(rec, row)?;
+        self.scene_of(rec, row, wall, None)
+    }
+
+    /// One frame of a live viewer: every row since the last frame added to the plots (in
+    /// one chunk per series), the scene and the status of the newest. `inbox` tells how
+    /// far the run has gone on meanwhile, for the status.
+    pub fn frame(
+        &mut self,
+        rec: &RecordingStream,
+        rows: &[Sent],
+        inbox: &Mailbox,
+    ) -> anyhow::Result<()> {
+        let Some((step, newest, wall)) = rows.last() else {
+            return Ok(());
+        };
+        for (_, row, _) in rows {
+            self.check(row)?;
+        }
+        self.series_columns(rec, rows)?;
+        rec.set_time_sequence("step", *step as i64);
+        rec.set_duration_secs("sim_time", newest.t());
+        let view = View {
+            rows: rows.len(),
+            ahead: inbox.newest().map_or(0.0, |t| t - newest.t()),
+            rate: crate::sink::FRAME_RATE,
+        };
+        self.scene_of(rec, newest, *wall, Some(view))
+    }
+
+    /// Whether a row fits the scene: one sample per unit.
+    fn check(&self, row: &Row) -> anyhow::Result<()> {
         anyhow::ensure!(
-            samples.len() == self.scene.units.len(),
+            row.samples.len() == self.scene.units.len(),
             "{} samples for a train of {} units",
-            samples.len(),
+            row.samples.len(),
             self.scene.units.len()
         );
-        rec.set_time_sequence("step", step as i64);
-        rec.set_duration_secs("sim_time", samples[0].t);
+        Ok(())
+    }
+
+    /// The scene of a row at the stream's current time: poses, forces, trails and the
+    /// status text; after the first, the layout.
+    fn scene_of(
+        &mut self,
+        rec: &RecordingStream,
+        row: &Row,
+        wall: f64,
+        view: Option<View>,
+    ) -> anyhow::Result<()> {
+        let samples = &row.samples;
         let t = samples[0].t;
         let scene = Arc::clone(&self.scene);
+        chase(rec, &samples[0])?;
         for (k, (u, s)) in scene.units.iter().zip(samples).enumerate() {
             pose(rec, u, s, t)?;
             let tracks = wheels(rec, &scene, u, s, t)?;
@@ -330,12 +305,18 @@ impl Painter {
             near.push(rec, relief, p.x, p.y)?;
         }
         let first = *self.first.get_or_insert((t, wall));
-        self.series(rec, &scene, row, t)?;
+        self.paper.log(rec, &scene, t)?;
         rec.log(
             "status",
-            &rerun::TextDocument::from_markdown(status(&scene, row, wall, first)),
+            &rerun::TextDocument::from_markdown(status(&scene, row, wall, first, view)),
         )?;
         if !self.laid_out {
+            // The bodies' static parts after the first poses, in the same flush: a
+            // viewer never draws a body or a wheel before its pose (a half-built train
+            // about the world's origin).
+            for (i, u) in scene.units.iter().enumerate() {
+                crate::parts::unit(rec, u, i == 0)?;
+            }
             // Sent once the first row is out of rerun's batcher, so that the timeline
             // it names has data when the viewer reads it: no "timeline not found". A
             // viewer that does not take it in time gets the layout after it anyway.
@@ -346,170 +327,103 @@ impl Painter {
         Ok(())
     }
 
+    /// A series' value in a row, in its plotted unit.
+    fn value(scene: &Scene, s: &Series, row: &Row) -> f64 {
+        let t = row.t();
+        (match &s.value {
+            Value::Column(c) => row[*c],
+            Value::EnergyChange(c) => row[*c] - row.e0,
+            Value::PerE0(c) => row[*c] / row.e0,
+            Value::Sum(cs) => cs.iter().map(|c| row[*c]).sum(),
+            Value::Steer { unit, wheel } => scene.units[*unit].wheel_steer(*wheel, t),
+        }) * s.scale
+    }
+
     /// Every plot series' value of this row, and each panel's y-range when it grew.
-    fn series(
-        &mut self,
-        rec: &RecordingStream,
-        scene: &Scene,
-        row: &Row,
-        t: f64,
-    ) -> anyhow::Result<()> {
+    fn series(&mut self, rec: &RecordingStream, row: &Row) -> anyhow::Result<()> {
+        let scene = Arc::clone(&self.scene);
         for (p, range) in scene.panels.iter().zip(&mut self.ranges) {
             for s in &p.series {
-                let v = match &s.value {
-                    Value::Column(c) => row[*c],
-                    Value::EnergyChange(c) => row[*c] - row.e0,
-                    Value::PerE0(c) => row[*c] / row.e0,
-                    Value::Sum(cs) => cs.iter().map(|c| row[*c]).sum(),
-                    Value::Steer { unit, wheel } => scene.units[*unit].wheel_steer(*wheel, t),
-                } * s.scale;
+                let v = Self::value(&scene, s, row);
                 rec.log(s.path.as_str(), &rerun::Scalars::single(v))?;
-                if v.is_finite() {
-                    range.data = (range.data.0.min(v), range.data.1.max(v));
+                range.take(v);
+            }
+            range.hold(rec, p)?;
+        }
+        self.paper.take(&scene, row);
+        Ok(())
+    }
+
+    /// Every plot series' values of these rows, one chunk per series at their own times
+    /// and steps; each panel's y-range when it grew, at the newest row.
+    fn series_columns(&mut self, rec: &RecordingStream, rows: &[Sent]) -> anyhow::Result<()> {
+        let scene = Arc::clone(&self.scene);
+        let times = || {
+            [
+                rerun::TimeColumn::new_sequence("step", rows.iter().map(|r| r.0 as i64)),
+                rerun::TimeColumn::new_duration_secs("sim_time", rows.iter().map(|r| r.1.t())),
+            ]
+        };
+        if let Some((step, newest, _)) = rows.last() {
+            rec.set_time_sequence("step", *step as i64);
+            rec.set_duration_secs("sim_time", newest.t());
+        }
+        for (p, range) in scene.panels.iter().zip(&mut self.ranges) {
+            for s in &p.series {
+                let values: Vec<f64> = rows.iter().map(|r| Self::value(&scene, s, &r.1)).collect();
+                for &v in &values {
+                    range.take(v);
                 }
+                rec.send_columns(
+                    s.path.as_str(),
+                    times(),
+                    rerun::Scalars::new(values).columns_of_unit_batches()?,
+                )?;
             }
-            // The range points are logged again only when the range they hold grows by
-            // more than a hundredth: rarely, once the start's transients are over.
-            let (lo, hi) = p.y_range(range.data.0, range.data.1);
-            let slack = 0.01 * (hi - lo);
-            let grown = range
-                .held
-                .is_none_or(|(a, b)| lo < a - slack || hi > b + slack);
-            if range.data.0.is_finite() && grown {
-                rec.log(p.range_path(), &rerun::Scalars::new([lo, hi]))?;
-                range.held = Some((lo, hi));
-            }
+            range.hold(rec, p)?;
+        }
+        for (_, row, _) in rows {
+            self.paper.take(&scene, row);
         }
         Ok(())
     }
 }
 
-/// The status panel: time, speed, steering input, drawbar pull and real-time factor,
-/// and the scales of the force arrows.
-fn status(scene: &Scene, row: &Row, wall: f64, first: (f64, f64)) -> String {
-    let s = &row.samples;
-    let t = s[0].t;
-    let lead = &scene.units[0];
-    let speed = s[0].velocity.xy().norm();
-    let input = lead.steer_input;
-    let angle = s[0].steer.unwrap_or(0.0);
-    // The pull on the tractor's drawbar: the first trailer's hitch force along the
-    // tractor's heading, reversed (positive when the train is pulled).
-    let forward = s[0].rotation() * Vector3::x();
-    let pull = s
-        .get(1)
-        .and_then(|u| u.hitch_force)
-        .map(|f| format!("{:.2} kN", -f.dot(&forward) * 1e-3))
-        .unwrap_or_else(|| "—".into());
-    let elapsed = wall - first.1;
-    let rtf = if elapsed > 0.05 {
-        format!("{:.1}×", (t - first.0) / elapsed)
-    } else {
-        "—".into()
-    };
-    format!(
-        "**t** {t:.2} s · **speed** {speed:.3} m/s · **{}** {angle:.4} rad ({:.2}°) · \
-         **drawbar pull** {pull} · **real time** {rtf}\n\n\
-         Arrows: hitch force 1 m = {:.0} kN (red), tyre load 1 m = {:.0} kN (blue).",
-        input.symbol(),
-        angle.to_degrees(),
-        1e-3 / HITCH_FORCE_SCALE,
-        1e-3 / TYRE_LOAD_SCALE,
-    )
+impl Range {
+    /// A value of the panel's (NaN and infinities are left out).
+    fn take(&mut self, v: f64) {
+        if v.is_finite() {
+            self.data = (self.data.0.min(v), self.data.1.max(v));
+        }
+    }
+
+    /// The points that hold the panel's y-range open, logged again only when the range
+    /// grows by more than a hundredth: rarely, once the start's transients are over.
+    fn hold(&mut self, rec: &RecordingStream, p: &Panel) -> anyhow::Result<()> {
+        let (lo, hi) = p.y_range(self.data.0, self.data.1);
+        let slack = 0.01 * (hi - lo);
+        let grown = self
+            .held
+            .is_none_or(|(a, b)| lo < a - slack || hi > b + slack);
+        if self.data.0.is_finite() && grown {
+            rec.log(p.range_path(), &rerun::Scalars::new([lo, hi]))?;
+            self.held = Some((lo, hi));
+        }
+        Ok(())
+    }
 }
 
-/// A tractor's cab (dark glass) over the rear part of its body box and its bonnet
-/// ahead of it, static children of `frame`; `centre` and `half` are the body box's.
-fn cab_and_bonnet(
-    rec: &RecordingStream,
-    frame: &str,
-    centre: Vector3<f64>,
-    half: Vector3<f64>,
-    colour: [u8; 3],
-) -> anyhow::Result<()> {
-    let top = centre.z + half.z;
-    let rear = centre.x - half.x;
-    let length = 2.0 * half.x;
-    let cab_half = Vector3::new(0.22 * length, half.y.min(0.85), 0.7);
-    let cab = Vector3::new(rear + 0.3 * length, centre.y, top + cab_half.z);
-    let bonnet_half = Vector3::new(0.25 * length, half.y.min(0.5), 0.3);
-    let bonnet = Vector3::new(
-        cab.x + cab_half.x + bonnet_half.x,
-        centre.y,
-        top + bonnet_half.z,
-    );
-    rec.log_static(
-        format!("{frame}/cab"),
-        &rerun::Boxes3D::from_centers_and_half_sizes([f32s(&cab)], [f32s(&cab_half)])
-            .with_colors([[45, 60, 75]])
-            .with_fill_mode(rerun::FillMode::Solid),
-    )?;
-    let roof = Vector3::new(cab.x, cab.y, cab.z + cab_half.z + 0.04);
-    let roof_half = Vector3::new(cab_half.x + 0.08, cab_half.y + 0.08, 0.04);
-    rec.log_static(
-        format!("{frame}/cab_roof"),
-        &rerun::Boxes3D::from_centers_and_half_sizes([f32s(&roof)], [f32s(&roof_half)])
-            .with_colors([colour])
-            .with_fill_mode(rerun::FillMode::Solid),
-    )?;
-    rec.log_static(
-        format!("{frame}/bonnet"),
-        &rerun::Boxes3D::from_centers_and_half_sizes([f32s(&bonnet)], [f32s(&bonnet_half)])
-            .with_colors([colour])
-            .with_fill_mode(rerun::FillMode::Solid),
+/// The chase camera's frame: at the leader's CM, turned by its heading about the world's
+/// vertical (its roll and pitch left out, so that the view does not rock).
+fn chase(rec: &RecordingStream, leader: &dynamics::UnitSample) -> anyhow::Result<()> {
+    let x = leader.rotation() * Vector3::x();
+    let heading = x.y.atan2(x.x) as f32;
+    rec.log(
+        "world/chase",
+        &rerun::Transform3D::from_translation_rotation(
+            f32s(&leader.position),
+            rerun::RotationAxisAngle::new([0.0, 0.0, 1.0], rerun::Angle::from_radians(heading)),
+        ),
     )?;
     Ok(())
-}
-
-/// A static text label at a body-frame point: a tiny light point carrying it.
-fn label(rec: &RecordingStream, path: String, at: Vector3<f64>, text: &str) -> anyhow::Result<()> {
-    let p = rerun::Points3D::new([f32s(&at)])
-        .with_radii([-0.5f32])
-        .with_colors([LABEL])
-        .with_labels([text])
-        .with_show_labels(true);
-    Ok(rec.log_static(path, &p)?)
-}
-
-/// How a static part is drawn: its radius [m] and colour.
-#[derive(Clone, Copy)]
-struct Look {
-    radius: f32,
-    colour: [u8; 3],
-}
-
-impl Look {
-    const fn new(radius: f32, colour: [u8; 3]) -> Self {
-        Self { radius, colour }
-    }
-}
-
-/// Static points at `path`.
-fn points(
-    rec: &RecordingStream,
-    path: String,
-    at: Vec<[f32; 3]>,
-    look: Look,
-) -> anyhow::Result<()> {
-    let p = rerun::Points3D::new(at)
-        .with_radii([look.radius])
-        .with_colors([look.colour]);
-    Ok(rec.log_static(path, &p)?)
-}
-
-/// Static line strips at `path`, with an optional label.
-fn strips(
-    rec: &RecordingStream,
-    path: String,
-    lines: Vec<Vec<[f32; 3]>>,
-    look: Look,
-    label: Option<&str>,
-) -> anyhow::Result<()> {
-    let mut l = rerun::LineStrips3D::new(lines)
-        .with_radii([look.radius])
-        .with_colors([look.colour]);
-    if let Some(label) = label {
-        l = l.with_labels([label]);
-    }
-    Ok(rec.log_static(path, &l)?)
 }

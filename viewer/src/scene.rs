@@ -2,11 +2,11 @@
 //! (body, wheels, hitches, tool line) and the time-series panels with the columns of
 //! the [`Columns`] table they show.
 
-use dynamics::{Outline, Powers, Steer, SteerInput, Unit, UnitModel};
-use figures::PALETTE;
+pub(super) use crate::panels::*;
+use dynamics::{Outline, Steer, SteerInput, Unit, UnitModel};
 use nalgebra::Matrix3;
 use nalgebra::Vector3;
-use run::{Col, Columns};
+use run::Columns;
 use scenario::{Scenario, UnitEntry};
 
 /// Length of a hitch-force arrow per newton [m/N]: 1 m per 10 kN.
@@ -114,74 +114,6 @@ impl UnitGeom {
     }
 }
 
-/// Where a plotted value comes from: columns of the [`Columns`] table.
-pub(super) enum Value {
-    Column(Col),
-    /// Total energy change E − E(0).
-    EnergyChange(Col),
-    /// A column divided by E(0) (the energy balance relative to the energy at the start).
-    PerE0(Col),
-    Sum(Vec<Col>),
-    /// A wheel's steer angle.
-    Steer {
-        unit: usize,
-        wheel: usize,
-    },
-}
-
-/// One time series: an entity with one scalar per output row, the value times `scale`
-/// (e.g. 1e-3 for kN from N).
-pub(super) struct Series {
-    pub path: String,
-    pub name: String,
-    pub colour: [u8; 3],
-    pub value: Value,
-    pub scale: f64,
-}
-
-/// A time-series panel of the layout.
-pub(super) struct Panel {
-    pub title: String,
-    pub origin: String,
-    pub series: Vec<Series>,
-    /// The smallest y-range shown [plotted unit]: values that vary by less draw flat.
-    pub resolution: f64,
-    /// Where its legend goes; `None` hides it (the series are named by the title or
-    /// coloured as the units' bodies).
-    pub legend: Option<Corner>,
-}
-
-/// A top corner of a plot, for its legend (above the data: [`Panel::y_range`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Corner {
-    LeftTop,
-    RightTop,
-}
-
-impl Panel {
-    /// The y-range to show for data between `lo` and `hi`: at least the resolution
-    /// wide, with a band on top for the legend (a sixth of the plot per entry, at most
-    /// half of it) so that the legend covers no data.
-    pub fn y_range(&self, lo: f64, hi: f64) -> (f64, f64) {
-        let span = (hi - lo).max(self.resolution);
-        let mid = 0.5 * (lo + hi);
-        let band = match self.legend {
-            Some(_) => (self.series.len() as f64 / 6.0).min(0.5),
-            None => 0.0,
-        };
-        (
-            mid - 0.5 * span,
-            mid + 0.5 * span + span * band / (1.0 - band),
-        )
-    }
-
-    /// The entity of the invisible points that hold the panel's y-range open: at least
-    /// [`Panel::resolution`] wide, with room above the data for the legend.
-    pub fn range_path(&self) -> String {
-        format!("{}/range", self.origin.trim_start_matches('/'))
-    }
-}
-
 /// Everything drawn, derived once from the scenario.
 pub(super) struct Scene {
     pub units: Vec<UnitGeom>,
@@ -193,6 +125,17 @@ pub(super) struct Scene {
     /// The tractor's start (X, Y, heading) and how far the run can take it [m].
     pub start: [f64; 3],
     pub reach: f64,
+    /// How the units are coupled in time, as the status says it.
+    pub coupling: String,
+    /// The schedule's end, its output interval and the steady part's start [s].
+    pub duration: f64,
+    pub output_interval: f64,
+    pub steady_from: f64,
+    /// The paper panel's lines.
+    pub paper: Vec<crate::paper::Line>,
+    /// How far the train reaches behind the leader's CM when straight [m], for the
+    /// chase camera.
+    pub length: f64,
 }
 
 impl Scene {
@@ -205,6 +148,7 @@ impl Scene {
             .collect();
         let s = &scenario.start;
         Self {
+            length: length(&units),
             panels: panels(columns, &units),
             units,
             ground: ground(scenario),
@@ -212,6 +156,11 @@ impl Scene {
                 .then(|| std::sync::Arc::new(scenario.world.ground.clone())),
             start: [s.x, s.y, s.heading],
             reach: reach(scenario),
+            coupling: scenario.schedule.coupling.to_string(),
+            duration: scenario.schedule.duration,
+            output_interval: scenario.schedule.output_interval,
+            steady_from: scenario.steady_from,
+            paper: crate::paper::lines(columns),
         }
     }
 
@@ -224,271 +173,25 @@ impl Scene {
     }
 }
 
-/// A panel's series as (entity leaf, name, value).
-type Entries = Vec<(String, String, Value)>;
-
-/// How a panel is drawn: title, resolution, legend, and the scale of its values.
-struct Style {
-    title: String,
-    resolution: f64,
-    legend: Option<Corner>,
-    scale: f64,
-}
-
-impl Style {
-    fn new(title: &str, resolution: f64, legend: Option<Corner>) -> Self {
-        Self {
-            title: title.to_string(),
-            resolution,
-            legend,
-            scale: 1.0,
-        }
+/// How far the straight train reaches behind the leader's CM [m]: the leader's CM to its
+/// rear hitch, each trailer's front hitch to its rear hitch, and the last one's front
+/// hitch to the rear of its body.
+fn length(units: &[UnitGeom]) -> f64 {
+    let mut length = 0.0;
+    for (i, u) in units.iter().enumerate() {
+        let o = &u.outline;
+        let front = if i == 0 {
+            0.0
+        } else {
+            o.front_hitch.map_or(0.0, |h| h.x)
+        };
+        let rear = match (i + 1 < units.len(), o.rear_hitch) {
+            (true, Some(h)) => h.x,
+            _ => o.body_centre.x - o.body_half.x,
+        };
+        length += front - rear;
     }
-
-    /// Values times 1e-3 (kN from N, kJ from J).
-    fn kilo(mut self) -> Self {
-        self.scale = 1e-3;
-        self
-    }
-}
-
-/// A panel of series under `/plots/<origin>`, coloured in palette order, or by the
-/// given colours.
-fn panel(style: Style, origin: &str, series: Entries, colours: Option<Vec<[u8; 3]>>) -> Panel {
-    Panel {
-        title: style.title,
-        origin: format!("/plots/{origin}"),
-        resolution: style.resolution,
-        legend: style.legend,
-        series: series
-            .into_iter()
-            .enumerate()
-            .map(|(i, (leaf, name, value))| Series {
-                path: format!("plots/{origin}/{leaf}"),
-                name,
-                colour: colours
-                    .as_ref()
-                    .and_then(|c| c.get(i).copied())
-                    .unwrap_or(PALETTE[i % PALETTE.len()]),
-                value,
-                scale: style.scale,
-            })
-            .collect(),
-    }
-}
-
-/// Where a wheel sits on its unit, e.g. "front-left": front or rear by its centre
-/// against the mean of the unit's wheels (nothing for a single axle), left for +y.
-pub(super) fn wheel_place(unit: &UnitGeom, w: usize) -> String {
-    let n = unit.wheels.len() as f64;
-    let mean = unit.wheels.iter().map(|w| w.centre.x).sum::<f64>() / n;
-    let c = unit.wheels[w].centre;
-    let side = if c.y >= 0.0 { "left" } else { "right" };
-    if c.x > mean + 0.05 {
-        format!("front-{side}")
-    } else if c.x < mean - 0.05 {
-        format!("rear-{side}")
-    } else {
-        side.to_string()
-    }
-}
-
-/// The time-series panels: Figs. 6 and 7 of the paper, ψ, the hitch forces of each
-/// trailer, the tyre loads of each unit and the energy audit, with the values of the
-/// CSV columns of the same names (forces in kN, energy in kJ).
-fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
-    use Corner::*;
-    let leader = &columns.units[0];
-    let fig6 = leader.wheels.iter().enumerate().map(|(i, w)| {
-        let n = &w.name;
-        let name = format!("ω{n} {}", wheel_place(&units[0], i));
-        (format!("omega{n}"), name, Value::Column(w.rpm))
-    });
-    let mut out = vec![panel(
-        Style::new("Fig. 6: ω [rpm]", 0.1, Some(RightTop)),
-        "fig6_wheel_speeds",
-        fig6.collect(),
-        None,
-    )];
-    // Each unit in its body's colour: the 3D view is the legend.
-    let unit_colours: Vec<[u8; 3]> = units.iter().map(|u| u.colour).collect();
-    for (k, (q, sub)) in ["vx", "vy", "vz"].iter().zip(["x", "y", "z"]).enumerate() {
-        let series = columns
-            .units
-            .iter()
-            .map(|u| (u.name.clone(), u.name.clone(), Value::Column(u.velocity[k])));
-        let title = format!("Fig. 7: CM v_{sub} [m/s]");
-        out.push(panel(
-            Style::new(&title, 0.01, None),
-            &format!("fig7_{q}"),
-            series.collect(),
-            Some(unit_colours.clone()),
-        ));
-    }
-    // ψ of a steered tractor, θ of an articulated one, where ψ is.
-    let input = units[0].steer_input;
-    let mut steering: Entries = vec![(
-        input.name().into(),
-        input.symbol().to_string(),
-        Value::Column(columns.psi),
-    )];
-    for (w, g) in units[0].wheels.iter().enumerate() {
-        if g.steered {
-            let n = &g.name;
-            let name = format!("ψ{n} {}", wheel_place(&units[0], w));
-            steering.push((format!("psi{n}"), name, Value::Steer { unit: 0, wheel: w }));
-        }
-    }
-    let title = match input {
-        SteerInput::Psi => "Steering ψ [rad]",
-        SteerInput::Theta => "Articulation θ [rad]",
-    };
-    out.push(panel(
-        Style::new(title, 0.01, Some(RightTop)),
-        "steering",
-        steering,
-        None,
-    ));
-    for u in &columns.units {
-        let Some(f) = u.hitch else { continue };
-        let hitch = ["fx", "fy", "fz"]
-            .iter()
-            .zip(["x", "y", "z"])
-            .enumerate()
-            .map(|(k, (q, sub))| (q.to_string(), format!("F_{sub}"), Value::Column(f[k])))
-            .collect();
-        out.push(panel(
-            Style::new(&format!("Hitch {} [kN]", u.name), 0.1, Some(RightTop)).kilo(),
-            &format!("hitch_forces/{}", u.name),
-            hitch,
-            None,
-        ));
-    }
-    for (i, u) in columns.units.iter().enumerate() {
-        let loads = u.wheels.iter().enumerate().map(|(w, c)| {
-            let n = &c.name;
-            let name = format!("N{n} {}", wheel_place(&units[i], w));
-            (format!("wheel{n}"), name, Value::Column(c.load))
-        });
-        out.push(panel(
-            Style::new(&format!("Tyres {} [kN]", u.name), 0.1, Some(RightTop)).kilo(),
-            &format!("tyre_loads/{}", u.name),
-            loads.collect(),
-            None,
-        ));
-    }
-    // Off flat ground or in slip contact: each trailer's drift from the tractor's path.
-    let drift: Entries = (columns.units.iter())
-        .filter_map(|u| {
-            Some((
-                u.name.clone(),
-                u.name.clone(),
-                Value::Column(u.lateral_offset?),
-            ))
-        })
-        .collect();
-    if !drift.is_empty() {
-        let colours = (columns.units.iter().zip(&unit_colours))
-            .filter(|(u, _)| u.lateral_offset.is_some())
-            .map(|(_, c)| *c)
-            .collect();
-        out.push(panel(
-            Style::new("Drift [m]", 0.01, None),
-            "lateral_offset",
-            drift,
-            Some(colours),
-        ));
-    }
-    // In slip contact: each unit's slip angles, and the tractor's slip and efficiency.
-    for (i, u) in columns.units.iter().enumerate() {
-        let Some(slip) = &u.slip else { continue };
-        let mut angles: Entries = vec![("crab".into(), "crab".into(), Value::Column(slip.crab))];
-        angles.extend(
-            u.wheels
-                .iter()
-                .zip(&slip.alpha)
-                .enumerate()
-                .map(|(w, (c, &a))| {
-                    let n = &c.name;
-                    (
-                        format!("alpha{n}"),
-                        format!("α{n} {}", wheel_place(&units[i], w)),
-                        Value::Column(a),
-                    )
-                }),
-        );
-        out.push(panel(
-            Style::new(&format!("α {} [rad]", u.name), 0.001, Some(RightTop)),
-            &format!("slip_angles/{}", u.name),
-            angles,
-            None,
-        ));
-        if let Some([wheel_slip, efficiency]) = slip.traction {
-            let mut series: Entries = vec![
-                (
-                    "wheel_slip".into(),
-                    "wheel slip s".into(),
-                    Value::Column(wheel_slip),
-                ),
-                (
-                    "efficiency".into(),
-                    "tractive efficiency".into(),
-                    Value::Column(efficiency),
-                ),
-            ];
-            series.extend(
-                u.wheels
-                    .iter()
-                    .zip(&slip.kappa)
-                    .enumerate()
-                    .map(|(w, (c, &k))| {
-                        let n = &c.name;
-                        (
-                            format!("kappa{n}"),
-                            format!("κ{n} {}", wheel_place(&units[i], w)),
-                            Value::Column(k),
-                        )
-                    }),
-            );
-            out.push(panel(
-                Style::new(&format!("Slip {} [-]", u.name), 0.001, Some(RightTop)),
-                &format!("traction/{}", u.name),
-                series,
-                None,
-            ));
-        }
-    }
-    let total = columns.energy.total;
-    debug_assert!(columns.work.len() <= Powers::NAMES.len());
-    out.push(panel(
-        Style::new("Energy [kJ]", 1.0, Some(LeftTop)).kilo(),
-        "energy",
-        vec![
-            (
-                "change".into(),
-                "E − E(0)".into(),
-                Value::EnergyChange(total),
-            ),
-            (
-                "work".into(),
-                "Σ work".into(),
-                Value::Sum(columns.work.clone()),
-            ),
-        ],
-        None,
-    ));
-    let balance = Value::PerE0(columns.energy.balance);
-    out.push(panel(
-        Style::new("Balance / E(0)", 1e-6, None),
-        "energy_balance",
-        vec![(
-            "balance".into(),
-            "(E − E(0) − Σ work) / E(0)".into(),
-            balance,
-        )],
-        None,
-    ));
-    out
+    length.max(5.0)
 }
 
 /// How far the tractor can drive in the run: start or set speed, whichever is higher.
@@ -557,19 +260,35 @@ mod tests {
         let scenario = Scenario::load(&path).unwrap();
         let columns = Columns::new(&scenario);
         let scene = Scene::new(&scenario, &columns);
-        assert_eq!(scene.panels.len(), 12, "2n + 6 panels for n = 3 units");
+        // Fig. 6 per axle (2), Fig. 7 (3), body frame v_x, v_y, yaw rate, steering (4),
+        // a hitch per trailer (n − 1), tyres per unit (n), energy (2): 2n + 10.
+        assert_eq!(scene.panels.len(), 16, "2n + 10 panels for n = 3 units");
         let panel = |origin: &str| scene.panels.iter().find(|p| p.origin == origin).unwrap();
+        // The units' colours are named in the title: no legend, no band; roundoff
+        // draws flat in a range of the resolution.
         let vy = panel("/plots/fig7_vy");
-        assert!(vy.legend.is_none(), "the units' colours are the key");
+        assert!(
+            vy.legend.is_none() && vy.title.contains("tractor blue"),
+            "{}",
+            vy.title
+        );
         let (lo, hi) = vy.y_range(-2.6e-16, 2.6e-16);
         assert!(
             (hi - lo - 0.01).abs() < 1e-12 && (lo + hi).abs() < 1e-12,
             "{lo} {hi}"
         );
-        // Four entries: the band is capped at half the plot, the data fill the lower half.
-        let (lo, hi) = panel("/plots/fig6_wheel_speeds").y_range(30.0, 40.0);
+        // Two entries per axle: a band of a third of the plot, half the data's range.
+        let (lo, hi) = panel("/plots/fig6_wheel_speeds/axle1").y_range(30.0, 40.0);
         assert_eq!(lo, 30.0);
-        assert!((hi - 50.0).abs() < 1e-9, "{hi}");
+        assert!((hi - 45.0).abs() < 1e-9, "{hi}");
+        // Every tab holds at most six panels: two columns of three, room for the ticks.
+        for tab in [Tab::Paper, Tab::Body, Tab::Hitches, Tab::Tyres, Tab::Energy] {
+            let n = scene.panels.iter().filter(|p| p.tab == tab).count();
+            assert!((1..=6).contains(&n), "{tab:?}: {n} panels");
+        }
+        // The series that may coincide (left and right wheels) are drawn distinctly.
+        let tyres = panel("/plots/tyre_loads/hopper");
+        assert_ne!(tyres.series[0].stroke, tyres.series[1].stroke);
         // Two entries: a band of a third of the plot, half the data's range.
         let (lo, hi) = panel("/plots/tyre_loads/hopper").y_range(80.0, 100.0);
         assert_eq!(lo, 80.0);

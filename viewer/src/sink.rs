@@ -12,33 +12,106 @@ use anyhow::Context;
 use rerun::RecordingStream;
 use run::{Columns, Resumed, Row, Sink, SinkContext, SinkEntry};
 use scenario::Scenario;
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
-use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
 /// A row as sent to a recording thread: its index, the row (shared by both threads) and
 /// the wall time since the sink was made [s], for the real-time factor.
-type Sent = (u64, Arc<Row>, f64);
+pub(crate) type Sent = (u64, Arc<Row>, f64);
 
 /// Rows the file's channel holds before the run waits for the file: a run faster than
 /// rerun's encoding (in process) would otherwise queue its rows without bound.
 const FILE_QUEUE: usize = 1024;
-/// Rows the viewer's channel holds before rows are skipped for the viewer.
+/// Rows waiting for the live viewer beyond which the oldest are dropped (a viewer that
+/// stopped reading): a few minutes of rows at 20 rows/s.
 const LIVE_QUEUE: usize = 16_384;
 /// How long the end of a run waits for the viewer to take the last rows.
 const LIVE_FLUSH: Duration = Duration::from_secs(2);
 /// How long the end of a run waits for the viewer's stream to close, once flushed.
 const LIVE_CLOSE: Duration = Duration::from_secs(1);
 
-/// The viewer's recorder: fed without waiting, abandoned if it stalls.
+/// The rows the live viewer has not drawn yet, oldest first, shared by the run (which
+/// adds and never waits) and the viewer's thread (which takes them all at each frame).
+#[derive(Default)]
+struct Pending {
+    rows: VecDeque<Sent>,
+    /// The run has ended: draw what is left, then stop.
+    closed: bool,
+    /// Rows dropped because the viewer's thread did not take them (a stalled viewer).
+    dropped: u64,
+}
+
+/// The mailbox between the run and the viewer's thread.
+#[derive(Default)]
+pub(crate) struct Mailbox {
+    pending: Mutex<Pending>,
+    ready: Condvar,
+}
+
+impl Mailbox {
+    /// Add a row; the oldest goes when [`LIVE_QUEUE`] are waiting.
+    fn post(&self, sent: Sent) {
+        let mut p = self.pending.lock().unwrap_or_else(|e| e.into_inner());
+        if p.rows.len() >= LIVE_QUEUE {
+            p.rows.pop_front();
+            p.dropped += 1;
+        }
+        p.rows.push_back(sent);
+        drop(p);
+        self.ready.notify_one();
+    }
+
+    /// Every row waiting, once there is one (or `None` once closed and empty); waits at
+    /// most `patience`, then gives an empty batch.
+    fn take(&self, patience: Duration) -> Option<Vec<Sent>> {
+        let mut p = self.pending.lock().unwrap_or_else(|e| e.into_inner());
+        if p.rows.is_empty() && !p.closed {
+            p = self
+                .ready
+                .wait_timeout(p, patience)
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+        if p.rows.is_empty() && p.closed {
+            return None;
+        }
+        Some(p.rows.drain(..).collect())
+    }
+
+    /// The simulated time of the newest row waiting, if any: how far the run is ahead of
+    /// the frame being drawn.
+    pub(crate) fn newest(&self) -> Option<f64> {
+        let p = self.pending.lock().unwrap_or_else(|e| e.into_inner());
+        p.rows.back().map(|(_, row, _)| row.t())
+    }
+
+    fn close(&self) -> u64 {
+        let mut p = self.pending.lock().unwrap_or_else(|e| e.into_inner());
+        p.closed = true;
+        let dropped = p.dropped;
+        drop(p);
+        self.ready.notify_all();
+        dropped
+    }
+}
+
+/// The viewer's recorder: fed without waiting, drawing at most [`FRAME_RATE`] frames a
+/// second, abandoned if it stalls.
 struct Live {
-    tx: Option<SyncSender<Sent>>,
+    mailbox: Arc<Mailbox>,
     done: Receiver<()>,
     handle: Option<JoinHandle<()>>,
-    skipped: u64,
 }
+
+/// Frames a second sent to a live viewer: each draws the newest row's scene and adds
+/// every row since the last frame to the plots, so that a viewer that draws slower than
+/// the run (a software renderer on two cores takes about 10 frames a second of this
+/// scene) shows the present rather than falling behind (docs/viewer.md, "Live").
+pub const FRAME_RATE: f64 = 10.0;
 
 /// The rerun sink: `recording.rrd` always, a live viewer on request.
 pub struct RerunSink {
@@ -127,7 +200,7 @@ impl RerunSink {
     fn close(&mut self) -> anyhow::Result<()> {
         drop(self.file.take());
         if let Some(mut live) = self.live.take() {
-            drop(live.tx.take());
+            let dropped = live.mailbox.close();
             match live.done.recv_timeout(LIVE_FLUSH + Duration::from_secs(1)) {
                 Err(mpsc::RecvTimeoutError::Timeout) => eprintln!(
                     "rerun: the viewer has not taken the last rows in time; left behind ({} has all)",
@@ -146,10 +219,9 @@ impl RerunSink {
                     }
                 }
             }
-            if live.skipped > 0 {
+            if dropped > 0 {
                 eprintln!(
-                    "rerun: the viewer fell behind and missed {} rows ({} has all)",
-                    live.skipped,
+                    "rerun: the viewer stopped taking rows and missed {dropped} ({} has all)",
                     self.path.display()
                 );
             }
@@ -249,25 +321,22 @@ fn spawn_live(
     recording: String,
     scene: Arc<Scene>,
 ) -> anyhow::Result<Live> {
-    let (tx, rx) = mpsc::sync_channel::<Sent>(LIVE_QUEUE);
+    let mailbox = Arc::new(Mailbox::default());
     let (done_tx, done) = mpsc::channel();
     let builder = builder(&scenario.name, &recording)?;
+    let inbox = Arc::clone(&mailbox);
     let handle = std::thread::Builder::new()
         .name("rerun-viewer".into())
         .spawn(move || {
             let Some(rec) = connect(url, builder) else {
+                // Nobody to draw for: let the run's rows go.
+                while inbox.take(Duration::from_secs(1)).is_some() {}
                 return;
             };
-            let mut painter = Painter::new(scene, Feed::Live);
-            let mut result = painter.setup(&rec);
-            for (step, row, wall) in rx.iter() {
-                if result.is_err() {
-                    break;
-                }
-                result = painter.row(&rec, step, &row, wall);
-            }
+            let result = draw_live(&rec, Painter::new(scene, Feed::Live), &inbox);
             if let Err(e) = result {
                 eprintln!("rerun: streaming to the viewer stopped: {e:#}");
+                while inbox.take(Duration::from_secs(1)).is_some() {}
             }
             let _ = rec.flush_with_timeout(LIVE_FLUSH);
             let _ = done_tx.send(());
@@ -275,11 +344,30 @@ fn spawn_live(
             drop(rec);
         })?;
     Ok(Live {
-        tx: Some(tx),
+        mailbox,
         done,
         handle: Some(handle),
-        skipped: 0,
     })
+}
+
+/// The viewer's frames: at most [`FRAME_RATE`] a second, each of every row waiting.
+fn draw_live(rec: &RecordingStream, mut painter: Painter, inbox: &Mailbox) -> anyhow::Result<()> {
+    painter.setup(rec)?;
+    let frame = Duration::from_secs_f64(1.0 / FRAME_RATE);
+    let mut due = std::time::Instant::now();
+    while let Some(rows) = inbox.take(Duration::from_secs(1)) {
+        if rows.is_empty() {
+            continue;
+        }
+        painter.frame(rec, &rows, inbox)?;
+        due += frame;
+        let now = std::time::Instant::now();
+        match due.checked_duration_since(now) {
+            Some(wait) => std::thread::sleep(wait),
+            None => due = now,
+        }
+    }
+    Ok(())
 }
 
 /// A stream to the viewer if one is listening (spawned first for `None`).
@@ -316,14 +404,8 @@ impl Sink for RerunSink {
         let row = Arc::new(row.clone());
         let wall = self.began.elapsed().as_secs_f64();
         self.rows += 1;
-        if let Some(live) = &mut self.live {
-            if let Some(tx) = &live.tx {
-                match tx.try_send((step, Arc::clone(&row), wall)) {
-                    Ok(()) => {}
-                    Err(TrySendError::Full(_)) => live.skipped += 1,
-                    Err(TrySendError::Disconnected(_)) => live.tx = None,
-                }
-            }
+        if let Some(live) = &self.live {
+            live.mailbox.post((step, Arc::clone(&row), wall));
         }
         let sent = self
             .file
