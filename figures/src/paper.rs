@@ -166,6 +166,7 @@ fn bars<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 20))
         .margin(15)
+        .margin_right(30)
         .x_label_area_size(45)
         .y_label_area_size(80)
         .build_cartesian_2d(

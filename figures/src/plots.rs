@@ -173,6 +173,14 @@ impl PlotSink {
                 .map(|w| (w.name.clone(), s.add(w.rpm, true)))
                 .collect(),
         };
+        // Which run: exact and macro-coupled runs would look alike without it.
+        let run = format!(
+            "{} · coupling {}",
+            scenario.name, scenario.schedule.coupling
+        );
+        for f in &mut figures {
+            f.title = format!("{} — {run}", f.title);
+        }
         PlotSink {
             dir: run_dir.to_path_buf(),
             steady_from: scenario.steady_from,
