@@ -194,19 +194,25 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
         "/plots/energy/work".into(),
         "/plots/energy_balance/balance".into(),
     ];
-    for w in &units[0].1 {
-        series.push(format!("/plots/fig6_wheel_speeds/omega{w}"));
+    // Fig. 6 a panel per axle, front first.
+    for (k, w) in units[0].1.iter().enumerate() {
+        series.push(format!(
+            "/plots/fig6_wheel_speeds/axle{}/omega{w}",
+            k / 2 + 1
+        ));
     }
     assert_eq!(series.len(), 8, "four tractor wheels");
     for (u, ws) in &units {
-        for q in ["vx", "vy", "vz"] {
-            series.push(format!("/plots/fig7_{q}/{u}"));
+        for q in [
+            "fig7_vx", "fig7_vy", "fig7_vz", "body_vx", "body_vy", "yaw_rate",
+        ] {
+            series.push(format!("/plots/{q}/{u}"));
         }
         for w in ws {
             series.push(format!("/plots/tyre_loads/{u}/wheel{w}"));
         }
         if u != "tractor" {
-            for q in ["fx", "fy", "fz"] {
+            for q in ["draft", "side", "fz"] {
                 series.push(format!("/plots/hitch_forces/{u}/{q}"));
             }
         }
@@ -218,7 +224,9 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
             "{s}: {:?}",
             rows.get(s)
         );
-        assert_eq!(count(&rows, s, "SeriesLines:names"), 1, "{s} is named");
+        // Drawn as a line, or as markers where it may lie on another series.
+        let named = count(&rows, s, "SeriesLines:names") + count(&rows, s, "SeriesPoints:names");
+        assert_eq!(named, 1, "{s} is named");
     }
     for (u, ws) in &units {
         let body = format!("/world/train/{u}");
@@ -266,32 +274,30 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
         .keys()
         .filter(|e| e.starts_with("/plots/") && e.ends_with("/range"))
         .collect();
-    assert_eq!(ranges.len(), 12, "{ranges:?}");
+    assert_eq!(ranges.len(), 16, "{ranges:?}");
     for r in ranges {
         let k = count(&rows, r, "Scalars:scalars");
         assert!((1..=n).contains(&k), "{r}: {k}");
     }
-    // The layout travels with the file: a viewport and a 3D view tracking the tractor.
+    // The layout travels with the file: a viewport, and the chase camera's view whose
+    // origin is the frame that turns with the tractor's heading, its eye set in it.
     assert!(rows.contains_key("/viewport"));
-    let eyes: Vec<_> = rows
-        .iter()
-        .filter(|(e, c)| {
-            e.ends_with("/EyeControls3D")
-                && c.keys()
-                    .any(|c| c.contains("EyeControls3D:tracking_entity"))
-        })
-        .collect();
-    assert_eq!(eyes.len(), 1, "one following camera");
+    let chase = table(&file, "/view/")
+        .into_iter()
+        .filter(|r| r.get("ViewBlueprint:space_origin").map(String::as_str) == Some("/world/chase"))
+        .count();
+    assert_eq!(chase, 1, "one chase camera");
+    assert_eq!(count(&rows, "/world/chase", "Transform3D:translation"), n);
     let views = rows
         .keys()
         .filter(|e| e.starts_with("/view/") && e.matches('/').count() == 2)
         .count();
     assert_eq!(
         views,
-        2 + 1 + 12,
-        "two 3D views, the status text and 12 plot panels"
+        2 + 2 + 16,
+        "two 3D views, the status and the paper texts and 16 plot panels"
     );
-    // Every panel is named, short enough for its header.
+    // Every panel is named, short enough for its header (two columns of the grid).
     let mut names: Vec<(String, String)> = table(&file, "/view/")
         .into_iter()
         .filter_map(|row| {
@@ -300,37 +306,51 @@ fn recording_verifies_and_holds_every_row_of_every_series() {
         })
         .collect();
     names.sort();
+    let key = "tractor blue, hopper orange, seeder green";
+    let keyed = |t: &str| format!("{t}: {key}");
     let expected = [
-        ("3D", "Field (from above)"),
-        ("3D", "Train (camera follows the tractor)"),
-        ("TextDocument", "Status"),
-        ("TimeSeries", "Balance / E(0)"),
-        ("TimeSeries", "Energy [kJ]"),
-        ("TimeSeries", "Fig. 6: ω [rpm]"),
-        ("TimeSeries", "Fig. 7: CM v_x [m/s]"),
-        ("TimeSeries", "Fig. 7: CM v_y [m/s]"),
-        ("TimeSeries", "Fig. 7: CM v_z [m/s]"),
-        ("TimeSeries", "Hitch hopper [kN]"),
-        ("TimeSeries", "Hitch seeder [kN]"),
-        ("TimeSeries", "Steering ψ [rad]"),
-        ("TimeSeries", "Tyres hopper [kN]"),
-        ("TimeSeries", "Tyres seeder [kN]"),
-        ("TimeSeries", "Tyres tractor [kN]"),
+        ("3D", "Field (from above)".to_string()),
+        ("3D", "Train (chase camera on the tractor)".into()),
+        ("TextDocument", "Against the paper".into()),
+        ("TextDocument", "Status".into()),
+        ("TimeSeries", "Balance / E(0)".into()),
+        ("TimeSeries", "Energy [kJ]".into()),
+        ("TimeSeries", keyed("Fig. 7 v_x [m/s]")),
+        ("TimeSeries", keyed("Fig. 7 v_y [m/s]")),
+        ("TimeSeries", keyed("Fig. 7 v_z [m/s]")),
+        ("TimeSeries", "Fig. 6: ω, front axle [rpm]".into()),
+        ("TimeSeries", "Fig. 6: ω, rear axle [rpm]".into()),
+        (
+            "TimeSeries",
+            "Hitch force on the hopper, drawbar frame [kN]".into(),
+        ),
+        (
+            "TimeSeries",
+            "Hitch force on the seeder, drawbar frame [kN]".into(),
+        ),
+        ("TimeSeries", "Steering ψ [rad]".into()),
+        ("TimeSeries", "Tyre loads, hopper [kN]".into()),
+        ("TimeSeries", "Tyre loads, seeder [kN]".into()),
+        ("TimeSeries", "Tyre loads, tractor [kN]".into()),
+        ("TimeSeries", keyed("body v_x [m/s]")),
+        ("TimeSeries", keyed("body v_y [m/s]")),
+        ("TimeSeries", keyed("ω_z yaw [rad/s]")),
     ];
-    let expected: Vec<(String, String)> = expected
+    let mut expected: Vec<(String, String)> = expected
         .iter()
-        .map(|(c, n)| (c.to_string(), n.to_string()))
+        .map(|(c, n)| (c.to_string(), n.clone()))
         .collect();
+    expected.sort();
     assert_eq!(names, expected);
     for (_, name) in &names {
         assert!(
-            name.chars().count() <= 34,
+            name.chars().count() <= 60,
             "{name}: too long for a panel header"
         );
     }
     // A series is named by what it is; a file's time panel keeps the viewer's default
     // play state (it plays from the start).
-    let omega: Vec<_> = table(&file, "/plots/fig6_wheel_speeds/omega11");
+    let omega: Vec<_> = table(&file, "/plots/fig6_wheel_speeds/axle1/omega11");
     assert!(
         omega
             .iter()
@@ -609,8 +629,13 @@ fn a_live_viewer_keeps_up_with_a_paced_run() {
         serde_json::from_str(&text(&out_dir.join("summary.json"))).unwrap();
     let pace = &summary["run"]["pace"];
     assert_eq!(summary["run"]["completed"], true, "{summary}");
+    // The viewer's software renderer shares the two cores with the run: it may cost a
+    // few step boundaries (issue #27 holds the run to 99 % with every core busy), never
+    // the seconds of lag that a viewer fed every row cost (a third of the boundaries, by
+    // up to 2.7 s).
     assert!(
-        pace["late_steps"].as_u64().unwrap() * 100 <= pace["steps"].as_u64().unwrap(),
-        "the paced run missed more than 1 % of its step boundaries with a live viewer: {pace}"
+        pace["late_steps"].as_u64().unwrap() * 20 <= pace["steps"].as_u64().unwrap()
+            && pace["max_lateness_seconds"].as_f64().unwrap() < 0.25,
+        "the paced run missed more than 5 % of its step boundaries, or one by 0.25 s, with a live viewer: {pace}"
     );
 }

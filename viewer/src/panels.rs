@@ -216,6 +216,29 @@ pub(crate) fn wheel_place(unit: &UnitGeom, w: usize) -> String {
     }
 }
 
+/// The panel headers' room [characters] in a grid of two columns on a 1600-pixel screen.
+const HEADER: usize = 60;
+
+/// The key of panels that draw each unit in its colour: "tractor blue, hopper orange".
+fn key<'a>(units: impl Iterator<Item = (usize, &'a UnitGeom)>) -> String {
+    units
+        .map(|(i, u)| format!("{} {}", u.name, figures::colours::unit_colour_name(i)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A panel of one series per unit: its title followed by the colours' key when both fit
+/// the header (no legend, whose band would take height, and ticks, from the data), else
+/// the title and a legend.
+fn keyed(title: &str, tab: Tab, resolution: f64, key: &str) -> Style {
+    let both = format!("{title}: {key}");
+    if both.chars().count() <= HEADER {
+        Style::new(&both, tab, resolution, None)
+    } else {
+        Style::new(title, tab, resolution, Some(Corner::RightTop))
+    }
+}
+
 /// A unit's wheels by axle, front first (wheels within 1 cm of each other in x).
 fn axles(unit: &UnitGeom) -> Vec<Vec<usize>> {
     let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
@@ -268,10 +291,7 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
     // Each unit in its body's colour, the colours named in the title: a legend would
     // take a band of the plot's height from the data (and its ticks).
     let unit_colours: Vec<[u8; 3]> = units.iter().map(|u| u.colour).collect();
-    let key = (units.iter().enumerate())
-        .map(|(i, u)| format!("{} {}", u.name, figures::colours::unit_colour_name(i)))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let every = key(units.iter().enumerate());
     let per_unit = |f: &dyn Fn(&run::sinks::columns::UnitCols) -> Col| -> Entries {
         (columns.units.iter())
             .map(|u| (u.name.clone(), u.name.clone(), Value::Column(f(u))))
@@ -279,37 +299,22 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
     };
     for (k, sub) in ["x", "y", "z"].iter().enumerate() {
         out.push(panel(
-            Style::new(
-                &format!("Fig. 7: CM v_{sub}, world frame [m/s] · {key}"),
-                Tab::Paper,
-                0.01,
-                None,
-            ),
+            keyed(&format!("Fig. 7 v_{sub} [m/s]"), Tab::Paper, 0.01, &every),
             &format!("fig7_v{sub}"),
             per_unit(&|u| u.velocity[k]),
             Some(unit_colours.clone()),
         ));
     }
-    for (k, what) in ["v_x forward", "v_y to the left"].iter().enumerate() {
+    for (k, what) in ["v_x", "v_y"].iter().enumerate() {
         out.push(panel(
-            Style::new(
-                &format!("Body frame: CM {what} [m/s]"),
-                Tab::Body,
-                0.01,
-                Some(RightTop),
-            ),
+            keyed(&format!("body {what} [m/s]"), Tab::Body, 0.01, &every),
             &format!("body_v{}", ["x", "y"][k]),
             per_unit(&|u| u.velocity_body[k]),
             Some(unit_colours.clone()),
         ));
     }
     out.push(panel(
-        Style::new(
-            "Yaw rate ω_z, body frame [rad/s]",
-            Tab::Body,
-            0.001,
-            Some(RightTop),
-        ),
+        keyed("ω_z yaw [rad/s]", Tab::Body, 0.001, &every),
         "yaw_rate",
         per_unit(&|u| u.yaw_rate),
         Some(unit_colours.clone()),
@@ -447,13 +452,10 @@ fn slip_panels(
             .filter(|(u, _)| u.lateral_offset.is_some())
             .map(|(_, c)| *c)
             .collect();
+        let trailers =
+            (units.iter().enumerate()).filter(|(i, _)| columns.units[*i].lateral_offset.is_some());
         out.push(panel(
-            Style::new(
-                "Drift from the tractor's path [m]",
-                Tab::Slip,
-                0.01,
-                Some(RightTop),
-            ),
+            keyed("drift [m]", Tab::Slip, 0.01, &key(trailers)),
             "lateral_offset",
             drift,
             Some(colours),

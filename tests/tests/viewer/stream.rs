@@ -228,6 +228,8 @@ fn a_missing_or_vanishing_viewer_neither_stops_nor_slows_the_run() {
     assert!(got > 0 && got < n, "killed server got {got} of {n} rows");
 }
 
+/// A live viewer gets frames (at most `viewer::FRAME_RATE` a second): every row of every
+/// plot series, and the scene of each frame's newest row, the last row's among them.
 #[test]
 fn a_listening_viewer_receives_every_row() {
     let _serial = serial();
@@ -236,6 +238,7 @@ fn a_listening_viewer_receives_every_row() {
     let port = free_port();
     let live = dir.join("live.rrd");
     let mut server = rerun_server(port, &live);
+    let began_run = Instant::now();
     let (_, rrd) = timed_run(
         &scenario,
         &dir.join("run"),
@@ -255,11 +258,23 @@ fn a_listening_viewer_receives_every_row() {
     let got = rows(&live);
     let file = rows(&rrd);
     assert_eq!(count(&got, psi, "Scalars:scalars"), n);
+    assert_eq!(
+        count(
+            &got,
+            "/plots/fig6_wheel_speeds/axle1/omega11",
+            "Scalars:scalars"
+        ),
+        n
+    );
+    // The scene: a frame at most every tenth of a second of the run's wall time, at
+    // least one (the last row's), never more than the file's one per row.
+    let wall = began_run.elapsed().as_secs_f64();
     for entity in ["/world/train/tractor", "/world/train/seeder/wheel41"] {
-        assert_eq!(
-            count(&got, entity, "Transform3D:mat3x3"),
-            count(&file, entity, "Transform3D:mat3x3"),
-            "{entity}"
+        let frames = count(&got, entity, "Transform3D:mat3x3");
+        assert_eq!(count(&file, entity, "Transform3D:mat3x3"), n, "{entity}");
+        assert!(
+            frames >= 1 && frames <= n && frames as f64 <= viewer::FRAME_RATE * wall + 2.0,
+            "{entity}: {frames} frames of {n} rows in {wall:.1} s"
         );
     }
     assert!(got.contains_key("/viewport"), "the layout was streamed");
