@@ -536,7 +536,7 @@ fn screenshots_of_a_real_viewer_are_not_blank() {
     if screenshot(&[&harmonic[..], &["--name", "harmonic"]].concat(), &dir).is_none() {
         return;
     }
-    // The tabs' places on a 1600 × 1000 screen: "Hitches" is the third.
+    // The tabs' places on a 1600 × 1000 screen: "Hitches" is the fourth.
     let turn = file(1);
     screenshot(
         &[
@@ -546,7 +546,7 @@ fn screenshots_of_a_real_viewer_are_not_blank() {
             "--name",
             "turn",
             "--click",
-            "915,41:hitches",
+            "995,41:hitches",
         ],
         &dir,
     )

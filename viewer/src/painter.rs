@@ -335,6 +335,7 @@ impl Painter {
             Value::EnergyChange(c) => row[*c] - row.e0,
             Value::PerE0(c) => row[*c] / row.e0,
             Value::Sum(cs) => cs.iter().map(|c| row[*c]).sum(),
+            Value::Opposite(c) => -row[*c],
             Value::Steer { unit, wheel } => scene.units[*unit].wheel_steer(*wheel, t),
         }) * s.scale
     }

@@ -13,6 +13,9 @@ pub(crate) enum Value {
     /// A column divided by E(0) (the energy balance relative to the energy at the start).
     PerE0(Col),
     Sum(Vec<Col>),
+    /// A column's opposite (the hitch force on the trailer, where the CSV has the force
+    /// on the unit ahead).
+    Opposite(Col),
     /// A wheel's steer angle.
     Steer {
         unit: usize,
@@ -58,9 +61,11 @@ impl Stroke {
 /// The tabs of plot panels, in order (each a grid; docs/viewer.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub(crate) enum Tab {
-    /// The paper's Figs. 6 and 7 and the comparison with its values.
+    /// The paper's Fig. 7 and the comparison with its values.
     Paper,
-    /// Body-frame velocities, yaw rates and the steering input.
+    /// The paper's Fig. 6, a panel per axle, and the steering input.
+    Wheels,
+    /// Body-frame velocities and yaw rates.
     Body,
     /// Each trailer's hitch force in its drawbar's frame.
     Hitches,
@@ -75,7 +80,8 @@ pub(crate) enum Tab {
 impl Tab {
     pub fn title(self) -> &'static str {
         match self {
-            Tab::Paper => "Paper: Figs. 6, 7",
+            Tab::Paper => "Fig. 7, paper",
+            Tab::Wheels => "Fig. 6, steering",
             Tab::Body => "Body frame",
             Tab::Hitches => "Hitches",
             Tab::Tyres => "Tyres",
@@ -278,7 +284,7 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
         out.push(panel(
             Style::new(
                 &format!("Fig. 6: ω, {which} [rpm]"),
-                Tab::Paper,
+                Tab::Wheels,
                 0.1,
                 Some(RightTop),
             )
@@ -338,7 +344,7 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
         SteerInput::Theta => "Articulation θ [rad]",
     };
     out.push(panel(
-        Style::new(title, Tab::Body, 0.01, Some(RightTop)),
+        Style::new(title, Tab::Wheels, 0.01, Some(RightTop)),
         "steering",
         steering,
         None,
@@ -358,7 +364,7 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
                 "side force (to the left)".into(),
                 Value::Column(side),
             ),
-            ("fz".into(), "F_z (up)".into(), Value::Column(f[2])),
+            ("fz".into(), "F_z (up)".into(), Value::Opposite(f[2])),
         ];
         out.push(panel(
             Style::new(

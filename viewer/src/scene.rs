@@ -281,10 +281,19 @@ mod tests {
         let (lo, hi) = panel("/plots/fig6_wheel_speeds/axle1").y_range(30.0, 40.0);
         assert_eq!(lo, 30.0);
         assert!((hi - 45.0).abs() < 1e-9, "{hi}");
-        // Every tab holds at most six panels: two columns of three, room for the ticks.
-        for tab in [Tab::Paper, Tab::Body, Tab::Hitches, Tab::Tyres, Tab::Energy] {
+        // Every tab of this train holds at most four panels (with the paper's text):
+        // two columns of two, room for the ticks.
+        for tab in [
+            Tab::Paper,
+            Tab::Wheels,
+            Tab::Body,
+            Tab::Hitches,
+            Tab::Tyres,
+            Tab::Energy,
+        ] {
             let n = scene.panels.iter().filter(|p| p.tab == tab).count();
-            assert!((1..=6).contains(&n), "{tab:?}: {n} panels");
+            let n = n + usize::from(tab == Tab::Paper);
+            assert!((1..=4).contains(&n), "{tab:?}: {n} panels");
         }
         // The series that may coincide (left and right wheels) are drawn distinctly.
         let tyres = panel("/plots/tyre_loads/hopper");
