@@ -322,24 +322,13 @@ fn hitch(columns: &Columns, s: &mut Sources) -> Vec<Panel> {
 /// Fig. 6: a panel per axle of the tractor (front first), a curve per wheel [rpm], the
 /// second of an axle dashed (left and right lie on each other in a straight run).
 fn fig6(scenario: &Scenario, columns: &Columns, s: &mut Sources) -> Vec<Panel> {
-    let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
-    for (i, w) in scenario.units[0].model.chassis().wheels.iter().enumerate() {
-        match axles
-            .iter_mut()
-            .find(|(x, _)| (x - w.centre.x).abs() < 0.01)
-        {
-            Some((_, a)) => a.push(i),
-            None => axles.push((w.centre.x, vec![i])),
-        }
-    }
-    // Front axle first.
-    axles.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let axles = scenario.units[0].model.chassis().axles();
     let n = axles.len();
     let wheels = &columns.units[0].wheels;
     axles
         .iter()
         .enumerate()
-        .map(|(k, (_, axle))| Panel {
+        .map(|(k, axle)| Panel {
             title: match (k, n) {
                 (0, 2) => "front axle".to_string(),
                 (1, 2) => "rear axle".to_string(),

@@ -245,22 +245,6 @@ fn keyed(title: &str, tab: Tab, resolution: f64, key: &str) -> Style {
     }
 }
 
-/// A unit's wheels by axle, front first (wheels within 1 cm of each other in x).
-fn axles(unit: &UnitGeom) -> Vec<Vec<usize>> {
-    let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
-    for (i, w) in unit.wheels.iter().enumerate() {
-        match axles
-            .iter_mut()
-            .find(|(x, _)| (x - w.centre.x).abs() < 0.01)
-        {
-            Some((_, a)) => a.push(i),
-            None => axles.push((w.centre.x, vec![i])),
-        }
-    }
-    axles.sort_by(|a, b| b.0.total_cmp(&a.0));
-    axles.into_iter().map(|(_, a)| a).collect()
-}
-
 /// The time-series panels by tab (docs/viewer.md): the paper's Figs. 6 (a panel per
 /// axle) and 7; the body-frame velocities, yaw rates and steering; each trailer's hitch
 /// force in its drawbar's frame; the tyre loads; slip; and the energy audit. The values
@@ -269,7 +253,7 @@ pub(crate) fn panels(columns: &Columns, units: &[UnitGeom]) -> Vec<Panel> {
     use Corner::*;
     let leader = &columns.units[0];
     let mut out = Vec::new();
-    let axles = axles(&units[0]);
+    let axles = units[0].axles();
     for (k, axle) in axles.iter().enumerate() {
         let which = match (k, axles.len()) {
             (0, 2) => "front axle".to_string(),

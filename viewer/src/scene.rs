@@ -108,6 +108,11 @@ impl UnitGeom {
         }
     }
 
+    /// Its wheels by axle, front first.
+    pub fn axles(&self) -> Vec<Vec<usize>> {
+        self.model.chassis().axles()
+    }
+
     /// Steer angle of wheel `w` at time `t` [rad] (zero for unsteered wheels).
     pub fn wheel_steer(&self, w: usize, t: f64) -> f64 {
         self.model.wheel_steer(w, t)

@@ -53,4 +53,21 @@ impl Chassis {
     pub fn slips(&self) -> bool {
         self.wheels.iter().any(|w| w.tyre.is_some())
     }
+
+    /// The wheels by axle, front first: wheel indices whose centres lie within 1 cm of
+    /// each other along the body x, in chassis order (for figures drawn per axle).
+    pub fn axles(&self) -> Vec<Vec<usize>> {
+        let mut axles: Vec<(f64, Vec<usize>)> = Vec::new();
+        for (i, w) in self.wheels.iter().enumerate() {
+            match axles
+                .iter_mut()
+                .find(|(x, _)| (x - w.centre.x).abs() < 0.01)
+            {
+                Some((_, a)) => a.push(i),
+                None => axles.push((w.centre.x, vec![i])),
+            }
+        }
+        axles.sort_by(|a, b| b.0.total_cmp(&a.0));
+        axles.into_iter().map(|(_, a)| a).collect()
+    }
 }
