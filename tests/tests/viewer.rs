@@ -585,7 +585,7 @@ fn screenshots_of_a_real_viewer_are_not_blank() {
 /// A live viewer (`--rerun connect` to a real viewer under Xvfb) pictured at 2 s and at
 /// 10 s of wall time while a run paced at real time streams to it: both show the whole
 /// layout, and at 10 s the plots hold curves and the 3D view the train (the view keeps
-/// up: a frame at most every tenth of a second, each of every row since the last). The
+/// up: at most `viewer::FRAME_RATE` frames a second, each of every row since the last). The
 /// run keeps its pace with the viewer drawing.
 #[test]
 fn a_live_viewer_keeps_up_with_a_paced_run() {

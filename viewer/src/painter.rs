@@ -37,6 +37,9 @@ pub(super) struct Painter {
     paper: Paper,
 }
 
+/// Rows of a file's series sent in one chunk per series.
+pub(crate) const SERIES_BATCH: usize = 32;
+
 /// Half-size of the ground patch drawn about the tractor in the following view [m].
 const NEAR_HALF: f64 = 15.0;
 
@@ -219,21 +222,35 @@ impl Painter {
         Ok(())
     }
 
-    /// One output row: poses, forces, trails, every series and the status text; after
-    /// the first, the layout. `wall` is the wall time [s] at which the run handed the
-    /// row over, for the real-time factor.
+    /// One output row of the file: its scene (poses, forces, trails, the status text;
+    /// after the first, the layout), its series kept in `batch` and sent, one chunk per
+    /// series, every [`SERIES_BATCH`] rows (and by [`Painter::flush`] at the end): a log
+    /// call per series and row was most of the recording's cost.
     pub fn row(
         &mut self,
         rec: &RecordingStream,
-        step: u64,
-        row: &Row,
-        wall: f64,
+        sent: Sent,
+        batch: &mut Vec<Sent>,
     ) -> anyhow::Result<()> {
-        self.check(row)?;
+        let (step, row, wall) = (sent.0, Arc::clone(&sent.1), sent.2);
+        self.check(&row)?;
+        self.paper.take(&self.scene, &row);
+        batch.push(sent);
+        if batch.len() >= SERIES_BATCH {
+            self.flush(rec, batch)?;
+        }
         rec.set_time_sequence("step", step as i64);
         rec.set_duration_secs("sim_time", row.t());
-        self.series(rec, row)?;
-        self.scene_of(rec, row, wall, None)
+        self.scene_of(rec, &row, wall, None)
+    }
+
+    /// The series of the rows kept in `batch`, sent; the batch emptied.
+    pub fn flush(&mut self, rec: &RecordingStream, batch: &mut Vec<Sent>) -> anyhow::Result<()> {
+        if !batch.is_empty() {
+            self.series_columns(rec, batch)?;
+            batch.clear();
+        }
+        Ok(())
     }
 
     /// One frame of a live viewer: every row since the last frame added to the plots (in
@@ -250,6 +267,7 @@ impl Painter {
         };
         for (_, row, _) in rows {
             self.check(row)?;
+            self.paper.take(&self.scene, row);
         }
         self.series_columns(rec, rows)?;
         rec.set_time_sequence("step", *step as i64);
@@ -340,21 +358,6 @@ impl Painter {
         }) * s.scale
     }
 
-    /// Every plot series' value of this row, and each panel's y-range when it grew.
-    fn series(&mut self, rec: &RecordingStream, row: &Row) -> anyhow::Result<()> {
-        let scene = Arc::clone(&self.scene);
-        for (p, range) in scene.panels.iter().zip(&mut self.ranges) {
-            for s in &p.series {
-                let v = Self::value(&scene, s, row);
-                rec.log(s.path.as_str(), &rerun::Scalars::single(v))?;
-                range.take(v);
-            }
-            range.hold(rec, p)?;
-        }
-        self.paper.take(&scene, row);
-        Ok(())
-    }
-
     /// Every plot series' values of these rows, one chunk per series at their own times
     /// and steps; each panel's y-range when it grew, at the newest row.
     fn series_columns(&mut self, rec: &RecordingStream, rows: &[Sent]) -> anyhow::Result<()> {
@@ -382,9 +385,6 @@ impl Painter {
                 )?;
             }
             range.hold(rec, p)?;
-        }
-        for (_, row, _) in rows {
-            self.paper.take(&scene, row);
         }
         Ok(())
     }

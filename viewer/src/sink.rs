@@ -109,9 +109,11 @@ struct Live {
 
 /// Frames a second sent to a live viewer: each draws the newest row's scene and adds
 /// every row since the last frame to the plots, so that a viewer that draws slower than
-/// the run (a software renderer on two cores takes about 10 frames a second of this
-/// scene) shows the present rather than falling behind (docs/viewer.md, "Live").
-pub const FRAME_RATE: f64 = 10.0;
+/// the run shows the present rather than falling behind. Measured on two cores with the
+/// viewer's software renderer beside a paced distributed run: at 10 frames a second the
+/// viewer took in about 3.5 and fell 28 s behind in 40 s; at 4 it kept within 2 s
+/// (docs/viewer.md, "a live view that keeps up").
+pub const FRAME_RATE: f64 = 4.0;
 
 /// The rerun sink: `recording.rrd` always, a live viewer on request.
 pub struct RerunSink {
@@ -306,9 +308,11 @@ fn record_file(
     rx: Receiver<Sent>,
 ) -> anyhow::Result<()> {
     painter.setup(&rec)?;
-    for (step, row, wall) in rx {
-        painter.row(&rec, step, &row, wall)?;
+    let mut batch = Vec::with_capacity(crate::painter::SERIES_BATCH);
+    for sent in rx {
+        painter.row(&rec, sent, &mut batch)?;
     }
+    painter.flush(&rec, &mut batch)?;
     rec.flush_blocking()?;
     drop(rec);
     Ok(())
@@ -360,6 +364,9 @@ fn draw_live(rec: &RecordingStream, mut painter: Painter, inbox: &Mailbox) -> an
             continue;
         }
         painter.frame(rec, &rows, inbox)?;
+        // A frame's chunks leave together, so that the viewer seldom draws a frame half
+        // taken in (a unit posed at the new time beside one at the last).
+        let _ = rec.flush_with_timeout(frame);
         due += frame;
         let now = std::time::Instant::now();
         match due.checked_duration_since(now) {

@@ -266,7 +266,7 @@ fn a_listening_viewer_receives_every_row() {
         ),
         n
     );
-    // The scene: a frame at most every tenth of a second of the run's wall time, at
+    // The scene: at most FRAME_RATE frames a second of the run's wall time, at
     // least one (the last row's), never more than the file's one per row.
     let wall = began_run.elapsed().as_secs_f64();
     for entity in ["/world/train/tractor", "/world/train/seeder/wheel41"] {
