@@ -111,7 +111,7 @@ struct Live {
 /// every row since the last frame to the plots, so that a viewer that draws slower than
 /// the run shows the present rather than falling behind. Measured on two cores with the
 /// viewer's software renderer beside a paced distributed run: at 10 frames a second the
-/// viewer took in about 3.5 and fell 28 s behind in 40 s; at 4 it kept within 2 s
+/// viewer took in about 3 (it showed t = 11.45 s when the run was near 39 s); at 4 it kept within 2 s
 /// (docs/viewer.md, "a live view that keeps up").
 pub const FRAME_RATE: f64 = 4.0;
 
