@@ -7,19 +7,6 @@ use run::sinks::decimate::{Decimated, POINTS};
 use run::{Columns, InProcess, Row, Scenario, Sink, Summary};
 use std::sync::Arc;
 
-/// Keeps every row of a run.
-struct Keep(Vec<Row>);
-
-impl Sink for Keep {
-    fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        self.0.push(row.clone());
-        Ok(())
-    }
-    fn finish(&mut self) -> anyhow::Result<()> {
-        Ok(())
-    }
-}
-
 /// max − min of `col` over the rows from `from` on, by a plain loop.
 fn direct(rows: &[Row], col: run::Col, from: f64) -> Option<f64> {
     let mut range: Option<(f64, f64)> = None;
@@ -48,7 +35,7 @@ fn steady_peak_to_peak_is_that_of_the_rows() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut plots = PlotSink::new(&scenario, &columns, &dir);
     let mut summary = Summary::new(&dir.join("summary.json"), &scenario, &columns);
-    let mut keep = Keep(Vec::new());
+    let mut keep = run::sinks::Collect::all();
     let mut engine = InProcess::new(&scenario).unwrap();
     run::drive(
         &mut engine,
@@ -59,7 +46,7 @@ fn steady_peak_to_peak_is_that_of_the_rows() {
         &mut run::Clock::default(),
     )
     .unwrap();
-    let rows = keep.0;
+    let rows = keep.rows;
     assert!(rows.len() > POINTS, "{} rows", rows.len());
     assert!(!plots.state().is_whole(), "the curves are decimated");
 

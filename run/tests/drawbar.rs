@@ -10,21 +10,6 @@ use run::{Clock, Columns, InProcess, Row, Scenario, Sink};
 use std::path::Path;
 use std::sync::Arc;
 
-/// Keeps the rows of the steady part.
-struct Steady(f64, Vec<Row>);
-
-impl Sink for Steady {
-    fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        if row.t() >= self.0 {
-            self.1.push(row.clone());
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> anyhow::Result<()> {
-        Ok(())
-    }
-}
-
 /// Over the steady part of `straight` (t ≥ 20 s, 3 m/s), the mean draft on each trailer
 /// equals the mean of its own resistances plus the draft on the trailer behind it. Means,
 /// because the train still rocks on its tyres (accelerations of 1e-4 m/s²).
@@ -34,7 +19,7 @@ fn draft_balances_the_resistances_behind_the_hitch_in_steady_straight_running() 
     let s = Scenario::load(&path).unwrap();
     let columns = Arc::new(Columns::new(&s));
     let mut engine = InProcess::new(&s).unwrap();
-    let mut steady = Steady(s.steady_from, Vec::new());
+    let mut steady = run::sinks::Collect::since(s.steady_from);
     let mut clock = Clock {
         pacer: None,
         steering: None,
@@ -49,7 +34,7 @@ fn draft_balances_the_resistances_behind_the_hitch_in_steady_straight_running() 
         &mut clock,
     )
     .unwrap();
-    let rows = steady.1;
+    let rows = steady.rows;
     assert!(rows.len() > 100, "{} steady rows", rows.len());
     let mean = |f: &dyn Fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
     let smooth = |v: f64| (v / 0.05).tanh();

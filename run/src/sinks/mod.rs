@@ -6,6 +6,7 @@
 //! A new sink is one file that implements [`Sink`] (its checkpoint part and its rewind
 //! included) and one [`SinkEntry`] handed to the run.
 
+pub mod collect;
 pub mod columns;
 pub mod csv;
 pub mod decimate;
@@ -15,6 +16,7 @@ pub mod summary;
 pub mod totals;
 pub mod track;
 
+pub use collect::Collect;
 pub use columns::{Col, Columns};
 pub use row::{Row, Rows};
 pub use track::Track;

@@ -12,19 +12,6 @@ use run::Summary;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Keeps every row of a run.
-struct Keep(Vec<Row>);
-
-impl Sink for Keep {
-    fn write(&mut self, row: &Row) -> anyhow::Result<()> {
-        self.0.push(row.clone());
-        Ok(())
-    }
-    fn finish(&mut self) -> anyhow::Result<()> {
-        Ok(())
-    }
-}
-
 /// A summary and the figures, writing into `dir`.
 fn sinks(scenario: &Scenario, columns: &Arc<Columns>, dir: &Path) -> (Summary, PlotSink) {
     std::fs::create_dir_all(dir).unwrap();
@@ -53,7 +40,7 @@ fn summary_and_figures_resume_from_their_state() {
     let mut harmonic = Scenario::load(&shortened("harmonic-steer", 50.0, &dir)).unwrap();
     harmonic.schedule.output_interval = harmonic.schedule.step;
     let columns = Arc::new(Columns::new(&harmonic));
-    let mut keep = Keep(Vec::new());
+    let mut keep = run::sinks::Collect::all();
     let mut engine = InProcess::new(&harmonic).unwrap();
     run::drive(
         &mut engine,
@@ -64,7 +51,7 @@ fn summary_and_figures_resume_from_their_state() {
         &mut run::Clock::default(),
     )
     .unwrap();
-    let rows = keep.0;
+    let rows = keep.rows;
     assert!(rows.len() > POINTS, "{} rows", rows.len());
 
     let mut whole = sinks(&harmonic, &columns, &dir.join("whole"));
