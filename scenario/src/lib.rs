@@ -14,6 +14,7 @@ pub mod name;
 mod places;
 mod read;
 mod resolve;
+pub mod set;
 mod start;
 #[cfg(test)]
 mod tests;
@@ -24,6 +25,7 @@ pub use file::OutputSection;
 pub use limits::{Limits, DEFAULT_MAX_UNITS, MAX_UNITS};
 pub use read::read as read_file;
 pub use resolve::default_role;
+pub use set::set_number;
 
 use dynamics::{
     Coupling, ForceSwitches, LoadForecast, Method, ParamError, Schedule, Start, SteerInput,

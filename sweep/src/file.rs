@@ -76,6 +76,13 @@ pub struct Sweep {
     pub cases: Vec<Case>,
 }
 
+/// One varied parameter: its key and its values, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Varied {
+    pub key: String,
+    pub values: Vec<f64>,
+}
+
 impl Sweep {
     /// Read a sweep file, expand it and check every run's scenario; any error names the
     /// sweep file, the parameter and the reason, before anything runs.
@@ -84,19 +91,12 @@ impl Sweep {
         // As untrusting as a scenario file: a small regular file (--max-scenario-bytes).
         let text = scenario::read_file(path, limits.max_scenario_bytes)?;
         let file: File = toml::from_str(&text).map_err(|e| anyhow::anyhow!(at(e.to_string())))?;
-        anyhow::ensure!(
-            !file.vary.is_empty(),
-            at("no [[vary]]: nothing to sweep".into())
-        );
         let base_path = path.parent().unwrap_or(Path::new(".")).join(&file.base);
         let base = Scenario::load_within(&base_path, limits)
             .with_context(|| at(format!("base = {:?}", file.base)))?;
-        let table: toml::Table = toml::from_str(&base.text)?;
-        let mut keys = Vec::new();
-        let mut lists = Vec::new();
+        let mut varied = Vec::new();
         for (i, v) in file.vary.iter().enumerate() {
             let here = |what: String| at(format!("vary[{i}] ({}): {what}", v.key));
-            anyhow::ensure!(!keys.contains(&v.key), here("varied twice".into()));
             let values = match (&v.values, &v.range) {
                 (Some(values), None) => values.clone(),
                 (None, Some(r)) => {
@@ -120,41 +120,71 @@ impl Sweep {
                     "give either values = [...] or range = {{ from, to, count }}".into()
                 )),
             };
-            anyhow::ensure!(!values.is_empty(), here("no values".into()));
-            anyhow::ensure!(
-                values.iter().all(|x| x.is_finite()),
-                here("every value must be a finite number".into())
-            );
-            // The key must be a number in the base scenario: a typo is an error, not a no-op.
-            let mut probe = table.clone();
-            set(&mut probe, &v.key, values[0]).map_err(|e| anyhow::anyhow!(here(e)))?;
-            keys.push(v.key.clone());
-            lists.push(values);
+            varied.push(Varied {
+                key: v.key.clone(),
+                values,
+            });
         }
-        let combos = combine(file.combine, &lists).map_err(|e| anyhow::anyhow!(at(e)))?;
+        let name = match file.name {
+            Some(n) => n,
+            None => path.file_stem().map_or("sweep".into(), |s| {
+                scenario::name::from_stem(&s.to_string_lossy(), "sweep")
+            }),
+        };
+        Self::expand(&name, path, &base, &varied, file.combine, limits)
+            .map_err(|e| anyhow::anyhow!(at(e)))
+    }
+
+    /// The runs of `base` with the parameters `varied`, combined `how`, each checked; an
+    /// error names the parameter and the reason (`at` names where the sweep came from).
+    pub fn expand(
+        name: &str,
+        at: &Path,
+        base: &Scenario,
+        varied: &[Varied],
+        how: Combine,
+        limits: &Limits,
+    ) -> Result<Sweep, String> {
+        if let Some(why) = scenario::name::problem(name) {
+            return Err(format!("name: {why}"));
+        }
+        if varied.is_empty() {
+            return Err("no [[vary]]: nothing to sweep".into());
+        }
+        let doc: toml_edit::DocumentMut = base.text.parse().map_err(|e| format!("{e}"))?;
+        let mut keys: Vec<String> = Vec::new();
+        for (i, v) in varied.iter().enumerate() {
+            let here = |what: String| format!("vary[{i}] ({}): {what}", v.key);
+            if keys.contains(&v.key) {
+                return Err(here("varied twice".into()));
+            }
+            if v.values.is_empty() {
+                return Err(here("no values".into()));
+            }
+            if !v.values.iter().all(|x| x.is_finite()) {
+                return Err(here("every value must be a finite number".into()));
+            }
+            // The key must be a number in the base scenario: a typo is an error, not a no-op.
+            scenario::set_number(&mut doc.clone(), &v.key, v.values[0]).map_err(here)?;
+            keys.push(v.key.clone());
+        }
+        let lists: Vec<Vec<f64>> = varied.iter().map(|v| v.values.clone()).collect();
+        let combos = combine(how, &lists)?;
         let mut cases = Vec::with_capacity(combos.len());
         for values in combos {
-            let mut t = table.clone();
+            let mut d = doc.clone();
             for (k, &x) in keys.iter().zip(&values) {
-                set(&mut t, k, x).map_err(|e| anyhow::anyhow!(at(e)))?;
+                scenario::set_number(&mut d, k, x)?;
             }
             let label = label(&keys, &values);
-            let mut scenario = Scenario::parse_within(&toml::to_string(&t)?, &base_path, limits)
-                .map_err(|e| anyhow::anyhow!(at(format!("the run with {label}: {e}"))))?;
+            let mut scenario = Scenario::parse_within(&d.to_string(), &base.path, limits)
+                .map_err(|e| format!("the run with {label}: {e}"))?;
             scenario.name = format!("{}-{}", base.name, cases.len());
             cases.push(Case { values, scenario });
         }
         Ok(Sweep {
-            name: match file.name {
-                Some(n) => match scenario::name::problem(&n) {
-                    Some(why) => anyhow::bail!(at(format!("name: {why}"))),
-                    None => n,
-                },
-                None => path.file_stem().map_or("sweep".into(), |s| {
-                    scenario::name::from_stem(&s.to_string_lossy(), "sweep")
-                }),
-            },
-            path: path.to_path_buf(),
+            name: name.to_string(),
+            path: at.to_path_buf(),
             keys,
             cases,
         })
@@ -206,51 +236,6 @@ fn combine(how: Combine, lists: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
     }
 }
 
-/// Set the number at `key` in a scenario table: `unit.<name or index>.<key>…` or
-/// `<section>.<key>…`. The key must hold a number already.
-fn set(table: &mut toml::Table, key: &str, x: f64) -> Result<(), String> {
-    let mut parts = key.split('.');
-    let first = parts.next().unwrap_or_default();
-    let mut here: &mut toml::Value = if first == "unit" {
-        let which = parts
-            .next()
-            .ok_or("unit.<name or index>.<key> names no unit")?;
-        let units = table
-            .get_mut("unit")
-            .and_then(|u| u.as_array_mut())
-            .ok_or("the base scenario has no [[unit]]")?;
-        let i = match which.parse::<usize>() {
-            Ok(i) => i,
-            Err(_) => units
-                .iter()
-                .position(|u| u.get("name").and_then(|n| n.as_str()) == Some(which))
-                .ok_or(format!("no unit named {which:?} in the base scenario"))?,
-        };
-        units
-            .get_mut(i)
-            .ok_or(format!("no unit {i} in the base scenario"))?
-    } else {
-        table
-            .get_mut(first)
-            .ok_or(format!("no [{first}] in the base scenario"))?
-    };
-    for p in parts {
-        here = here
-            .get_mut(p)
-            .ok_or(format!("no key {p:?} at {key} in the base scenario"))?;
-    }
-    match here {
-        toml::Value::Float(_) | toml::Value::Integer(_) => {
-            *here = toml::Value::Float(x);
-            Ok(())
-        }
-        other => Err(format!(
-            "{key} is {} in the base scenario, not a number",
-            other.type_str()
-        )),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,29 +275,5 @@ mod tests {
             e.contains("--max-scenario-bytes") && e.contains("big.toml"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn keys_are_found_by_unit_name_or_index_and_typos_refused() {
-        let mut t: toml::Table = toml::from_str(
-            "[start]\nspeed = 3\n[[unit]]\nname = \"hopper\"\nmass = 1.0\ntyre = { radius = 0.8 }\n",
-        )
-        .unwrap();
-        set(&mut t, "unit.hopper.mass", 2.0).unwrap();
-        set(&mut t, "unit.0.tyre.radius", 0.9).unwrap();
-        set(&mut t, "start.speed", 2.5).unwrap();
-        assert_eq!(t["unit"][0]["mass"].as_float(), Some(2.0));
-        assert_eq!(t["unit"][0]["tyre"]["radius"].as_float(), Some(0.9));
-        assert_eq!(t["start"]["speed"].as_float(), Some(2.5));
-        assert!(set(&mut t, "unit.seeder.mass", 1.0)
-            .unwrap_err()
-            .contains("seeder"));
-        assert!(set(&mut t, "unit.hopper.mas", 1.0)
-            .unwrap_err()
-            .contains("mas"));
-        assert!(set(&mut t, "unit.hopper.name", 1.0)
-            .unwrap_err()
-            .contains("not a number"));
-        assert!(set(&mut t, "run.step", 1.0).unwrap_err().contains("[run]"));
     }
 }

@@ -9,7 +9,7 @@ pub mod file;
 pub mod merit;
 pub mod units;
 
-pub use file::{Case, Combine, Sweep};
+pub use file::{Case, Combine, Sweep, Varied};
 
 use anyhow::Context;
 use merit::Merit;
@@ -19,7 +19,7 @@ use run::{Clock, Columns, InProcess, Sink, Summary};
 use scenario::Limits;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -54,35 +54,82 @@ pub struct SweepOutcome {
     pub rate: f64,
 }
 
-/// Run a sweep and write `sweep.csv` and its figures.
+/// Run a sweep file and write `sweep.csv` and its figures (`coordinator sweep`).
 pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
     let sweep = Sweep::load(&opts.sweep, &opts.limits)?;
-    let dir = opts.out.clone().unwrap_or_else(|| {
-        run::run_dir(&sweep.cases[0].scenario, None).with_file_name(format!(
-            "sweep-{}-{}",
-            sweep.name,
-            std::process::id()
-        ))
-    });
+    let dir = opts.out.clone().unwrap_or_else(|| default_dir(&sweep));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     std::fs::copy(&opts.sweep, dir.join("sweep.toml"))?;
+    let how = Runs {
+        jobs: opts.jobs,
+        keep_runs: opts.keep_runs,
+        bar: !opts.quiet && std::io::stderr().is_terminal(),
+        ..Runs::default()
+    };
+    let began = Instant::now();
+    let outcomes = run_cases(&sweep, &dir, &how)?;
+    merge(
+        &sweep,
+        &dir,
+        outcomes,
+        began.elapsed().as_secs_f64(),
+        opts.quiet,
+    )
+}
+
+/// A new folder under runs/ named after the sweep.
+pub fn default_dir(sweep: &Sweep) -> PathBuf {
+    run::run_dir(&sweep.cases[0].scenario, None).with_file_name(format!(
+        "sweep-{}-{}",
+        sweep.name,
+        std::process::id()
+    ))
+}
+
+/// How the runs of a sweep go in this process.
+#[derive(Debug, Default)]
+pub struct Runs {
+    /// Runs at a time (default: one per core).
+    pub jobs: Option<usize>,
+    /// Keep each run's timeseries.csv, summary.json and scenario.toml (`runs/<k>/`).
+    pub keep_runs: bool,
+    /// Draw a progress line on stderr.
+    pub bar: bool,
+    /// Counts the runs done (for a caller's own progress bar).
+    pub done: Arc<AtomicUsize>,
+    /// When set, the runs going stop at their next row (a row with the error
+    /// "interrupted") and no further run starts (a row with the error [`NOT_RUN`]): an
+    /// interrupted sweep keeps the runs it did.
+    pub stop: Arc<AtomicBool>,
+}
+
+/// The error of a run that a stopped sweep did not start.
+pub const NOT_RUN: &str = "not run: the sweep was interrupted";
+
+/// The runs of a sweep, in parallel in process, in the order of its cases; their folders
+/// go under `dir` with [`Runs::keep_runs`].
+pub fn run_cases(sweep: &Sweep, dir: &Path, how: &Runs) -> anyhow::Result<Vec<Outcome>> {
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
+        .num_threads(how.jobs.unwrap_or(0))
         .build()?;
-    let done = AtomicUsize::new(0);
     let began = Instant::now();
     let total = sweep.cases.len();
-    let bar = !opts.quiet && std::io::stderr().is_terminal();
     let outcomes: Vec<Outcome> = pool.install(|| {
         sweep
             .cases
             .par_iter()
             .enumerate()
             .map(|(k, case)| {
-                let keep = opts.keep_runs.then(|| dir.join("runs").join(k.to_string()));
-                let outcome = run_case(case, keep.as_deref());
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                if bar {
+                if how.stop.load(Ordering::SeqCst) {
+                    return Outcome {
+                        merits: Err(NOT_RUN.into()),
+                        wall: 0.0,
+                    };
+                }
+                let keep = how.keep_runs.then(|| dir.join("runs").join(k.to_string()));
+                let outcome = run_case_until(case, keep.as_deref(), &how.stop);
+                let n = how.done.fetch_add(1, Ordering::SeqCst) + 1;
+                if how.bar {
                     let rate = n as f64 / began.elapsed().as_secs_f64();
                     eprint!(
                         "\r{n}/{total} runs, {rate:.1} runs/s, {:.0} s left   ",
@@ -93,25 +140,53 @@ pub fn sweep(opts: &SweepOptions) -> anyhow::Result<SweepOutcome> {
             })
             .collect()
     });
-    if bar {
+    if how.bar {
         eprintln!();
     }
-    let rate = total as f64 / began.elapsed().as_secs_f64();
+    Ok(outcomes)
+}
+
+/// Write `sweep.csv` and the figures of a sweep's outcomes (in the order of its cases),
+/// wherever they were run: here ([`run_cases`]) or on other machines ([`run_case`] on
+/// each case's scenario text). `seconds` is the sweep's wall time.
+pub fn merge(
+    sweep: &Sweep,
+    dir: &Path,
+    outcomes: Vec<Outcome>,
+    seconds: f64,
+    quiet: bool,
+) -> anyhow::Result<SweepOutcome> {
+    let total = sweep.cases.len();
+    anyhow::ensure!(
+        outcomes.len() == total,
+        "{} outcomes for a sweep of {total} runs",
+        outcomes.len()
+    );
+    let rate = total as f64 / seconds;
     let columns = Columns::new(&sweep.cases[0].scenario);
     let merit_names = names(&columns);
-    write_csv(&dir.join("sweep.csv"), &sweep, &merit_names, &outcomes)?;
-    chart::draw_all(&dir, &sweep, &merit_names, &outcomes)?;
+    for o in &outcomes {
+        if let Ok(m) = &o.merits {
+            anyhow::ensure!(
+                m.len() == merit_names.len(),
+                "an outcome of {} merits for a sweep of {} (a run of another sweep?)",
+                m.len(),
+                merit_names.len()
+            );
+        }
+    }
+    write_csv(&dir.join("sweep.csv"), sweep, &merit_names, &outcomes)?;
+    chart::draw_all(dir, sweep, &merit_names, &outcomes)?;
     let failed = outcomes.iter().filter(|o| o.merits.is_err()).count();
-    if !opts.quiet {
+    if !quiet {
         println!(
-            "{}: {total} runs ({failed} failed) in {:.1} s, {rate:.2} runs/s → {}",
+            "{}: {total} runs ({failed} failed) in {seconds:.1} s, {rate:.2} runs/s → {}",
             sweep.name,
-            began.elapsed().as_secs_f64(),
             dir.join("sweep.csv").display()
         );
     }
     Ok(SweepOutcome {
-        dir,
+        dir: dir.to_path_buf(),
         merit_names,
         outcomes,
         rate,
@@ -165,10 +240,16 @@ fn values(columns: &Columns, file: &run::SummaryFile, merit: &Merit) -> Vec<f64>
     values
 }
 
-/// One run in this thread; its outputs into `keep` if given. A panic is a failed run.
-fn run_case(case: &Case, keep: Option<&Path>) -> Outcome {
+/// One run of a sweep in this thread; its outputs into `keep` if given. A panic is a
+/// failed run.
+pub fn run_case(case: &Case, keep: Option<&Path>) -> Outcome {
+    run_case_until(case, keep, &AtomicBool::new(false))
+}
+
+/// [`run_case`], stopped at its next row once `stop` is set (an interrupted sweep).
+fn run_case_until(case: &Case, keep: Option<&Path>, stop: &AtomicBool) -> Outcome {
     let began = Instant::now();
-    let merits = std::panic::catch_unwind(|| run_merits(case, keep))
+    let merits = std::panic::catch_unwind(|| run_merits(case, keep, stop))
         .unwrap_or_else(|p| {
             let what = p
                 .downcast_ref::<&str>()
@@ -184,7 +265,7 @@ fn run_case(case: &Case, keep: Option<&Path>) -> Outcome {
     }
 }
 
-fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
+fn run_merits(case: &Case, keep: Option<&Path>, stop: &AtomicBool) -> anyhow::Result<Vec<f64>> {
     let s = &case.scenario;
     let columns = Arc::new(Columns::new(s));
     let summary_path =
@@ -200,7 +281,8 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
         }
         None => None,
     };
-    let mut sinks: Vec<&mut dyn Sink> = vec![&mut summary, &mut merit];
+    let mut stopper = Stopper(stop);
+    let mut sinks: Vec<&mut dyn Sink> = vec![&mut summary, &mut merit, &mut stopper];
     if let Some(c) = &mut csv {
         sinks.push(c);
     }
@@ -226,6 +308,20 @@ fn run_merits(case: &Case, keep: Option<&Path>) -> anyhow::Result<Vec<f64>> {
     }
     result?;
     Ok(values(&columns, &summary.file(), &merit))
+}
+
+/// Ends a run at its next row once the sweep is interrupted.
+struct Stopper<'a>(&'a AtomicBool);
+
+impl Sink for Stopper<'_> {
+    fn write(&mut self, _: &run::Row) -> anyhow::Result<()> {
+        anyhow::ensure!(!self.0.load(Ordering::SeqCst), "interrupted");
+        Ok(())
+    }
+
+    fn finish(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 /// `sweep.csv`: run, the varied values, status, the merits, wall time.
