@@ -5,7 +5,7 @@
 
 use crate::live::{Live, LiveOptions};
 use anyhow::Context;
-use leader::{launch, lockstep, Lockstep};
+use leader::lockstep;
 use run::{Checkpoint, InProcess, RunOutcome, RunSetup, SinkEntry};
 use scenario::{HeldSteering, Limits, Scenario};
 use std::path::{Path, PathBuf};
@@ -179,60 +179,7 @@ fn execute(
         cfg.restart_nodes == 0 || cfg.distributed.spawn,
         "--restart-nodes needs nodes started by the coordinator (not --no-spawn)"
     );
-    let (net_opts, private) = spawned_net(&cfg.distributed, lowlatency_fits(scenario))?;
-    let session = net::open(&net_opts)?;
-    if !cfg.distributed.spawn && !cfg.quiet {
-        println!(
-            "waiting up to {:.0} s for nodes; start them with --connect {}",
-            cfg.distributed.node_timeout.as_secs_f64(),
-            net::locators(&session).join(" --connect ")
-        );
-    }
-    let distributed = lockstep::Options {
-        node_logs: Some(dir.join("nodes")),
-        net: net_opts,
-        ..cfg.distributed.clone()
-    };
-    let mut engine = match &from {
-        Some(ck) => Lockstep::resume(scenario, &distributed, Some(session), &ck.units)?,
-        None => Lockstep::start(scenario, &distributed, Some(session))?,
-    };
-    let (setup, _live) = setup(scenario, cfg)?;
-    let outcome = run::run_in(scenario, dir, &mut engine, setup, from);
-    engine.stop(if outcome.is_ok() {
-        "run complete"
-    } else {
-        "run failed"
-    });
-    drop(engine);
-    drop(private);
-    outcome
-}
-
-/// Whether zenoh's low-latency transport carries this run: a train of at most
-/// [`lockstep::LOWLATENCY_MAX_UNITS`] units (a grid's samples travel in parts that fit
-/// its batch, docs/protocol.md).
-fn lowlatency_fits(scenario: &Scenario) -> bool {
-    scenario.units.len() <= lockstep::LOWLATENCY_MAX_UNITS
-}
-
-/// The session options of a distributed run: spawned nodes link over unix sockets in a
-/// private folder (kept while the run goes) unless told otherwise.
-fn spawned_net(
-    opts: &lockstep::Options,
-    lowlatency: bool,
-) -> anyhow::Result<(NetOptions, Option<launch::PrivateDir>)> {
-    let mut net_opts = opts.net.clone();
-    if !(opts.spawn && net_opts.listen.is_empty() && net_opts.config_file.is_none()) {
-        return Ok((net_opts, None));
-    }
-    let dir = launch::PrivateDir::new()?;
-    net_opts.listen = vec![dir.endpoint("coordinator")];
-    net_opts
-        .lease
-        .get_or_insert(std::time::Duration::from_millis(net::LOCAL_LEASE_MS));
-    // The coordinator configures every node of a spawned run: they all agree. The
-    // low-latency transport only for the runs it carries.
-    net_opts.lowlatency.get_or_insert(lowlatency);
-    Ok((net_opts, Some(dir)))
+    leader::drive::distributed(scenario, dir, &cfg.distributed, from, cfg.quiet, || {
+        setup(scenario, cfg)
+    })
 }

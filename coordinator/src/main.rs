@@ -333,6 +333,7 @@ impl RunArgs {
                 step_timeout,
                 token,
                 node_logs: None,
+                bin_dir: None,
             },
             rerun,
             figures: true,

@@ -49,6 +49,8 @@ pub struct Options {
     pub token: RunToken,
     /// Where spawned nodes write their stderr (`<unit>.log`); the terminal if `None`.
     pub node_logs: Option<std::path::PathBuf>,
+    /// Where the node binaries are ([`launch::bin_dir`] if `None`).
+    pub bin_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for Options {
@@ -63,6 +65,7 @@ impl Default for Options {
             step_timeout: Duration::from_secs(10),
             token: RunToken::none(),
             node_logs: None,
+            bin_dir: None,
         }
     }
 }
@@ -187,7 +190,7 @@ fn node_ids(
         !endpoints.is_empty(),
         "the coordinator's session listens nowhere; give --listen"
     );
-    let dir = launch::bin_dir();
+    let dir = opts.bin_dir.clone().unwrap_or_else(launch::bin_dir);
     (scenario.units.iter().zip(identities))
         .enumerate()
         .map(|(i, (u, identity))| {

@@ -7,7 +7,7 @@
 pub mod chart;
 pub mod record;
 pub mod speeds;
-mod table;
+pub mod table;
 
 use anyhow::Context;
 use dynamics::modes::SpeedSweep;
@@ -103,14 +103,19 @@ pub fn analyse(
 /// figures and `modes.rrd`.
 pub fn modes(opts: &ModesOptions) -> anyhow::Result<ModesOutcome> {
     let scenario = Scenario::load_within(&opts.scenario, &opts.limits)?;
+    modes_of(&scenario, opts)
+}
+
+/// [`modes`] of a scenario already read (`opts.scenario` is not read again).
+pub fn modes_of(scenario: &Scenario, opts: &ModesOptions) -> anyhow::Result<ModesOutcome> {
     let speeds = match &opts.speeds {
         Some(s) => s.clone(),
         None => speeds::around(scenario.start.speed),
     };
     let began = Instant::now();
-    let sweep = analyse(&scenario, &speeds, opts.about, opts.tolerance)?;
+    let sweep = analyse(scenario, &speeds, opts.about, opts.tolerance)?;
     let wall = began.elapsed().as_secs_f64();
-    let dir = folder(&scenario, opts)?;
+    let dir = folder(scenario, opts)?;
     let (analyses, critical) = (&sweep.analyses, &sweep.critical);
     run::folder::write_file(&dir.join(FILES[0]), table::csv(analyses).as_bytes())?;
     let json = table::critical_json(&speeds, opts.tolerance, &sweep)?;
