@@ -34,3 +34,11 @@ pub fn seconds(t: f64, step: f64) -> String {
         .unwrap_or(9) as usize;
     format!("{t:.decimals$}")
 }
+
+/// A panic caught from a run as the error it reports: "internal error (panic): …".
+pub fn panicked(payload: Box<dyn std::any::Any + Send>) -> anyhow::Error {
+    let what = (payload.downcast_ref::<&str>().map(|s| s.to_string()))
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    anyhow::anyhow!("internal error (panic): {what}")
+}

@@ -250,14 +250,7 @@ pub fn run_case(case: &Case, keep: Option<&Path>) -> Outcome {
 fn run_case_until(case: &Case, keep: Option<&Path>, stop: &AtomicBool) -> Outcome {
     let began = Instant::now();
     let merits = std::panic::catch_unwind(|| run_merits(case, keep, stop))
-        .unwrap_or_else(|p| {
-            let what = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
-            Err(anyhow::anyhow!("internal error (panic): {what}"))
-        })
+        .unwrap_or_else(|p| Err(run::report::panicked(p)))
         .map_err(|e| format!("{e:#}"));
     Outcome {
         merits,
