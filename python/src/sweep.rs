@@ -22,6 +22,9 @@ pub struct SweepPlan {
     /// The sweep file to copy into the folder, or the one written for a sweep given in
     /// Python.
     file: String,
+    /// The base scenario's text, written beside as `base.toml` when it is not the file
+    /// it was read from (a scenario changed in Python).
+    base: Option<String>,
 }
 
 /// Expand a sweep: a sweep file (`file`), or a base scenario with `vary` (key, values)
@@ -37,7 +40,11 @@ fn expand(
     if let Some(path) = file {
         let sweep = Sweep::load(&path, &limits)?;
         let text = std::fs::read_to_string(&path)?;
-        return Ok(SweepPlan { sweep, file: text });
+        return Ok(SweepPlan {
+            sweep,
+            file: text,
+            base: None,
+        });
     }
     let base = base.ok_or_else(|| anyhow::anyhow!("a sweep needs a base scenario"))?;
     let how = match combine {
@@ -52,8 +59,16 @@ fn expand(
     let at = base.inner.path.clone();
     let sweep = Sweep::expand(&name, &at, &base.inner, &varied, how, &limits)
         .map_err(|e| anyhow::anyhow!("{}: {e}", at.display()))?;
+    // The sweep file names the base by its path if that file holds the base as it is,
+    // else base.toml beside it, which the folder then holds.
+    let changed = std::fs::read_to_string(&at).ok().as_deref() != Some(base.inner.text.as_str());
+    let named = match changed {
+        true => PathBuf::from("base.toml"),
+        false => std::path::absolute(&at).unwrap_or(at.clone()),
+    };
     Ok(SweepPlan {
-        file: sweep_file(&name, &at, &varied, combine),
+        file: sweep_file(&name, &named, &varied, combine),
+        base: changed.then(|| base.inner.text.clone()),
         sweep,
     })
 }
@@ -107,6 +122,9 @@ fn finish(
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     std::fs::write(dir.join("sweep.toml"), &plan.file)?;
+    if let Some(base) = &plan.base {
+        std::fs::write(dir.join("base.toml"), base)?;
+    }
     sweep::merge(&plan.sweep, &dir, outcomes, seconds, true)?;
     let csv = std::fs::read_to_string(dir.join("sweep.csv"))?;
     Ok(Finished { folder: out, csv })
@@ -151,6 +169,7 @@ impl SweepPlan {
         SweepPlan {
             sweep: self.sweep.clone(),
             file: self.file.clone(),
+            base: self.base.clone(),
         }
     }
 }

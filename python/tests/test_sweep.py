@@ -110,3 +110,19 @@ def test_a_cancelled_sweep_stops_its_runs_and_writes_what_it_did(root, tmp_path)
     # The run going stopped at its next row; the others never started.
     assert len(status) == 3 and all(s.startswith("error: ") for s in status), status
     assert "interrupted" in status[0] and all("not run" in s for s in status[1:]), status
+
+
+def test_the_folder_of_a_sweep_given_in_python_reruns_with_the_cli(cli, sweep_dir, tmp_path):
+    # A base changed in Python: the folder holds it as base.toml, and its sweep.toml
+    # names it, so that `coordinator sweep` of the folder's file makes the same rows.
+    s = agritrain.Scenario.load(sweep_dir / "base.toml")
+    s.set("unit.tractor.mass", 14000.0)
+    r = agritrain.sweep(s, {"start.speed": SPEEDS}, out=tmp_path / "py", progress=False)
+    assert (tmp_path / "py" / "base.toml").read_text() == s.text
+    cli("sweep", tmp_path / "py" / "sweep.toml", "--out", tmp_path / "cli", "--quiet")
+    assert rows(r.csv) == rows((tmp_path / "cli" / "sweep.csv").read_text())
+    # An unchanged base is named where it is.
+    plain = agritrain.sweep(sweep_dir / "base.toml", {"start.speed": SPEEDS[:1]}, out=tmp_path / "plain", progress=False)
+    assert not (tmp_path / "plain" / "base.toml").exists()
+    assert str(sweep_dir / "base.toml") in (tmp_path / "plain" / "sweep.toml").read_text()
+    assert plain.columns["status"] == ["ok"]
