@@ -44,7 +44,8 @@ def python(scenario: str, n: int):
 
 
 def main():
-    scenario, rounds, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    # Absolute: cargo runs a bench in its package's folder.
+    scenario, rounds, n = str(Path(sys.argv[1]).resolve()), int(sys.argv[2]), int(sys.argv[3])
     rs, ps = [], []
     for k in range(rounds):
         a, b = rust(scenario, n), python(scenario, n)

@@ -45,8 +45,11 @@ pub fn entry(shared: Arc<Shared>) -> (SinkEntry, Table) {
     let table: Table = Arc::default();
     let filled = table.clone();
     let entry = SinkEntry::new("python", move |ctx, _| {
+        // Room for every row the schedule makes (the limits bound it), so no column grows
+        // by copying itself.
+        let rows = ctx.scenario.schedule.rows().min(1e6) as usize + 1;
         *filled.lock().unwrap_or_else(|e| e.into_inner()) =
-            vec![Vec::new(); ctx.columns.names().len()];
+            vec![Vec::with_capacity(rows); ctx.columns.names().len()];
         Ok(Some(Box::new(Columns {
             table: filled,
             shared,

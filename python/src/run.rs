@@ -29,8 +29,14 @@ impl ToPython for Finished {
         d.set_item("folder", self.folder)?;
         let columns = PyDict::new(py);
         for (name, values) in self.names.iter().zip(&self.columns) {
-            let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-            columns.set_item(name, PyBytes::new(py, &bytes))?;
+            // Little-endian f64s, straight into the bytes NumPy reads (`np.frombuffer`).
+            let bytes = PyBytes::new_with(py, 8 * values.len(), |buf| {
+                for (out, v) in buf.chunks_exact_mut(8).zip(values) {
+                    out.copy_from_slice(&v.to_le_bytes());
+                }
+                Ok(())
+            })?;
+            columns.set_item(name, bytes)?;
         }
         d.set_item("columns", columns)?;
         d.set_item("summary", self.summary)?;
