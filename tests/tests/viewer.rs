@@ -582,7 +582,7 @@ fn screenshots_of_a_real_viewer_are_not_blank() {
     );
 }
 
-/// A live viewer (`--rerun connect` to a real viewer under Xvfb) pictured at 2 s and at
+/// A live viewer (`--rerun connect` to a real viewer under Xvfb) pictured at 4 s and at
 /// 10 s of wall time while a run paced at real time streams to it: both show the whole
 /// layout, and at 10 s the plots hold curves and the 3D view the train (the view keeps
 /// up: at most `viewer::FRAME_RATE` frames a second, each of every row since the last). The
@@ -610,7 +610,11 @@ fn a_live_viewer_keeps_up_with_a_paced_run() {
     ];
     let args = [
         &[
-            "--live", "--wall", "2", "--wall", "10", "--name", "live", "--",
+            // Not sooner than 4 s: a viewer that has never drawn on this machine (Mesa's
+            // shader cache empty, as on a fresh CI machine) with other tests running beside
+            // it still showed its default layout (side panels, no blueprint) at 2 s, and a
+            // second later the run's.
+            "--live", "--wall", "4", "--wall", "10", "--name", "live", "--",
         ][..],
         &command[..],
     ]
@@ -618,7 +622,7 @@ fn a_live_viewer_keeps_up_with_a_paced_run() {
     if screenshot(&args, &dir).is_none() {
         return;
     }
-    for name in ["live-wall2.png", "live-wall10.png"] {
+    for name in ["live-wall4.png", "live-wall10.png"] {
         let shot = decode(&dir.join(name));
         let soil = |p: &[u8]| p == [118, 92, 62];
         let s = share(&shot, TRAIN, soil);
